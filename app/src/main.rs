@@ -1,1 +1,35 @@
-fn main() {}
+//! `nbh`: the nbh application. One binary for everything a behavior engineer runs:
+//! matches and tournaments in the simulator, Dynamixel tools, and the robot program itself.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod dxl;
+
+#[derive(Parser)]
+#[command(name = "nbh", version, about = "Hierarchical reactive behavior control for humanoid soccer robots")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Dynamixel tools: emulate a servo chain, scan a bus, read, write and ping servos.
+    Dxl(dxl::DxlArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(error) => {
+            let code = if error.use_stderr() { 2 } else { 0 };
+            let _ = error.print();
+            return ExitCode::from(code);
+        }
+    };
+    match cli.command {
+        Command::Dxl(args) => dxl::run(args),
+    }
+}

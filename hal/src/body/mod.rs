@@ -1,0 +1,1 @@
+//! Body-level skills (issue 5).

@@ -1,0 +1,1 @@
+//! Dynamixel bus (issue 4).
