@@ -1,1 +1,109 @@
-//! placeholder
+//! The nbh compiler: `.nbh` behavior programs in, checked programs and Rust code out.
+//!
+//! The pipeline, one module per pass:
+//!
+//! 1. [`loader`]: read the root files and everything they `use`;
+//! 2. [`parse`]: text → [`parse::ast`] with every syntax error reported (pest grammar
+//!    `parse/nbh.pest`, Pratt parsing of expressions, recovery per statement);
+//! 3. [`resolve`]: one global namespace of items, type names → [`hir::Ty`];
+//! 4. [`check`]: names, types, rates, inhibition, master/slave, phases → [`hir::Hir`];
+//! 5. [`diagnostics`]: every problem as one [`diagnostics::Diagnostic`] type with stable codes,
+//!    rendered for terminals or as JSON.
+//!
+//! The library has no CLI dependencies: `behaviors/build.rs` links it directly.
+
+pub mod check;
+pub mod diagnostics;
+pub mod hir;
+pub mod loader;
+pub mod parse;
+pub mod resolve;
+pub mod span;
+pub mod suggest;
+
+use std::path::PathBuf;
+
+use diagnostics::{Diagnostic, Diagnostics};
+use loader::{LoadError, Loader};
+use span::SourceMap;
+
+/// The result of checking a set of files.
+pub struct Checked {
+    pub sources: SourceMap,
+    pub hir: hir::Hir,
+    /// Sorted by position; errors and warnings.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl Checked {
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics.iter().any(Diagnostic::is_error)
+    }
+}
+
+/// Stack for the compiler thread: recursion is bounded by the parser's depth limits, but the
+/// bounds are generous and test threads have small stacks.
+const STACK_BYTES: usize = 256 << 20;
+
+/// Loads, parses and checks `roots` and everything they `use`.
+pub fn check_files(
+    roots: &[PathBuf],
+    loader: &mut (dyn Loader + Send),
+) -> Result<Checked, LoadError> {
+    on_big_stack(move || {
+        let loaded = loader::load(roots, loader)?;
+        let mut diags = Diagnostics::new();
+        for d in loaded.diagnostics {
+            diags.push(d);
+        }
+        let hir = check::check(&loaded.files, &mut diags);
+        Ok(Checked {
+            sources: loaded.sources,
+            hir,
+            diagnostics: diags.finish(),
+        })
+    })
+}
+
+/// Checks in-memory sources (`(name, text)` pairs); `use` resolves among them.
+pub fn check_sources(sources: &[(&str, &str)]) -> Checked {
+    let mut memory =
+        loader::MemoryLoader::new(sources.iter().map(|(n, t)| (n.to_string(), t.to_string())));
+    let roots: Vec<PathBuf> = sources.iter().map(|(n, _)| PathBuf::from(n)).collect();
+    match check_files(&roots, &mut memory) {
+        Ok(c) => c,
+        // Unreachable: every root is in memory. Keep the contract anyway.
+        Err(e) => Checked {
+            sources: SourceMap::new(),
+            hir: hir::Hir::default(),
+            diagnostics: vec![Diagnostic::error(
+                diagnostics::Code::UseNotFound,
+                e.to_string(),
+                span::Span::default(),
+                "",
+            )],
+        },
+    }
+}
+
+fn on_big_stack<T: Send>(f: impl FnOnce() -> T + Send) -> T {
+    std::thread::scope(|scope| {
+        match std::thread::Builder::new()
+            .name("nbh-compiler".into())
+            .stack_size(STACK_BYTES)
+            .spawn_scoped(scope, f)
+        {
+            Ok(handle) => match handle.join() {
+                Ok(v) => v,
+                Err(panic) => std::panic::resume_unwind(panic),
+            },
+            Err(_) => unreachable_thread(),
+        }
+    })
+}
+
+#[cold]
+fn unreachable_thread() -> ! {
+    // Spawning fails only when the OS is out of threads or memory; nothing sensible is left.
+    panic!("nbh: cannot start the compiler thread (out of memory or threads)")
+}

@@ -1,0 +1,437 @@
+//! The one diagnostic type of the compiler, its stable error codes, and its renderers.
+//!
+//! Every pass reports problems as [`Diagnostic`]s into a [`Diagnostics`] sink and keeps going.
+//! Codes are stable: E01xx syntax, E02xx names, E03xx types, E04xx structure, W05xx warnings.
+//! This module is the only place that talks to codespan-reporting; it renders for terminals
+//! (coloured or plain) and as JSON lines for editors and CI.
+
+use codespan_reporting::diagnostic as cs;
+use codespan_reporting::files::{self, Files};
+use codespan_reporting::term::{self, termcolor};
+use serde::Serialize;
+
+use crate::span::{FileId, SourceMap, Span};
+
+macro_rules! codes {
+    ($($name:ident = $code:literal, $title:literal;)*) => {
+        /// A stable diagnostic code. The numbers never change meaning; docs/language.md lists them
+        /// with an example each.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+        pub enum Code { $($name,)* }
+
+        impl Code {
+            pub const ALL: &'static [Code] = &[$(Code::$name,)*];
+
+            /// The code as printed: `E0401`.
+            pub fn as_str(self) -> &'static str {
+                match self { $(Code::$name => $code,)* }
+            }
+
+            /// A one-line title of what the code means.
+            pub fn title(self) -> &'static str {
+                match self { $(Code::$name => $title,)* }
+            }
+        }
+    };
+}
+
+codes! {
+    // E01xx: syntax
+    SyntaxError = "E0101", "syntax error";
+    UnclosedDelimiter = "E0102", "unclosed or mismatched delimiter";
+    TooDeep = "E0103", "nesting too deep";
+    BadLiteral = "E0104", "invalid literal";
+    BadDuration = "E0105", "invalid duration";
+    UseNotFound = "E0106", "file named by `use` cannot be read";
+    // E02xx: names
+    UnknownName = "E0201", "unknown name";
+    DuplicateName = "E0202", "duplicate definition";
+    UnknownType = "E0203", "unknown type";
+    UnknownAgent = "E0204", "unknown agent";
+    UnknownField = "E0205", "unknown field";
+    UnknownFunction = "E0206", "unknown function";
+    UnknownVariant = "E0207", "unknown enum variant";
+    UnknownLowerSensor = "E0208", "unknown child, layer or sensor below";
+    BadArguments = "E0209", "missing or unknown argument";
+    RecursiveAgent = "E0210", "agent contains itself";
+    UnknownPort = "E0211", "unknown hardware port";
+    UnknownActuator = "E0212", "unknown actuator";
+    UnknownBehavior = "E0213", "unknown behavior";
+    // E03xx: types
+    TypeMismatch = "E0301", "mismatched types";
+    WrongArity = "E0302", "wrong number of arguments";
+    NotBlendable = "E0303", "type cannot be blended";
+    ConditionNotBool = "E0304", "condition is not `bool`";
+    BadOperand = "E0305", "operator not defined for this type";
+    BadAggregate = "E0306", "aggregate not defined for this type";
+    NotConstant = "E0307", "expression must be a constant";
+    TauOutOfRange = "E0308", "gain `tau` outside (0, 1]";
+    BadIndex = "E0309", "port index out of range";
+    // E04xx: structure
+    InhibitionCycle = "E0401", "inhibition cycle";
+    PeriodNotMultiple = "E0402", "layer period is not a multiple of the layer below";
+    PeriodDecreasing = "E0403", "layer period is shorter than the layer below";
+    PeriodNotBase = "E0404", "period is not a multiple of the base period";
+    SensorConnectedTwice = "E0405", "physical sensor connected to more than one layer";
+    MirrorNotAbove = "E0406", "mirror of an actuator not in the layer directly above";
+    AggregateOfMirror = "E0407", "aggregate of a sensor that depends on a mirror";
+    SensorCycle = "E0408", "derived-sensor cycle without `prev`";
+    UnknownMaster = "E0409", "unknown master behavior";
+    SlaveWithActivation = "E0410", "slave behavior with its own activation";
+    MasterPeriodMismatch = "E0411", "master in a layer of a different period";
+    MasterSlaveCycle = "E0412", "master/slave cycle";
+    PrevWithoutInit = "E0413", "`prev` of a sensor without an initial value";
+    MissingActivation = "E0414", "behavior without activation";
+    BadTarget = "E0415", "target is not an actuator of this layer";
+    OutputBoundTwice = "E0416", "physical actuator bound more than once";
+    LowerSensorWithoutAggregate = "E0417", "sensor of the layer below read without an aggregate";
+    BadPrev = "E0418", "invalid `prev`";
+    MisplacedBuiltin = "E0419", "built-in used where it has no meaning";
+    DuplicateTarget = "E0420", "actuator written twice by one behavior";
+    NoProgram = "E0421", "no program to check instances of";
+    EmptyLayerBelow = "E0422", "aggregate in a layer with nothing below";
+    // W05xx: warnings
+    ActuatorNeverWritten = "W0501", "actuator that no behavior writes";
+    SensorNeverRead = "W0502", "sensor that nothing reads";
+    ActivationAlwaysZero = "W0503", "behavior whose activation is always 0";
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    Error,
+    Warning,
+}
+
+/// A labelled span: the primary label says what is wrong here, secondary ones give context.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Label {
+    pub span: Span,
+    pub message: String,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diagnostic {
+    pub code: Code,
+    pub severity: Severity,
+    pub message: String,
+    pub primary: Label,
+    pub secondary: Vec<Label>,
+    pub notes: Vec<String>,
+    pub help: Option<String>,
+}
+
+impl Diagnostic {
+    pub fn error(
+        code: Code,
+        message: impl Into<String>,
+        span: Span,
+        label: impl Into<String>,
+    ) -> Self {
+        Self {
+            code,
+            severity: if code.as_str().starts_with('W') {
+                Severity::Warning
+            } else {
+                Severity::Error
+            },
+            message: message.into(),
+            primary: Label {
+                span,
+                message: label.into(),
+            },
+            secondary: Vec::new(),
+            notes: Vec::new(),
+            help: None,
+        }
+    }
+
+    /// Same as [`Diagnostic::error`]; the severity follows the code (`W…` codes are warnings).
+    pub fn warning(
+        code: Code,
+        message: impl Into<String>,
+        span: Span,
+        label: impl Into<String>,
+    ) -> Self {
+        Self::error(code, message, span, label)
+    }
+
+    pub fn with_label(mut self, span: Span, message: impl Into<String>) -> Self {
+        self.secondary.push(Label {
+            span,
+            message: message.into(),
+        });
+        self
+    }
+
+    pub fn with_note(mut self, note: impl Into<String>) -> Self {
+        self.notes.push(note.into());
+        self
+    }
+
+    pub fn with_help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
+    }
+}
+
+/// The sink every pass writes into. Passes keep going after errors.
+#[derive(Clone, Debug, Default)]
+pub struct Diagnostics {
+    list: Vec<Diagnostic>,
+}
+
+impl Diagnostics {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn push(&mut self, diagnostic: Diagnostic) {
+        self.list.push(diagnostic);
+    }
+
+    pub fn has_errors(&self) -> bool {
+        self.list.iter().any(Diagnostic::is_error)
+    }
+
+    pub fn error_count(&self) -> usize {
+        self.list.iter().filter(|d| d.is_error()).count()
+    }
+
+    pub fn warning_count(&self) -> usize {
+        self.list.len() - self.error_count()
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = &Diagnostic> {
+        self.list.iter()
+    }
+
+    pub fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+
+    /// Sorts by file, position and code and drops exact duplicates, so that output does not
+    /// depend on the order in which passes ran (the same definition can be reached through
+    /// several instances).
+    pub fn finish(mut self) -> Vec<Diagnostic> {
+        self.list.sort_by(|a, b| {
+            (a.primary.span, a.code, &a.message).cmp(&(b.primary.span, b.code, &b.message))
+        });
+        self.list.dedup();
+        self.list
+    }
+}
+
+// ---------------------------------------------------------------- rendering
+
+/// Adapter so codespan-reporting can read our [`SourceMap`].
+struct FilesView<'a>(&'a SourceMap);
+
+impl<'a> Files<'a> for FilesView<'a> {
+    type FileId = FileId;
+    type Name = &'a str;
+    type Source = &'a str;
+
+    fn name(&'a self, id: FileId) -> Result<&'a str, files::Error> {
+        Ok(&self.0.get(id).name)
+    }
+
+    fn source(&'a self, id: FileId) -> Result<&'a str, files::Error> {
+        Ok(&self.0.get(id).text)
+    }
+
+    fn line_index(&'a self, id: FileId, byte_index: usize) -> Result<usize, files::Error> {
+        let starts = self.0.get(id).line_starts();
+        Ok(starts
+            .binary_search(&byte_index)
+            .unwrap_or_else(|next| next - 1))
+    }
+
+    fn line_range(
+        &'a self,
+        id: FileId,
+        line_index: usize,
+    ) -> Result<std::ops::Range<usize>, files::Error> {
+        let file = self.0.get(id);
+        let starts = file.line_starts();
+        let start = *starts.get(line_index).ok_or(files::Error::LineTooLarge {
+            given: line_index,
+            max: starts.len() - 1,
+        })?;
+        let end = starts
+            .get(line_index + 1)
+            .copied()
+            .unwrap_or(file.text.len());
+        Ok(start..end)
+    }
+}
+
+fn to_codespan(d: &Diagnostic) -> cs::Diagnostic<FileId> {
+    let severity = match d.severity {
+        Severity::Error => cs::Severity::Error,
+        Severity::Warning => cs::Severity::Warning,
+    };
+    let mut labels = vec![
+        cs::Label::primary(d.primary.span.file, d.primary.span.range())
+            .with_message(&d.primary.message),
+    ];
+    labels.extend(
+        d.secondary
+            .iter()
+            .map(|l| cs::Label::secondary(l.span.file, l.span.range()).with_message(&l.message)),
+    );
+    let mut notes: Vec<String> = d.notes.iter().map(|n| format!("note: {n}")).collect();
+    if let Some(help) = &d.help {
+        notes.push(format!("help: {help}"));
+    }
+    cs::Diagnostic::new(severity)
+        .with_code(d.code.as_str())
+        .with_message(&d.message)
+        .with_labels(labels)
+        .with_notes(notes)
+}
+
+/// Colour choice for terminal rendering.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Color {
+    Always,
+    Never,
+}
+
+/// Renders diagnostics as rustc-style text, with ANSI colours or plain.
+pub fn render_human(sources: &SourceMap, diagnostics: &[Diagnostic], color: Color) -> String {
+    let config = term::Config::default();
+    let files = FilesView(sources);
+    let mut out = Vec::new();
+    for d in diagnostics {
+        let cs = to_codespan(d);
+        let result = match color {
+            Color::Always => {
+                let mut buffer = termcolor::Buffer::ansi();
+                let r = term::emit_to_write_style(&mut buffer, &config, &files, &cs);
+                out.extend_from_slice(buffer.as_slice());
+                r
+            }
+            Color::Never => term::emit_to_io_write(&mut out, &config, &files, &cs),
+        };
+        if let Err(error) = result {
+            // Only reachable if a span points outside its file: say so rather than lose the error.
+            out.extend_from_slice(
+                format!(
+                    "{}[{}]: {} (could not show source: {error})\n",
+                    severity_word(d),
+                    d.code.as_str(),
+                    d.message
+                )
+                .as_bytes(),
+            );
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+fn severity_word(d: &Diagnostic) -> &'static str {
+    match d.severity {
+        Severity::Error => "error",
+        Severity::Warning => "warning",
+    }
+}
+
+/// The summary line printed after the diagnostics, like cargo's.
+pub fn summary(diagnostics: &[Diagnostic]) -> Option<String> {
+    let errors = diagnostics.iter().filter(|d| d.is_error()).count();
+    let warnings = diagnostics.len() - errors;
+    let plural = |n: usize, word: &str| format!("{n} {word}{}", if n == 1 { "" } else { "s" });
+    match (errors, warnings) {
+        (0, 0) => None,
+        (0, w) => Some(format!("{} emitted", plural(w, "warning"))),
+        (e, 0) => Some(format!("could not compile due to {}", plural(e, "error"))),
+        (e, w) => Some(format!(
+            "could not compile due to {}; {} emitted",
+            plural(e, "error"),
+            plural(w, "warning")
+        )),
+    }
+}
+
+#[derive(Serialize)]
+struct JsonLabel<'a> {
+    primary: bool,
+    message: &'a str,
+    file: &'a str,
+    line: usize,
+    column: usize,
+    end_line: usize,
+    end_column: usize,
+    byte_start: u32,
+    byte_end: u32,
+}
+
+#[derive(Serialize)]
+struct JsonDiagnostic<'a> {
+    code: &'static str,
+    severity: Severity,
+    message: &'a str,
+    file: &'a str,
+    line: usize,
+    column: usize,
+    byte_start: u32,
+    byte_end: u32,
+    labels: Vec<JsonLabel<'a>>,
+    notes: &'a [String],
+    help: Option<&'a str>,
+    rendered: String,
+}
+
+fn json_label<'a>(sources: &'a SourceMap, label: &'a Label, primary: bool) -> JsonLabel<'a> {
+    let file = sources.get(label.span.file);
+    let (line, column) = file.line_column(label.span.start as usize);
+    let (end_line, end_column) = file.line_column(label.span.end as usize);
+    JsonLabel {
+        primary,
+        message: &label.message,
+        file: &file.name,
+        line,
+        column,
+        end_line,
+        end_column,
+        byte_start: label.span.start,
+        byte_end: label.span.end,
+    }
+}
+
+/// Renders one JSON object per line per diagnostic (for editors and CI).
+pub fn render_json(sources: &SourceMap, diagnostics: &[Diagnostic]) -> String {
+    let mut out = String::new();
+    for d in diagnostics {
+        let primary = json_label(sources, &d.primary, true);
+        let mut labels = vec![json_label(sources, &d.primary, true)];
+        labels.extend(d.secondary.iter().map(|l| json_label(sources, l, false)));
+        let object = JsonDiagnostic {
+            code: d.code.as_str(),
+            severity: d.severity,
+            message: &d.message,
+            file: primary.file,
+            line: primary.line,
+            column: primary.column,
+            byte_start: d.primary.span.start,
+            byte_end: d.primary.span.end,
+            labels,
+            notes: &d.notes,
+            help: d.help.as_deref(),
+            rendered: render_human(sources, std::slice::from_ref(d), Color::Never),
+        };
+        // Serialising plain structs of strings and numbers cannot fail.
+        out.push_str(&serde_json::to_string(&object).unwrap_or_default());
+        out.push('\n');
+    }
+    out
+}

@@ -1,0 +1,453 @@
+//! The checked program: every name resolved, every expression typed, every structural rule of
+//! `semantics.md` verified.
+//!
+//! Guarantees to lowering and codegen (when the check reported no error): ids are valid indices;
+//! expression types agree with their uses (ints used as reals are wrapped in
+//! [`TExprKind::ToReal`]); each layer's `sensor_order` lists its derived sensors so that every
+//! one comes after the sensors it reads (outside `prev`) and sensed ones before acted ones; the
+//! inhibition edges are acyclic and already expanded from priority chains; master/slave
+//! references, mirrors and aggregates point at existing items of the right type and period.
+
+use std::collections::BTreeMap;
+
+use crate::parse::ast::{BinaryOp, UnaryOp};
+use crate::span::Span;
+
+macro_rules! ids {
+    ($($name:ident),*) => {$(
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+        pub struct $name(pub u32);
+        impl $name {
+            pub fn index(self) -> usize { self.0 as usize }
+        }
+    )*};
+}
+
+ids!(
+    EnumId,
+    StructId,
+    ConstId,
+    FnId,
+    ComponentId,
+    PortId,
+    AgentId,
+    SensorId,
+    ActuatorId,
+    BehaviorId,
+    LocalId,
+    StateId,
+    PartId
+);
+
+/// A value type of the language.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Ty {
+    Bool,
+    Int,
+    Real,
+    Vec2,
+    Vec3,
+    Pose2,
+    Enum(EnumId),
+    Struct(StructId),
+    /// The type of something that already failed to check; agrees with everything, so one
+    /// mistake gives one error.
+    Error,
+}
+
+impl Ty {
+    /// Continuous actuators can be blended: `a += τ α (g − a)`.
+    pub fn is_blendable(self) -> bool {
+        matches!(self, Ty::Real | Ty::Vec2 | Ty::Vec3 | Ty::Error)
+    }
+
+    pub fn is_numeric(self) -> bool {
+        matches!(self, Ty::Int | Ty::Real | Ty::Error)
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Hir {
+    pub enums: Vec<EnumDef>,
+    pub structs: Vec<StructDef>,
+    pub consts: Vec<ConstDef>,
+    pub functions: Vec<FnDef>,
+    pub components: Vec<ComponentDef>,
+    pub ports: Vec<PortDef>,
+    pub agents: Vec<AgentDef>,
+    pub programs: Vec<ProgramDef>,
+}
+
+impl Hir {
+    pub fn type_name(&self, ty: Ty) -> String {
+        match ty {
+            Ty::Bool => "bool".into(),
+            Ty::Int => "int".into(),
+            Ty::Real => "real".into(),
+            Ty::Vec2 => "vec2".into(),
+            Ty::Vec3 => "vec3".into(),
+            Ty::Pose2 => "pose2".into(),
+            Ty::Enum(id) => self
+                .enums
+                .get(id.index())
+                .map_or("?".into(), |e| e.name.clone()),
+            Ty::Struct(id) => self
+                .structs
+                .get(id.index())
+                .map_or("?".into(), |s| s.name.clone()),
+            Ty::Error => "{error}".into(),
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct EnumDef {
+    pub name: String,
+    pub variants: Vec<String>,
+    pub rust_path: Option<String>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct StructDef {
+    pub name: String,
+    pub fields: Vec<(String, Ty)>,
+    pub rust_path: Option<String>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct ConstDef {
+    pub name: String,
+    pub ty: Ty,
+    pub value: TExpr,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct FnDef {
+    pub name: String,
+    pub params: Vec<(String, Ty)>,
+    pub ret: Ty,
+    pub rust_path: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct ComponentDef {
+    pub name: String,
+    pub params: Vec<(String, Ty)>,
+    pub rust_path: String,
+    pub methods: Vec<FnDef>,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PortDirection {
+    In,
+    Out,
+}
+
+#[derive(Clone, Debug)]
+pub struct PortDef {
+    pub name: String,
+    pub direction: PortDirection,
+    /// `Some(n)` for an array of n ports.
+    pub size: Option<u32>,
+    pub ty: Ty,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct AgentDef {
+    pub name: String,
+    pub params: Vec<(String, Ty)>,
+    pub parts: Vec<PartDef>,
+    /// Bottom to top.
+    pub layers: Vec<LayerDef>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct PartDef {
+    pub name: String,
+    pub agent: AgentId,
+    /// One constant expression per parameter of the child, in parameter order (over this
+    /// agent's parameters).
+    pub args: Vec<TExpr>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct ProgramDef {
+    pub name: String,
+    pub base_period_us: u64,
+    pub root: PartDef,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Computed bottom-up in the sense pass.
+    Sensed,
+    /// Depends on a mirror: computed top-down in the act pass.
+    Acted,
+}
+
+#[derive(Clone, Debug)]
+pub enum SensorKind {
+    /// A physical sensor read from a hardware port (`index` over the agent's parameters).
+    Input {
+        port: PortId,
+        index: Option<TExpr>,
+    },
+    /// The value of an actuator of the layer directly above (sample-and-hold).
+    Mirror {
+        actuator: String,
+    },
+    Derived {
+        value: TExpr,
+    },
+}
+
+#[derive(Clone, Debug)]
+pub struct SensorDef {
+    pub name: String,
+    pub ty: Ty,
+    pub kind: SensorKind,
+    /// Value of `prev` before there was a step.
+    pub init: Option<TExpr>,
+    pub phase: Phase,
+    /// Largest `k` of any `prev(name, k)`: the length of its history ring (0 = none).
+    pub prev_depth: u32,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ActuatorKind {
+    Continuous {
+        tau: TExpr,
+    },
+    /// Arbitrated: the strongest writer with α ≥ 0.5 wins, else the default (or the held value).
+    Discrete {
+        hold: bool,
+    },
+}
+
+#[derive(Clone, Debug)]
+pub struct ActuatorDef {
+    pub name: String,
+    pub ty: Ty,
+    pub default: TExpr,
+    pub kind: ActuatorKind,
+    pub output: Option<(PortId, Option<TExpr>)>,
+    pub prev_depth: u32,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct ComponentInstance {
+    pub name: String,
+    pub component: ComponentId,
+    pub args: Vec<TExpr>,
+    pub span: Span,
+}
+
+/// Where a slave behavior takes its activation from: a behavior of a sibling agent.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MasterRef {
+    pub part: String,
+    pub layer: Option<String>,
+    pub behavior: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct BehaviorDef {
+    pub name: String,
+    /// `None` for slaves.
+    pub activation: Option<TExpr>,
+    pub master: Option<MasterRef>,
+    /// Behavior-level `let`s, evaluated in order before the activation and the targets.
+    pub lets: Vec<(LocalId, TExpr)>,
+    pub targets: Vec<TargetDef>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct TargetDef {
+    pub actuator: ActuatorId,
+    pub value: TExpr,
+    /// The per-target gain, or the actuator's for continuous actuators; `None` for discrete.
+    pub tau: Option<TExpr>,
+    pub span: Span,
+}
+
+/// One inhibition edge after chain expansion: `inhibitor` inhibits `target`.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Inhibition {
+    pub inhibitor: BehaviorId,
+    pub target: BehaviorId,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AggregateOp {
+    Mean,
+    Min,
+    Max,
+    Sum,
+    First,
+    Last,
+    Any,
+    All,
+}
+
+impl AggregateOp {
+    pub fn name(self) -> &'static str {
+        match self {
+            AggregateOp::Mean => "mean",
+            AggregateOp::Min => "min",
+            AggregateOp::Max => "max",
+            AggregateOp::Sum => "sum",
+            AggregateOp::First => "first",
+            AggregateOp::Last => "last",
+            AggregateOp::Any => "any",
+            AggregateOp::All => "all",
+        }
+    }
+}
+
+/// Where an aggregate reads from: a sensor of a child's top layer, or of this agent's layer
+/// directly below.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum LowerSource {
+    Part { part: PartId, sensor: SensorId },
+    Layer { layer: u32, sensor: SensorId },
+}
+
+/// Per-call-site state of stateful built-ins, a field of the layer struct.
+#[derive(Clone, Debug)]
+pub enum StateSlot {
+    Aggregate {
+        op: AggregateOp,
+        source: LowerSource,
+        input_ty: Ty,
+        ty: Ty,
+    },
+    Since,
+    Hysteresis,
+}
+
+#[derive(Clone, Debug)]
+pub struct LayerDef {
+    pub name: String,
+    pub period_us: u64,
+    pub sensors: Vec<SensorDef>,
+    /// Derived sensors in evaluation order (sensed first, then acted).
+    pub sensor_order: Vec<SensorId>,
+    pub actuators: Vec<ActuatorDef>,
+    pub components: Vec<ComponentInstance>,
+    pub behaviors: Vec<BehaviorDef>,
+    pub inhibitions: Vec<Inhibition>,
+    pub states: Vec<StateSlot>,
+    /// Types of `let` locals, indexed by [`LocalId`].
+    pub locals: Vec<(String, Ty)>,
+    pub span: Span,
+}
+
+/// Built-in pure functions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Builtin {
+    Min,
+    Max,
+    Clamp,
+    Abs,
+    Sign,
+    Sqrt,
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Atan2,
+    Exp,
+    Ln,
+    Floor,
+    Round,
+    Hypot,
+    Norm,
+    Dot,
+    WrapAngle,
+    Lerp,
+    Ramp,
+    Rotate,
+    Angle,
+    Vec2,
+    Vec3,
+    Pose2,
+    Pose2FromPosition,
+    ToReal,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct TExpr {
+    pub kind: TExprKind,
+    pub ty: Ty,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum TExprKind {
+    Int(i64),
+    Real(f64),
+    Bool(bool),
+    Variant(EnumId, u32),
+    Param(u32),
+    Const(ConstId),
+    Sensor(SensorId),
+    /// `prev(sensor, k)`
+    PrevSensor(SensorId, u32),
+    /// `prev(actuator, k)`
+    PrevActuator(ActuatorId, u32),
+    /// `active(B)`: B's final activation of the previous step.
+    Activation(BehaviorId),
+    /// `active_time(B)`: seconds since B's activation became > 0 (0 while inactive).
+    ActiveTime(BehaviorId),
+    /// A stateful built-in call site (`since`, `hysteresis`, an aggregate) with its state slot.
+    Stateful(StateId, Vec<TExpr>),
+    Local(LocalId),
+    ToReal(Box<TExpr>),
+    Unary(UnaryOp, Box<TExpr>),
+    Binary(BinaryOp, Box<TExpr>, Box<TExpr>),
+    Builtin(Builtin, Vec<TExpr>),
+    Call(FnId, Vec<TExpr>),
+    /// `component.method(args)` on a component instance of this layer.
+    Method {
+        component: u32,
+        method: u32,
+        args: Vec<TExpr>,
+    },
+    /// Field `index` of a struct, or component of a vector/pose (`x`=0, `y`=1, `z`/`theta`=2).
+    Field(Box<TExpr>, u32),
+    /// `pose.pos`, `v.xy`
+    Position(Box<TExpr>),
+    Vector(Vec<TExpr>),
+    Struct(StructId, Vec<TExpr>),
+    If(Vec<(TExpr, TExpr)>, Box<TExpr>),
+    Block(Vec<(LocalId, TExpr)>, Box<TExpr>),
+    Error,
+}
+
+impl TExpr {
+    pub fn error(span: Span) -> Self {
+        Self {
+            kind: TExprKind::Error,
+            ty: Ty::Error,
+            span,
+        }
+    }
+}
+
+/// Name → index tables, for lookups by later passes and tools (graph, trace schemas).
+pub type NameTable = BTreeMap<String, u32>;

@@ -1,0 +1,371 @@
+//! The syntax tree of one `.nbh` file, exactly as written: no names resolved, no types checked.
+//!
+//! Every node owns its [`Span`]; there are no lifetimes, so the tree outlives the source text's
+//! borrow and later passes can hold it freely. Nodes that failed to parse are absent (their
+//! diagnostic was reported); expressions that failed are [`ExprKind::Error`].
+
+use crate::span::Span;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ident {
+    pub name: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct File {
+    pub items: Vec<Item>,
+}
+
+#[derive(Clone, Debug)]
+pub enum Item {
+    Use(Use),
+    Const(Const),
+    Enum(EnumDef),
+    Struct(StructDef),
+    ExternFn(ExternFn),
+    Component(ComponentDef),
+    Hardware(Hardware),
+    Agent(Agent),
+    Program(Program),
+}
+
+#[derive(Clone, Debug)]
+pub struct Use {
+    pub path: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Const {
+    pub name: Ident,
+    pub ty: TypeRef,
+    pub value: Expr,
+}
+
+/// `bool`, `int`, `real`, `vec2`, `vec3`, `pose2` or a named enum or struct.
+#[derive(Clone, Debug)]
+pub struct TypeRef {
+    pub name: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct EnumDef {
+    pub name: Ident,
+    pub variants: Vec<Ident>,
+    /// `extern enum ... = "path"`: the Rust type already exists.
+    pub rust_path: Option<RustPath>,
+    pub is_extern: bool,
+}
+
+#[derive(Clone, Debug)]
+pub struct StructDef {
+    pub name: Ident,
+    pub fields: Vec<Param>,
+    pub rust_path: Option<RustPath>,
+    pub is_extern: bool,
+}
+
+#[derive(Clone, Debug)]
+pub struct RustPath {
+    pub path: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Param {
+    pub name: Ident,
+    pub ty: TypeRef,
+}
+
+#[derive(Clone, Debug)]
+pub struct ExternFn {
+    pub name: Ident,
+    pub params: Vec<Param>,
+    pub ret: TypeRef,
+    pub rust_path: RustPath,
+}
+
+/// `extern component Gait(config: int) = "path" { fn step(...) -> T; }`
+#[derive(Clone, Debug)]
+pub struct ComponentDef {
+    pub name: Ident,
+    pub params: Vec<Param>,
+    pub rust_path: RustPath,
+    pub methods: Vec<Method>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Method {
+    pub name: Ident,
+    pub params: Vec<Param>,
+    pub ret: TypeRef,
+}
+
+#[derive(Clone, Debug)]
+pub struct Hardware {
+    pub ports: Vec<Port>,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PortDirection {
+    In,
+    Out,
+}
+
+#[derive(Clone, Debug)]
+pub struct Port {
+    pub direction: PortDirection,
+    pub name: Ident,
+    /// `in servo[24]: ServoState` is an array of 24 ports.
+    pub size: Option<(u32, Span)>,
+    pub ty: TypeRef,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Agent {
+    pub name: Ident,
+    pub params: Vec<Param>,
+    pub parts: Vec<Part>,
+    pub layers: Vec<Layer>,
+    pub span: Span,
+}
+
+/// A child agent: `part left_leg: Leg(side = Side::Left);`
+#[derive(Clone, Debug)]
+pub struct Part {
+    pub name: Ident,
+    pub agent: Ident,
+    pub args: Vec<NamedArg>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct NamedArg {
+    pub name: Ident,
+    pub value: Expr,
+}
+
+#[derive(Clone, Debug)]
+pub struct Program {
+    pub name: Ident,
+    pub period: Option<Duration>,
+    pub root: Option<Part>,
+    pub span: Span,
+}
+
+/// A duration literal, in microseconds (exact: `12 ms`, `0.5 s`, `250 us`).
+#[derive(Clone, Copy, Debug)]
+pub struct Duration {
+    pub micros: u64,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Layer {
+    pub name: Ident,
+    pub period: Duration,
+    pub decls: Vec<Decl>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum Decl {
+    Input(Input),
+    Mirror(Mirror),
+    Sensor(Sensor),
+    Actuator(Actuator),
+    Component(ComponentInstance),
+    Behavior(Behavior),
+    Inhibit(Inhibit),
+    Priority(Priority),
+}
+
+/// A physical sensor: `input imu: Imu = imu;` or `input state = servo[id];`
+#[derive(Clone, Debug)]
+pub struct Input {
+    pub name: Ident,
+    pub ty: Option<TypeRef>,
+    pub port: PortRef,
+    /// Value of `prev(name)` before the first step.
+    pub init: Option<Expr>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct PortRef {
+    pub name: Ident,
+    pub index: Option<Expr>,
+    pub span: Span,
+}
+
+/// `mirror gait: vec3 = gait;` or `mirror role: Role = tactics.role;`
+#[derive(Clone, Debug)]
+pub struct Mirror {
+    pub name: Ident,
+    pub ty: TypeRef,
+    /// Optional layer name, then the actuator name.
+    pub layer: Option<Ident>,
+    pub actuator: Ident,
+    pub init: Option<Expr>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Sensor {
+    pub name: Ident,
+    pub ty: Option<TypeRef>,
+    pub value: Expr,
+    pub init: Option<Expr>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Actuator {
+    pub name: Ident,
+    pub ty: TypeRef,
+    pub default: Expr,
+    pub tau: Option<Expr>,
+    pub hold: Option<Span>,
+    pub output: Option<PortRef>,
+    pub span: Span,
+}
+
+/// A stateful native component owned by the layer: `component gait: GaitEngine(period = 0.012);`
+#[derive(Clone, Debug)]
+pub struct ComponentInstance {
+    pub name: Ident,
+    pub component: Ident,
+    pub args: Vec<NamedArg>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Behavior {
+    pub name: Ident,
+    /// `follows trunk.GetUp` or `follows trunk.skills.GetUp`: a slave of that master.
+    pub follows: Option<Vec<Ident>>,
+    pub body: Vec<BehaviorStmt>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum BehaviorStmt {
+    Activation(Expr, Span),
+    Let(Let),
+    Target(Target),
+}
+
+#[derive(Clone, Debug)]
+pub struct Target {
+    pub actuator: Ident,
+    pub value: Expr,
+    pub tau: Option<Expr>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Let {
+    pub name: Ident,
+    pub ty: Option<TypeRef>,
+    pub value: Expr,
+    pub span: Span,
+}
+
+/// `inhibit A, B by C, D;`: every name after `by` inhibits every name before it.
+#[derive(Clone, Debug)]
+pub struct Inhibit {
+    pub targets: Vec<Ident>,
+    pub by: Vec<Ident>,
+    pub span: Span,
+}
+
+/// `priority A > B > C;`: highest first; expands to all transitive inhibitions.
+#[derive(Clone, Debug)]
+pub struct Priority {
+    pub chain: Vec<Ident>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum UnaryOp {
+    Neg,
+    Not,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinaryOp {
+    Or,
+    And,
+    Eq,
+    Ne,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Rem,
+}
+
+impl BinaryOp {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            BinaryOp::Or => "||",
+            BinaryOp::And => "&&",
+            BinaryOp::Eq => "==",
+            BinaryOp::Ne => "!=",
+            BinaryOp::Lt => "<",
+            BinaryOp::Le => "<=",
+            BinaryOp::Gt => ">",
+            BinaryOp::Ge => ">=",
+            BinaryOp::Add => "+",
+            BinaryOp::Sub => "-",
+            BinaryOp::Mul => "*",
+            BinaryOp::Div => "/",
+            BinaryOp::Rem => "%",
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub enum ExprKind {
+    Int(i64),
+    Real(f64),
+    Bool(bool),
+    Name(Ident),
+    /// `Enum::Variant`
+    Variant(Ident, Ident),
+    Unary(UnaryOp, Box<Expr>),
+    Binary(BinaryOp, Box<Expr>, Box<Expr>),
+    /// `f(args)`: built-ins, extern functions, `prev`, aggregates.
+    Call(Ident, Vec<Expr>),
+    /// `component.method(args)`
+    MethodCall(Box<Expr>, Ident, Vec<Expr>),
+    Field(Box<Expr>, Ident),
+    Vector(Vec<Expr>),
+    Struct(Ident, Vec<(Ident, Expr)>),
+    /// `if c1 { a } else if c2 { b } else { c }`, flat.
+    If(Vec<(Expr, Block)>, Box<Block>),
+    Block(Box<Block>),
+    /// A piece that did not parse; its error was reported.
+    Error,
+}
+
+#[derive(Clone, Debug)]
+pub struct Block {
+    pub lets: Vec<Let>,
+    pub value: Expr,
+    pub span: Span,
+}

@@ -1,0 +1,432 @@
+//! Parsing: source text of one file → [`ast::File`] plus syntax diagnostics.
+//!
+//! Guarantees: never panics, whatever the bytes; reports every syntax error it can find in one
+//! run (each broken statement once, at its exact position with the tokens that were expected);
+//! the returned AST holds everything that did parse, so later passes can still check it.
+//! Expressions are at most [`expr::MAX_EXPR_DEPTH`] deep, so later recursive passes are bounded.
+
+pub mod ast;
+mod expr;
+mod items;
+mod prescan;
+
+use std::cell::RefCell;
+use std::sync::Once;
+
+use pest::Parser as _;
+use pest::error::InputLocation;
+use pest::iterators::Pair;
+use pest_derive::Parser;
+
+use crate::diagnostics::{Code, Diagnostic};
+use crate::span::{FileId, Span};
+
+#[derive(Parser)]
+#[grammar = "parse/nbh.pest"]
+struct NbhParser;
+
+/// Parses one file. Syntax errors go to the returned diagnostics; the AST holds what parsed.
+pub fn parse_file(file: FileId, text: &str) -> (ast::File, Vec<Diagnostic>) {
+    static DETAIL: Once = Once::new();
+    // Expected-token lists for error messages. Set once: the flag is process-wide.
+    DETAIL.call_once(|| pest::set_error_detail(true));
+
+    let pre = prescan::prescan(file, text);
+    if !pre.is_empty() {
+        return (ast::File::default(), pre);
+    }
+    let cx = Cx {
+        file,
+        text,
+        diags: RefCell::new(Vec::new()),
+    };
+    let ast = match NbhParser::parse(Rule::file, text) {
+        Ok(mut pairs) => match pairs.next() {
+            Some(file_pair) => cx.file(file_pair),
+            None => ast::File::default(),
+        },
+        Err(error) => {
+            // The recovering grammar accepts any balanced input, so this means the parser gave up
+            // (its stack or call budget ran out); report that instead of failing silently.
+            cx.pest_error(&error, 0);
+            ast::File::default()
+        }
+    };
+    (ast, cx.diags.into_inner())
+}
+
+/// Parsing context: the file, its text and the diagnostics found so far.
+pub(crate) struct Cx<'t> {
+    file: FileId,
+    text: &'t str,
+    diags: RefCell<Vec<Diagnostic>>,
+}
+
+impl<'t> Cx<'t> {
+    fn span(&self, pair: &Pair<'_, Rule>) -> Span {
+        let s = pair.as_span();
+        Span::new(self.file, s.start(), s.end())
+    }
+
+    fn report(&self, diagnostic: Diagnostic) {
+        self.diags.borrow_mut().push(diagnostic);
+    }
+
+    fn ident(&self, pair: Pair<'_, Rule>) -> ast::Ident {
+        ast::Ident {
+            name: pair.as_str().to_string(),
+            span: self.span(&pair),
+        }
+    }
+
+    /// A chunk the recovering grammar skipped: parse it again with the rule it should have
+    /// matched to learn exactly where it breaks and what was expected there.
+    fn recovered(&self, pair: Pair<'_, Rule>, strict: Rule) {
+        let start = pair.as_span().start();
+        let chunk = pair.as_str();
+        let first = chunk
+            .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .next()
+            .unwrap_or("");
+        if belongs_elsewhere(first, strict) {
+            return self.misplaced(pair);
+        }
+        match NbhParser::parse(strict, chunk) {
+            Err(error) => self.pest_error(&error, start),
+            // The chunk parses on its own but not in this position (e.g. a layer declaration
+            // at the top level).
+            Ok(_) => self.misplaced(pair),
+        }
+    }
+
+    fn misplaced(&self, pair: Pair<'_, Rule>) {
+        let span = self.span(&pair);
+        let first = pair.as_str().split_whitespace().next().unwrap_or("");
+        let (what, help) = match first {
+            "input" | "mirror" | "sensor" | "actuator" | "behavior" | "inhibit" | "priority"
+            | "component" => (
+                format!("`{first}` declarations belong in a layer"),
+                "move it into a `layer NAME period N ms { ... }` block of an agent",
+            ),
+            "part" | "layer" => (
+                format!("`{first}` belongs in an agent"),
+                "move it into an `agent NAME { ... }` block",
+            ),
+            "activation" | "let" => (
+                format!("`{first}` belongs in a behavior"),
+                "move it into a `behavior NAME { ... }` block",
+            ),
+            _ => (
+                "this is not valid here".to_string(),
+                "see docs/language.md for what each block may contain",
+            ),
+        };
+        self.report(
+            Diagnostic::error(
+                Code::SyntaxError,
+                format!("{what}"),
+                span,
+                "not allowed here",
+            )
+            .with_help(help),
+        );
+    }
+
+    fn pest_error(&self, error: &pest::error::Error<Rule>, offset: usize) {
+        let located = match error.location {
+            InputLocation::Pos(p) => p,
+            InputLocation::Span((s, _)) => s,
+        };
+        // Token-level attempts reach further than rule-level ones (`gait = 3` fails at `=`, not
+        // at `gait`), except inside a keyword look-ahead, which stops on white space.
+        let pos = match error.parse_attempts() {
+            Some(attempts) if attempts.max_position > located => {
+                let text = self.text.get(offset..).unwrap_or("");
+                let at = text
+                    .get(attempts.max_position..)
+                    .and_then(|t| t.chars().next());
+                if at.is_some_and(|c| !c.is_whitespace()) {
+                    attempts.max_position
+                } else {
+                    located
+                }
+            }
+            _ => located,
+        };
+        let at = offset + pos;
+        let found = found_token(self.text, at);
+        let end = (at + found.1).max(at + 1).min(self.text.len().max(at));
+        let expected = expected_list(error);
+        let message = match (&expected, found.0.as_str()) {
+            (Some(list), found) => format!("expected {list}, found {found}"),
+            (None, found) => format!("unexpected {found}"),
+        };
+        let mut d = Diagnostic::error(
+            Code::SyntaxError,
+            message,
+            Span::new(self.file, at, end),
+            "unexpected here",
+        );
+        if let Some(help) = syntax_help(self.text, at, &expected) {
+            d = d.with_help(help);
+        }
+        self.report(d);
+    }
+}
+
+/// Whether a chunk starting with keyword `first` is a construct of another block than the one
+/// whose `strict` rule failed (then "belongs in a layer" says more than "expected ...").
+fn belongs_elsewhere(first: &str, strict: Rule) -> bool {
+    const ITEM: &[&str] = &[
+        "use", "const", "enum", "struct", "extern", "hardware", "agent", "program",
+    ];
+    const AGENT: &[&str] = &["part", "layer"];
+    const LAYER: &[&str] = &[
+        "input",
+        "mirror",
+        "sensor",
+        "actuator",
+        "component",
+        "behavior",
+        "inhibit",
+        "priority",
+    ];
+    const BEHAVIOR: &[&str] = &["activation", "let"];
+    let here: &[&str] = match strict {
+        Rule::item_strict => ITEM,
+        Rule::agent_member_strict => AGENT,
+        Rule::layer_decl_strict => LAYER,
+        Rule::behavior_stmt_strict => BEHAVIOR,
+        _ => return false,
+    };
+    let elsewhere = [ITEM, AGENT, LAYER, BEHAVIOR]
+        .iter()
+        .any(|set| set.contains(&first));
+    elsewhere && !here.contains(&first)
+}
+
+/// The token at `at` as shown in a message, and its length in bytes.
+fn found_token(text: &str, at: usize) -> (String, usize) {
+    let rest = text.get(at..).unwrap_or("");
+    let Some(c) = rest.chars().next() else {
+        return ("end of file".to_string(), 0);
+    };
+    let len = if c.is_ascii_alphanumeric() || c == '_' {
+        rest.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '.'))
+            .unwrap_or(rest.len())
+    } else {
+        ["<-", "->", "::", "==", "!=", "<=", ">=", "&&", "||"]
+            .iter()
+            .find(|op| rest.starts_with(**op))
+            .map_or(c.len_utf8(), |op| op.len())
+    };
+    (format!("`{}`", &rest[..len]), len)
+}
+
+/// "`;`, `+` or an expression": the tokens and rules pest tried at the error position.
+fn expected_list(error: &pest::error::Error<Rule>) -> Option<String> {
+    let mut items: Vec<String> = Vec::new();
+    if let Some(attempts) = error.parse_attempts() {
+        for token in attempts.expected_tokens() {
+            // Ranges and built-in rules (`a..z`, `BUILTIN_RULE`) say nothing to a user.
+            let token = token.to_string();
+            let noise = ["BUILTIN_RULE", "/*", "//", "_", "\u{feff}"];
+            if !token.contains("..") && !noise.contains(&token.as_str()) && !token.trim().is_empty()
+            {
+                items.push(format!("`{token}`"));
+            }
+        }
+        for stack in attempts.call_stacks() {
+            if let Some(name) = stack.deepest.get_rule().copied().and_then(rule_name) {
+                items.push(name.to_string());
+            }
+        }
+    }
+    if let pest::error::ErrorVariant::ParsingError { positives, .. } = &error.variant {
+        items.extend(
+            positives
+                .iter()
+                .filter_map(|r| rule_name(*r))
+                .map(str::to_string),
+        );
+    }
+    if items.iter().any(|i| i == "`(`" || i == "`[`") && items.iter().any(|i| i == "`if`") {
+        items.push("an expression".to_string());
+    }
+    if items.iter().any(|i| i == "an expression") {
+        // An expression can start with these; listing them separately is noise.
+        let starts = [
+            "an identifier",
+            "`-`",
+            "`!`",
+            "`(`",
+            "`[`",
+            "`{`",
+            "`if`",
+            "`true`",
+            "`false`",
+        ];
+        items.retain(|i| !starts.contains(&i.as_str()));
+    }
+    // Operators clutter the list: fold them into one entry.
+    let operators = [
+        "`||`", "`&&`", "`==`", "`!=`", "`<`", "`<=`", "`>`", "`>=`", "`+`", "`-`", "`*`", "`/`",
+        "`%`", "`.`",
+    ];
+    let had_operator = items.iter().any(|i| operators.contains(&i.as_str()));
+    items.retain(|i| !operators.contains(&i.as_str()));
+    if had_operator {
+        items.push("an operator".to_string());
+    }
+    if items.iter().any(|i| i == "a type") {
+        let builtins = [
+            "`bool`",
+            "`int`",
+            "`real`",
+            "`vec2`",
+            "`vec3`",
+            "`pose2`",
+            "an identifier",
+        ];
+        items.retain(|i| !builtins.contains(&i.as_str()));
+    }
+    items.sort_by_key(|i| (!i.starts_with('`'), i.clone()));
+    items.dedup();
+    match items.len() {
+        0 => None,
+        1 => Some(items.remove(0)),
+        n => {
+            let last = items.remove(n - 1);
+            Some(format!("{} or {last}", items.join(", ")))
+        }
+    }
+}
+
+/// Human names of the grammar rules that can appear in "expected ..." lists.
+fn rule_name(rule: Rule) -> Option<&'static str> {
+    Some(match rule {
+        Rule::ident => "an identifier",
+        Rule::paren
+        | Rule::vector
+        | Rule::call
+        | Rule::variant
+        | Rule::struct_lit
+        | Rule::if_expr
+        | Rule::block
+        | Rule::real
+        | Rule::int
+        | Rule::boolean => "an expression",
+        Rule::type_ref | Rule::builtin_type => "a type",
+        Rule::string => "a string",
+        Rule::duration => "a duration (`12 ms`)",
+        Rule::tau_clause => "`tau`",
+        Rule::init_clause => "`init`",
+        Rule::output_clause => "`->`",
+        Rule::hold_flag => "`hold`",
+        Rule::type_annot => "`:`",
+        Rule::agent_args | Rule::call_args => "`(`",
+        Rule::named_arg => "an argument `name = value`",
+        Rule::port_direction => "`in` or `out`",
+        Rule::follows => "`follows`",
+        Rule::keyword => return None,
+        _ => return None,
+    })
+}
+
+fn syntax_help(text: &str, at: usize, expected: &Option<String>) -> Option<String> {
+    let rest = text.get(at..).unwrap_or("");
+    let word: String = rest
+        .chars()
+        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+        .collect();
+    if expected
+        .as_deref()
+        .is_some_and(|e| e.contains("an identifier"))
+        && is_keyword(&word)
+    {
+        return Some(format!(
+            "`{word}` is a keyword and cannot be used as a name"
+        ));
+    }
+    if expected
+        .as_deref()
+        .is_some_and(|e| e.contains("an expression"))
+        && rest.starts_with(';')
+    {
+        return Some("a value is missing before `;`".to_string());
+    }
+    if expected.as_deref().is_some_and(|e| e.contains("`;`")) {
+        return Some("declarations and statements end with `;`".to_string());
+    }
+    if rest.starts_with('=') && expected.as_deref().is_some_and(|e| e.contains("`<-`")) {
+        return Some("targets are written `actuator <- value;`".to_string());
+    }
+    None
+}
+
+pub(crate) fn is_keyword(word: &str) -> bool {
+    matches!(
+        word,
+        "activation"
+            | "actuator"
+            | "agent"
+            | "behavior"
+            | "by"
+            | "component"
+            | "const"
+            | "else"
+            | "enum"
+            | "extern"
+            | "false"
+            | "fn"
+            | "follows"
+            | "hardware"
+            | "hold"
+            | "if"
+            | "inhibit"
+            | "init"
+            | "input"
+            | "in"
+            | "layer"
+            | "let"
+            | "mirror"
+            | "out"
+            | "part"
+            | "period"
+            | "priority"
+            | "program"
+            | "root"
+            | "sensor"
+            | "struct"
+            | "tau"
+            | "true"
+            | "use"
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn errors(src: &str) -> Vec<String> {
+        parse_file(FileId(0), src)
+            .1
+            .into_iter()
+            .map(|d| d.message)
+            .collect()
+    }
+
+    #[test]
+    fn reports_every_broken_statement() {
+        let src = "agent A { layer l period 12 ms {\n sensor x = 1 +;\n sensor y = ;\n sensor z = 3;\n } }";
+        let errs = errors(src);
+        assert_eq!(errs.len(), 2, "{errs:?}");
+        assert!(errs[0].starts_with("expected"), "{errs:?}");
+    }
+
+    #[test]
+    fn unbalanced_input_is_reported_once() {
+        assert_eq!(errors("agent A { layer l period 12 ms {").len(), 1);
+        assert_eq!(errors("agent A ) ").len(), 1);
+    }
+}

@@ -1,0 +1,226 @@
+//! Name resolution of the top level: every item of every file gets an id in one global
+//! namespace, and type names resolve to [`Ty`].
+//!
+//! Guarantees: each name in [`Globals::names`] is defined exactly once (a second definition is
+//! reported as E0202 with both places and left out); built-in names cannot be redefined; ids
+//! index the per-kind vectors in declaration order (files in load order).
+
+use std::collections::BTreeMap;
+
+use crate::diagnostics::{Code, Diagnostic, Diagnostics};
+use crate::hir::*;
+use crate::parse::ast;
+use crate::span::Span;
+use crate::suggest;
+
+/// What a global name refers to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Global {
+    Enum(EnumId),
+    Struct(StructId),
+    Const(ConstId),
+    Fn(FnId),
+    Component(ComponentId),
+    Port(PortId),
+    Agent(AgentId),
+    Program(u32),
+}
+
+/// The items of a compilation, by kind, borrowed from the ASTs.
+#[derive(Default)]
+pub struct Globals<'a> {
+    pub names: BTreeMap<String, (Global, Span)>,
+    pub enums: Vec<&'a ast::EnumDef>,
+    pub structs: Vec<&'a ast::StructDef>,
+    pub consts: Vec<&'a ast::Const>,
+    pub fns: Vec<&'a ast::ExternFn>,
+    pub components: Vec<&'a ast::ComponentDef>,
+    pub ports: Vec<&'a ast::Port>,
+    pub agents: Vec<&'a ast::Agent>,
+    pub programs: Vec<&'a ast::Program>,
+}
+
+/// Names the language defines itself.
+pub const BUILTIN_TYPES: &[&str] = &["bool", "int", "real", "vec2", "vec3", "pose2"];
+
+impl<'a> Globals<'a> {
+    pub fn collect(files: &'a [ast::File], diags: &mut Diagnostics) -> Self {
+        let mut g = Globals::default();
+        for file in files {
+            for item in &file.items {
+                match item {
+                    ast::Item::Use(_) => {}
+                    ast::Item::Enum(e) => {
+                        let id = Global::Enum(EnumId(g.enums.len() as u32));
+                        if g.define(&e.name, id, "enum", diags) {
+                            g.enums.push(e);
+                        }
+                    }
+                    ast::Item::Struct(s) => {
+                        let id = Global::Struct(StructId(g.structs.len() as u32));
+                        if g.define(&s.name, id, "struct", diags) {
+                            g.structs.push(s);
+                        }
+                    }
+                    ast::Item::Const(c) => {
+                        let id = Global::Const(ConstId(g.consts.len() as u32));
+                        if g.define(&c.name, id, "constant", diags) {
+                            g.consts.push(c);
+                        }
+                    }
+                    ast::Item::ExternFn(f) => {
+                        let id = Global::Fn(FnId(g.fns.len() as u32));
+                        if g.define(&f.name, id, "function", diags) {
+                            g.fns.push(f);
+                        }
+                    }
+                    ast::Item::Component(c) => {
+                        let id = Global::Component(ComponentId(g.components.len() as u32));
+                        if g.define(&c.name, id, "component", diags) {
+                            g.components.push(c);
+                        }
+                    }
+                    ast::Item::Hardware(h) => {
+                        for p in &h.ports {
+                            let id = Global::Port(PortId(g.ports.len() as u32));
+                            if g.define(&p.name, id, "hardware port", diags) {
+                                g.ports.push(p);
+                            }
+                        }
+                    }
+                    ast::Item::Agent(a) => {
+                        let id = Global::Agent(AgentId(g.agents.len() as u32));
+                        if g.define(&a.name, id, "agent", diags) {
+                            g.agents.push(a);
+                        }
+                    }
+                    ast::Item::Program(p) => {
+                        let id = Global::Program(g.programs.len() as u32);
+                        if g.define(&p.name, id, "program", diags) {
+                            g.programs.push(p);
+                        }
+                    }
+                }
+            }
+        }
+        g
+    }
+
+    fn define(
+        &mut self,
+        name: &ast::Ident,
+        id: Global,
+        what: &str,
+        diags: &mut Diagnostics,
+    ) -> bool {
+        if BUILTIN_TYPES.contains(&name.name.as_str())
+            || crate::check::builtins::is_builtin_name(&name.name)
+        {
+            diags.push(
+                Diagnostic::error(
+                    Code::DuplicateName,
+                    format!("`{}` is a built-in name", name.name),
+                    name.span,
+                    format!("this {what} would hide the built-in"),
+                )
+                .with_help("choose another name"),
+            );
+            return false;
+        }
+        if let Some((_, first)) = self.names.get(&name.name) {
+            diags.push(
+                Diagnostic::error(
+                    Code::DuplicateName,
+                    format!("`{}` is defined more than once", name.name),
+                    name.span,
+                    format!("this {what} reuses the name"),
+                )
+                .with_label(*first, "first defined here")
+                .with_help(
+                    "names of items are global across all files of a program; rename one of them",
+                ),
+            );
+            return false;
+        }
+        self.names.insert(name.name.clone(), (id, name.span));
+        true
+    }
+
+    pub fn lookup(&self, name: &str) -> Option<Global> {
+        self.names.get(name).map(|(g, _)| *g)
+    }
+
+    /// Resolves a written type.
+    pub fn ty(&self, t: &ast::TypeRef, diags: &mut Diagnostics) -> Ty {
+        match t.name.as_str() {
+            "bool" => Ty::Bool,
+            "int" => Ty::Int,
+            "real" => Ty::Real,
+            "vec2" => Ty::Vec2,
+            "vec3" => Ty::Vec3,
+            "pose2" => Ty::Pose2,
+            name => match self.lookup(name) {
+                Some(Global::Enum(id)) => Ty::Enum(id),
+                Some(Global::Struct(id)) => Ty::Struct(id),
+                Some(other) => {
+                    diags.push(
+                        Diagnostic::error(
+                            Code::UnknownType,
+                            format!("`{name}` is not a type"),
+                            t.span,
+                            format!("this is {}", describe(other)),
+                        )
+                        .with_help(
+                            "types are bool, int, real, vec2, vec3, pose2, enums and structs",
+                        ),
+                    );
+                    Ty::Error
+                }
+                None => {
+                    let candidates = BUILTIN_TYPES.iter().copied().chain(
+                        self.names
+                            .iter()
+                            .filter(|(_, (g, _))| matches!(g, Global::Enum(_) | Global::Struct(_)))
+                            .map(|(n, _)| n.as_str()),
+                    );
+                    let mut d = Diagnostic::error(
+                        Code::UnknownType,
+                        format!("unknown type `{name}`"),
+                        t.span,
+                        "not a known type",
+                    );
+                    d = match suggest::help(name, candidates) {
+                        Some(h) => d.with_help(h),
+                        None => d.with_help(
+                            "types are bool, int, real, vec2, vec3, pose2, enums and structs",
+                        ),
+                    };
+                    diags.push(d);
+                    Ty::Error
+                }
+            },
+        }
+    }
+
+    /// Names of one kind, for suggestions.
+    pub fn names_of(&self, kind: fn(&Global) -> bool) -> impl Iterator<Item = &str> {
+        self.names
+            .iter()
+            .filter(move |(_, (g, _))| kind(g))
+            .map(|(n, _)| n.as_str())
+    }
+}
+
+/// "an agent", "a constant", ... for messages.
+pub fn describe(g: Global) -> &'static str {
+    match g {
+        Global::Enum(_) => "an enum",
+        Global::Struct(_) => "a struct",
+        Global::Const(_) => "a constant",
+        Global::Fn(_) => "a function",
+        Global::Component(_) => "a component",
+        Global::Port(_) => "a hardware port",
+        Global::Agent(_) => "an agent",
+        Global::Program(_) => "a program",
+    }
+}
