@@ -8,11 +8,7 @@ use clap::{Parser, Subcommand};
 mod dxl;
 
 #[derive(Parser)]
-#[command(
-    name = "nbh",
-    version,
-    about = "Hierarchical reactive behavior control for humanoid soccer robots"
-)]
+#[command(name = "nbh", version, about = "Hierarchical reactive behavior control for humanoid soccer robots")]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -90,6 +90,7 @@ codes! {
     DuplicateTarget = "E0420", "actuator written twice by one behavior";
     NoProgram = "E0421", "no program to check instances of";
     EmptyLayerBelow = "E0422", "aggregate in a layer with nothing below";
+    UnboundMirror = "E0423", "mirror without a source";
     // W05xx: warnings
     ActuatorNeverWritten = "W0501", "actuator that no behavior writes";
     SensorNeverRead = "W0502", "sensor that nothing reads";
@@ -122,24 +123,12 @@ pub struct Diagnostic {
 }
 
 impl Diagnostic {
-    pub fn error(
-        code: Code,
-        message: impl Into<String>,
-        span: Span,
-        label: impl Into<String>,
-    ) -> Self {
+    pub fn error(code: Code, message: impl Into<String>, span: Span, label: impl Into<String>) -> Self {
         Self {
             code,
-            severity: if code.as_str().starts_with('W') {
-                Severity::Warning
-            } else {
-                Severity::Error
-            },
+            severity: if code.as_str().starts_with('W') { Severity::Warning } else { Severity::Error },
             message: message.into(),
-            primary: Label {
-                span,
-                message: label.into(),
-            },
+            primary: Label { span, message: label.into() },
             secondary: Vec::new(),
             notes: Vec::new(),
             help: None,
@@ -147,20 +136,12 @@ impl Diagnostic {
     }
 
     /// Same as [`Diagnostic::error`]; the severity follows the code (`W…` codes are warnings).
-    pub fn warning(
-        code: Code,
-        message: impl Into<String>,
-        span: Span,
-        label: impl Into<String>,
-    ) -> Self {
+    pub fn warning(code: Code, message: impl Into<String>, span: Span, label: impl Into<String>) -> Self {
         Self::error(code, message, span, label)
     }
 
     pub fn with_label(mut self, span: Span, message: impl Into<String>) -> Self {
-        self.secondary.push(Label {
-            span,
-            message: message.into(),
-        });
+        self.secondary.push(Label { span, message: message.into() });
         self
     }
 
@@ -222,9 +203,7 @@ impl Diagnostics {
     /// depend on the order in which passes ran (the same definition can be reached through
     /// several instances).
     pub fn finish(mut self) -> Vec<Diagnostic> {
-        self.list.sort_by(|a, b| {
-            (a.primary.span, a.code, &a.message).cmp(&(b.primary.span, b.code, &b.message))
-        });
+        self.list.sort_by(|a, b| (a.primary.span, a.code, &a.message).cmp(&(b.primary.span, b.code, &b.message)));
         self.list.dedup();
         self.list
     }
@@ -250,26 +229,15 @@ impl<'a> Files<'a> for FilesView<'a> {
 
     fn line_index(&'a self, id: FileId, byte_index: usize) -> Result<usize, files::Error> {
         let starts = self.0.get(id).line_starts();
-        Ok(starts
-            .binary_search(&byte_index)
-            .unwrap_or_else(|next| next - 1))
+        Ok(starts.binary_search(&byte_index).unwrap_or_else(|next| next - 1))
     }
 
-    fn line_range(
-        &'a self,
-        id: FileId,
-        line_index: usize,
-    ) -> Result<std::ops::Range<usize>, files::Error> {
+    fn line_range(&'a self, id: FileId, line_index: usize) -> Result<std::ops::Range<usize>, files::Error> {
         let file = self.0.get(id);
         let starts = file.line_starts();
-        let start = *starts.get(line_index).ok_or(files::Error::LineTooLarge {
-            given: line_index,
-            max: starts.len() - 1,
-        })?;
-        let end = starts
-            .get(line_index + 1)
-            .copied()
-            .unwrap_or(file.text.len());
+        let start =
+            *starts.get(line_index).ok_or(files::Error::LineTooLarge { given: line_index, max: starts.len() - 1 })?;
+        let end = starts.get(line_index + 1).copied().unwrap_or(file.text.len());
         Ok(start..end)
     }
 }
@@ -279,15 +247,10 @@ fn to_codespan(d: &Diagnostic) -> cs::Diagnostic<FileId> {
         Severity::Error => cs::Severity::Error,
         Severity::Warning => cs::Severity::Warning,
     };
-    let mut labels = vec![
-        cs::Label::primary(d.primary.span.file, d.primary.span.range())
-            .with_message(&d.primary.message),
-    ];
-    labels.extend(
-        d.secondary
-            .iter()
-            .map(|l| cs::Label::secondary(l.span.file, l.span.range()).with_message(&l.message)),
-    );
+    let mut labels =
+        vec![cs::Label::primary(d.primary.span.file, d.primary.span.range()).with_message(&d.primary.message)];
+    labels
+        .extend(d.secondary.iter().map(|l| cs::Label::secondary(l.span.file, l.span.range()).with_message(&l.message)));
     let mut notes: Vec<String> = d.notes.iter().map(|n| format!("note: {n}")).collect();
     if let Some(help) = &d.help {
         notes.push(format!("help: {help}"));
@@ -325,13 +288,8 @@ pub fn render_human(sources: &SourceMap, diagnostics: &[Diagnostic], color: Colo
         if let Err(error) = result {
             // Only reachable if a span points outside its file: say so rather than lose the error.
             out.extend_from_slice(
-                format!(
-                    "{}[{}]: {} (could not show source: {error})\n",
-                    severity_word(d),
-                    d.code.as_str(),
-                    d.message
-                )
-                .as_bytes(),
+                format!("{}[{}]: {} (could not show source: {error})\n", severity_word(d), d.code.as_str(), d.message)
+                    .as_bytes(),
             );
         }
     }
@@ -354,11 +312,7 @@ pub fn summary(diagnostics: &[Diagnostic]) -> Option<String> {
         (0, 0) => None,
         (0, w) => Some(format!("{} emitted", plural(w, "warning"))),
         (e, 0) => Some(format!("could not compile due to {}", plural(e, "error"))),
-        (e, w) => Some(format!(
-            "could not compile due to {}; {} emitted",
-            plural(e, "error"),
-            plural(w, "warning")
-        )),
+        (e, w) => Some(format!("could not compile due to {}; {} emitted", plural(e, "error"), plural(w, "warning"))),
     }
 }
 

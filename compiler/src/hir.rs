@@ -87,14 +87,8 @@ impl Hir {
             Ty::Vec2 => "vec2".into(),
             Ty::Vec3 => "vec3".into(),
             Ty::Pose2 => "pose2".into(),
-            Ty::Enum(id) => self
-                .enums
-                .get(id.index())
-                .map_or("?".into(), |e| e.name.clone()),
-            Ty::Struct(id) => self
-                .structs
-                .get(id.index())
-                .map_or("?".into(), |s| s.name.clone()),
+            Ty::Enum(id) => self.enums.get(id.index()).map_or("?".into(), |e| e.name.clone()),
+            Ty::Struct(id) => self.structs.get(id.index()).map_or("?".into(), |s| s.name.clone()),
             Ty::Error => "{error}".into(),
         }
     }
@@ -175,6 +169,8 @@ pub struct PartDef {
     /// One constant expression per parameter of the child, in parameter order (over this
     /// agent's parameters).
     pub args: Vec<TExpr>,
+    /// Unbound mirrors of the child's top layer → actuators of this agent's lowest layer.
+    pub bindings: Vec<(String, String)>,
     pub span: Span,
 }
 
@@ -201,9 +197,10 @@ pub enum SensorKind {
         port: PortId,
         index: Option<TExpr>,
     },
-    /// The value of an actuator of the layer directly above (sample-and-hold).
+    /// The value of an actuator of the layer directly above (sample-and-hold); `None` when
+    /// each parent binds it in its part declaration ([`PartDef::bindings`]).
     Mirror {
-        actuator: String,
+        actuator: Option<String>,
     },
     Derived {
         value: TExpr,
@@ -328,12 +325,7 @@ pub enum LowerSource {
 /// Per-call-site state of stateful built-ins, a field of the layer struct.
 #[derive(Clone, Debug)]
 pub enum StateSlot {
-    Aggregate {
-        op: AggregateOp,
-        source: LowerSource,
-        input_ty: Ty,
-        ty: Ty,
-    },
+    Aggregate { op: AggregateOp, source: LowerSource, input_ty: Ty, ty: Ty },
     Since,
     Hysteresis,
 }
@@ -441,11 +433,7 @@ pub enum TExprKind {
 
 impl TExpr {
     pub fn error(span: Span) -> Self {
-        Self {
-            kind: TExprKind::Error,
-            ty: Ty::Error,
-            span,
-        }
+        Self { kind: TExprKind::Error, ty: Ty::Error, span }
     }
 }
 

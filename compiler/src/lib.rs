@@ -46,10 +46,7 @@ impl Checked {
 const STACK_BYTES: usize = 256 << 20;
 
 /// Loads, parses and checks `roots` and everything they `use`.
-pub fn check_files(
-    roots: &[PathBuf],
-    loader: &mut (dyn Loader + Send),
-) -> Result<Checked, LoadError> {
+pub fn check_files(roots: &[PathBuf], loader: &mut (dyn Loader + Send)) -> Result<Checked, LoadError> {
     on_big_stack(move || {
         let loaded = loader::load(roots, loader)?;
         let mut diags = Diagnostics::new();
@@ -57,18 +54,19 @@ pub fn check_files(
             diags.push(d);
         }
         let hir = check::check(&loaded.files, &mut diags);
-        Ok(Checked {
-            sources: loaded.sources,
-            hir,
-            diagnostics: diags.finish(),
-        })
+        let mut diagnostics = diags.finish();
+        // Like rustc's lints, warnings wait until the program is otherwise correct: next to
+        // errors they are mostly consequences of them.
+        if diagnostics.iter().any(Diagnostic::is_error) {
+            diagnostics.retain(Diagnostic::is_error);
+        }
+        Ok(Checked { sources: loaded.sources, hir, diagnostics })
     })
 }
 
 /// Checks in-memory sources (`(name, text)` pairs); `use` resolves among them.
 pub fn check_sources(sources: &[(&str, &str)]) -> Checked {
-    let mut memory =
-        loader::MemoryLoader::new(sources.iter().map(|(n, t)| (n.to_string(), t.to_string())));
+    let mut memory = loader::MemoryLoader::new(sources.iter().map(|(n, t)| (n.to_string(), t.to_string())));
     let roots: Vec<PathBuf> = sources.iter().map(|(n, _)| PathBuf::from(n)).collect();
     match check_files(&roots, &mut memory) {
         Ok(c) => c,
@@ -88,11 +86,7 @@ pub fn check_sources(sources: &[(&str, &str)]) -> Checked {
 
 fn on_big_stack<T: Send>(f: impl FnOnce() -> T + Send) -> T {
     std::thread::scope(|scope| {
-        match std::thread::Builder::new()
-            .name("nbh-compiler".into())
-            .stack_size(STACK_BYTES)
-            .spawn_scoped(scope, f)
-        {
+        match std::thread::Builder::new().name("nbh-compiler".into()).stack_size(STACK_BYTES).spawn_scoped(scope, f) {
             Ok(handle) => match handle.join() {
                 Ok(v) => v,
                 Err(panic) => std::panic::resume_unwind(panic),

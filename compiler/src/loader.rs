@@ -29,12 +29,8 @@ impl Loader for FsLoader {
             _ if path.is_dir() => "it is a directory, not a file".to_string(),
             _ => e.to_string(),
         })?;
-        String::from_utf8(bytes).map_err(|e| {
-            format!(
-                "not valid UTF-8 (first bad byte at offset {})",
-                e.utf8_error().valid_up_to()
-            )
-        })
+        String::from_utf8(bytes)
+            .map_err(|e| format!("not valid UTF-8 (first bad byte at offset {})", e.utf8_error().valid_up_to()))
     }
 }
 
@@ -46,21 +42,13 @@ pub struct MemoryLoader {
 
 impl MemoryLoader {
     pub fn new(files: impl IntoIterator<Item = (impl Into<PathBuf>, impl Into<String>)>) -> Self {
-        Self {
-            files: files
-                .into_iter()
-                .map(|(p, t)| (normalize(&p.into()), t.into()))
-                .collect(),
-        }
+        Self { files: files.into_iter().map(|(p, t)| (normalize(&p.into()), t.into())).collect() }
     }
 }
 
 impl Loader for MemoryLoader {
     fn load(&mut self, path: &Path) -> Result<String, String> {
-        self.files
-            .get(&normalize(path))
-            .cloned()
-            .ok_or_else(|| "no such file".to_string())
+        self.files.get(&normalize(path)).cloned().ok_or_else(|| "no such file".to_string())
     }
 }
 
@@ -106,8 +94,7 @@ pub fn load(roots: &[PathBuf], loader: &mut dyn Loader) -> Result<Loaded, LoadEr
     let mut files = Vec::new();
     let mut diagnostics = Vec::new();
     let mut seen: BTreeMap<PathBuf, ()> = BTreeMap::new();
-    let mut queue: Vec<(PathBuf, Option<crate::span::Span>)> =
-        roots.iter().rev().map(|r| (r.clone(), None)).collect();
+    let mut queue: Vec<(PathBuf, Option<crate::span::Span>)> = roots.iter().rev().map(|r| (r.clone(), None)).collect();
     while let Some((path, used_at)) = queue.pop() {
         let key = normalize(&path);
         if seen.insert(key.clone(), ()).is_some() {
@@ -119,8 +106,13 @@ pub fn load(roots: &[PathBuf], loader: &mut dyn Loader) -> Result<Loaded, LoadEr
                 None => return Err(LoadError { path, reason }),
                 Some(span) => {
                     diagnostics.push(
-                        Diagnostic::error(Code::UseNotFound, format!("cannot read `{}`: {reason}", path.display()), span, "used here")
-                            .with_help("`use` paths are relative to the directory of the file that contains them"),
+                        Diagnostic::error(
+                            Code::UseNotFound,
+                            format!("cannot read `{}`: {reason}", path.display()),
+                            span,
+                            "used here",
+                        )
+                        .with_help("`use` paths are relative to the directory of the file that contains them"),
                     );
                     continue;
                 }
@@ -142,9 +134,5 @@ pub fn load(roots: &[PathBuf], loader: &mut dyn Loader) -> Result<Loaded, LoadEr
         queue.extend(uses);
         files.push(ast);
     }
-    Ok(Loaded {
-        sources,
-        files,
-        diagnostics,
-    })
+    Ok(Loaded { sources, files, diagnostics })
 }

@@ -106,16 +106,8 @@ impl<'a> Globals<'a> {
         g
     }
 
-    fn define(
-        &mut self,
-        name: &ast::Ident,
-        id: Global,
-        what: &str,
-        diags: &mut Diagnostics,
-    ) -> bool {
-        if BUILTIN_TYPES.contains(&name.name.as_str())
-            || crate::check::builtins::is_builtin_name(&name.name)
-        {
+    fn define(&mut self, name: &ast::Ident, id: Global, what: &str, diags: &mut Diagnostics) -> bool {
+        if BUILTIN_TYPES.contains(&name.name.as_str()) || crate::check::builtins::is_builtin_name(&name.name) {
             diags.push(
                 Diagnostic::error(
                     Code::DuplicateName,
@@ -136,9 +128,7 @@ impl<'a> Globals<'a> {
                     format!("this {what} reuses the name"),
                 )
                 .with_label(*first, "first defined here")
-                .with_help(
-                    "names of items are global across all files of a program; rename one of them",
-                ),
+                .with_help("names of items are global across all files of a program; rename one of them"),
             );
             return false;
         }
@@ -170,9 +160,7 @@ impl<'a> Globals<'a> {
                             t.span,
                             format!("this is {}", describe(other)),
                         )
-                        .with_help(
-                            "types are bool, int, real, vec2, vec3, pose2, enums and structs",
-                        ),
+                        .with_help("types are bool, int, real, vec2, vec3, pose2, enums and structs"),
                     );
                     Ty::Error
                 }
@@ -191,9 +179,7 @@ impl<'a> Globals<'a> {
                     );
                     d = match suggest::help(name, candidates) {
                         Some(h) => d.with_help(h),
-                        None => d.with_help(
-                            "types are bool, int, real, vec2, vec3, pose2, enums and structs",
-                        ),
+                        None => d.with_help("types are bool, int, real, vec2, vec3, pose2, enums and structs"),
                     };
                     diags.push(d);
                     Ty::Error
@@ -204,10 +190,7 @@ impl<'a> Globals<'a> {
 
     /// Names of one kind, for suggestions.
     pub fn names_of(&self, kind: fn(&Global) -> bool) -> impl Iterator<Item = &str> {
-        self.names
-            .iter()
-            .filter(move |(_, (g, _))| kind(g))
-            .map(|(n, _)| n.as_str())
+        self.names.iter().filter(move |(_, (g, _))| kind(g)).map(|(n, _)| n.as_str())
     }
 }
 

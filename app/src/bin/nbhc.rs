@@ -12,11 +12,7 @@ use nbh_compiler::diagnostics::{self, Code, Color};
 use nbh_compiler::loader::FsLoader;
 
 #[derive(Parser)]
-#[command(
-    name = "nbhc",
-    version,
-    about = "The nbh compiler: checks .nbh behavior programs and lowers them to Rust"
-)]
+#[command(name = "nbhc", version, about = "The nbh compiler: checks .nbh behavior programs and lowers them to Rust")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -99,23 +95,15 @@ fn check(files: &[PathBuf], output: &OutputArgs) -> ExitCode {
             let color = match output.color {
                 ColorChoice::Always => Color::Always,
                 ColorChoice::Never => Color::Never,
-                ColorChoice::Auto
-                    if std::io::stderr().is_terminal()
-                        && std::env::var_os("NO_COLOR").is_none() =>
-                {
+                ColorChoice::Auto if std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none() => {
                     Color::Always
                 }
                 ColorChoice::Auto => Color::Never,
             };
             let mut err = std::io::stderr().lock();
-            let _ =
-                err.write_all(diagnostics::render_human(&checked.sources, ds, color).as_bytes());
+            let _ = err.write_all(diagnostics::render_human(&checked.sources, ds, color).as_bytes());
             if let Some(summary) = diagnostics::summary(ds) {
-                let word = if checked.has_errors() {
-                    "error"
-                } else {
-                    "warning"
-                };
+                let word = if checked.has_errors() { "error" } else { "warning" };
                 let _ = writeln!(err, "{word}: {summary}");
             }
         }
@@ -125,10 +113,7 @@ fn check(files: &[PathBuf], output: &OutputArgs) -> ExitCode {
 }
 
 fn explain(code: &str) -> ExitCode {
-    match Code::ALL
-        .iter()
-        .find(|c| c.as_str().eq_ignore_ascii_case(code))
-    {
+    match Code::ALL.iter().find(|c| c.as_str().eq_ignore_ascii_case(code)) {
         Some(c) => {
             println!("{}: {}", c.as_str(), c.title());
             println!("See docs/language.md, section \"Diagnostics\", for an example and the fix.");
@@ -136,9 +121,7 @@ fn explain(code: &str) -> ExitCode {
         }
         None => {
             eprintln!("error: `{code}` is not an nbh diagnostic code");
-            eprintln!(
-                "  = help: codes look like E0401 (errors) or W0501 (warnings); see docs/language.md"
-            );
+            eprintln!("  = help: codes look like E0401 (errors) or W0501 (warnings); see docs/language.md");
             ExitCode::from(2)
         }
     }

@@ -49,18 +49,9 @@ pub fn order(env: &Env, diags: &mut Diagnostics) -> Vec<AgentId> {
             continue;
         }
         let cycle = shortest_cycle(&adjacency, &component, start);
-        let path = cycle
-            .iter()
-            .map(|&i| agents[i].name.name.as_str())
-            .collect::<Vec<_>>()
-            .join(" → ");
-        let part_of = |a: usize, b: usize| {
-            agents[a]
-                .parts
-                .iter()
-                .find(|p| p.agent.name == agents[b].name.name)
-                .map(|p| p.span)
-        };
+        let path = cycle.iter().map(|&i| agents[i].name.name.as_str()).collect::<Vec<_>>().join(" → ");
+        let part_of =
+            |a: usize, b: usize| agents[a].parts.iter().find(|p| p.agent.name == agents[b].name.name).map(|p| p.span);
         let Some(first) = part_of(cycle[0], cycle[1]) else {
             continue;
         };
@@ -68,20 +59,11 @@ pub fn order(env: &Env, diags: &mut Diagnostics) -> Vec<AgentId> {
             Code::RecursiveAgent,
             format!("agent `{}` contains itself", agents[start].name.name),
             first,
-            format!(
-                "`{}` has a part `{}`",
-                agents[cycle[0]].name.name, agents[cycle[1]].name.name
-            ),
+            format!("`{}` has a part `{}`", agents[cycle[0]].name.name, agents[cycle[1]].name.name),
         );
         for w in cycle.windows(2).skip(1) {
             if let Some(s) = part_of(w[0], w[1]) {
-                d = d.with_label(
-                    s,
-                    format!(
-                        "`{}` has a part `{}`",
-                        agents[w[0]].name.name, agents[w[1]].name.name
-                    ),
-                );
+                d = d.with_label(s, format!("`{}` has a part `{}`", agents[w[0]].name.name, agents[w[1]].name.name));
             }
         }
         d = d
@@ -144,28 +126,18 @@ pub fn named_args(
                 );
                 d = match suggest::help(&a.name.name, params.iter().map(|(n, _)| n.as_str())) {
                     Some(h) => d.with_help(h),
-                    None if params.is_empty() => {
-                        d.with_help(format!("`{callee}` takes no parameters"))
-                    }
+                    None if params.is_empty() => d.with_help(format!("`{callee}` takes no parameters")),
                     None => d.with_help(format!(
                         "its parameters are {}",
-                        params
-                            .iter()
-                            .map(|(n, _)| format!("`{n}`"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        params.iter().map(|(n, _)| format!("`{n}`")).collect::<Vec<_>>().join(", ")
                     )),
                 };
                 cx.diags.push(d);
             }
         }
     }
-    let missing: Vec<&str> = params
-        .iter()
-        .zip(&values)
-        .filter(|(_, v)| v.is_none())
-        .map(|((n, _), _)| n.as_str())
-        .collect();
+    let missing: Vec<&str> =
+        params.iter().zip(&values).filter(|(_, v)| v.is_none()).map(|((n, _), _)| n.as_str()).collect();
     if !missing.is_empty() {
         cx.diags.push(
             Diagnostic::error(
@@ -173,29 +145,18 @@ pub fn named_args(
                 format!(
                     "missing argument{} {} for `{callee}`",
                     if missing.len() == 1 { "" } else { "s" },
-                    missing
-                        .iter()
-                        .map(|m| format!("`{m}`"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    missing.iter().map(|m| format!("`{m}`")).collect::<Vec<_>>().join(", ")
                 ),
                 span,
                 "arguments missing",
             )
             .with_help(format!(
                 "give every parameter a value: `{callee}({})`",
-                params
-                    .iter()
-                    .map(|(n, _)| format!("{n} = ..."))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                params.iter().map(|(n, _)| format!("{n} = ...")).collect::<Vec<_>>().join(", ")
             )),
         );
     }
-    values
-        .into_iter()
-        .map(|v| v.unwrap_or_else(|| TExpr::error(span)))
-        .collect()
+    values.into_iter().map(|v| v.unwrap_or_else(|| TExpr::error(span))).collect()
 }
 
 /// Checks one agent whose parts' agents are in `built` already (when they could be checked).
@@ -205,11 +166,8 @@ pub fn check_agent(
     agent: &ast::Agent,
     built: &[Option<AgentDef>],
 ) -> (AgentDef, SensorUse) {
-    let params: Vec<(String, Ty)> = agent
-        .params
-        .iter()
-        .map(|p| (p.name.name.clone(), env.g.ty(&p.ty, diags)))
-        .collect();
+    let params: Vec<(String, Ty)> =
+        agent.params.iter().map(|p| (p.name.name.clone(), env.g.ty(&p.ty, diags))).collect();
     let mut seen: BTreeMap<&str, Span> = BTreeMap::new();
     for p in &agent.params {
         if let Some(first) = seen.insert(&p.name.name, p.name.span) {
@@ -231,10 +189,7 @@ pub fn check_agent(
             diags.push(
                 Diagnostic::error(
                     Code::DuplicateName,
-                    format!(
-                        "`{}` is declared twice in agent `{}`",
-                        part.name.name, agent.name.name
-                    ),
+                    format!("`{}` is declared twice in agent `{}`", part.name.name, agent.name.name),
                     part.name.span,
                     "declared again here",
                 )
@@ -250,14 +205,9 @@ pub fn check_agent(
                 part.agent.span,
                 "not an agent",
             );
-            d = match suggest::help(
-                &part.agent.name,
-                env.g.names_of(|g| matches!(g, Global::Agent(_))),
-            ) {
+            d = match suggest::help(&part.agent.name, env.g.names_of(|g| matches!(g, Global::Agent(_)))) {
                 Some(h) => d.with_help(h),
-                None => {
-                    d.with_help("parts are instances of agents defined with `agent NAME { ... }`")
-                }
+                None => d.with_help("parts are instances of agents defined with `agent NAME { ... }`"),
             };
             diags.push(d);
             continue;
@@ -268,39 +218,54 @@ pub fn check_agent(
             None => env.g.agents[child.index()]
                 .params
                 .iter()
-                .map(|p| {
-                    (
-                        p.name.name.clone(),
-                        env.g.ty(&p.ty, &mut Diagnostics::new()),
-                    )
-                })
+                .map(|p| (p.name.name.clone(), env.g.ty(&p.ty, &mut Diagnostics::new())))
                 .collect(),
         };
+        // Arguments that name an unbound mirror of the child's top layer bind it to one of
+        // this agent's actuators; the others are parameters.
+        let unbound: Vec<String> = match &built[child.index()] {
+            Some(def) => def.layers.last().map_or(Vec::new(), |top| {
+                top.sensors
+                    .iter()
+                    .filter(|s| matches!(s.kind, SensorKind::Mirror { actuator: None }))
+                    .map(|s| s.name.clone())
+                    .collect()
+            }),
+            None => Vec::new(),
+        };
+        let (binding_args, param_args): (Vec<&ast::NamedArg>, Vec<&ast::NamedArg>) = part
+            .args
+            .iter()
+            .partition(|a| unbound.contains(&a.name.name) && !child_params.iter().any(|(n, _)| *n == a.name.name));
+        let mut bindings = Vec::new();
+        for b in binding_args {
+            match &b.value.kind {
+                ast::ExprKind::Name(actuator) => bindings.push((b.name.name.clone(), actuator.name.clone())),
+                _ => diags.push(
+                    Diagnostic::error(
+                        Code::BadArguments,
+                        format!("mirror `{}` is bound to an expression", b.name.name),
+                        b.value.span,
+                        "not an actuator name",
+                    )
+                    .with_help(format!(
+                        "bind a mirror to an actuator of this agent's lowest layer: `{} = actuator_name`",
+                        b.name.name
+                    )),
+                ),
+            }
+        }
+        let param_args: Vec<ast::NamedArg> = param_args.into_iter().cloned().collect();
         let mut cx = LayerCx::constant(env, diags, &params, "an agent argument");
-        let args = named_args(
-            &mut cx,
-            &part.agent.name,
-            &child_params,
-            &part.args,
-            part.span,
-            "an agent argument",
-        );
-        parts.push(PartDef {
-            name: part.name.name.clone(),
-            agent: child,
-            args,
-            span: part.span,
-        });
+        let args = named_args(&mut cx, &part.agent.name, &child_params, &param_args, part.span, "an agent argument");
+        parts.push(PartDef { name: part.name.name.clone(), agent: child, args, bindings, span: part.span });
     }
     for layer in &agent.layers {
         if let Some(first) = names.insert(&layer.name.name, layer.name.span) {
             diags.push(
                 Diagnostic::error(
                     Code::DuplicateName,
-                    format!(
-                        "`{}` is declared twice in agent `{}`",
-                        layer.name.name, agent.name.name
-                    ),
+                    format!("`{}` is declared twice in agent `{}`", layer.name.name, agent.name.name),
                     layer.name.span,
                     "declared again here",
                 )
@@ -333,54 +298,38 @@ pub fn check_agent(
                         .map(|(pi, p)| PartBelow {
                             name: p.name.clone(),
                             part: PartId(pi as u32),
-                            top: built[p.agent.index()]
-                                .as_ref()
-                                .and_then(|a| a.layers.last()),
+                            top: built[p.agent.index()].as_ref().and_then(|a| a.layers.last()),
                         })
                         .collect(),
                 )
             }
         } else {
-            Below::Layer {
-                index: (i - 1) as u32,
-                name: layers[i - 1].name.clone(),
-                layer: &layers[i - 1],
-            }
+            Below::Layer { index: (i - 1) as u32, name: layers[i - 1].name.clone(), layer: &layers[i - 1] }
         };
         let (def, used) = check_layer(env, diags, &params, below, layer);
         layers.push(def);
         uses.push(used);
     }
-    (
-        AgentDef {
-            name: agent.name.name.clone(),
-            params,
-            parts,
-            layers,
-            span: agent.span,
-        },
-        uses,
-    )
+    (AgentDef { name: agent.name.name.clone(), params, parts, layers, span: agent.span }, uses)
 }
 
 /// `upper` must run at an integer multiple (≥ 1) of `lower`'s period.
-fn period_pair(
-    diags: &mut Diagnostics,
-    upper: &ast::Layer,
-    upper_name: &str,
-    lower: &ast::Layer,
-    lower_name: &str,
-) {
+fn period_pair(diags: &mut Diagnostics, upper: &ast::Layer, upper_name: &str, lower: &ast::Layer, lower_name: &str) {
     let (u, l) = (upper.period.micros, lower.period.micros);
     if u == 0 || l == 0 {
         return;
     }
     if u < l {
         diags.push(
-            Diagnostic::error(Code::PeriodDecreasing, format!("{upper_name} runs faster than {lower_name} below it"), upper.period.span, format!("period {}", show(u)))
-                .with_label(lower.period.span, format!("{lower_name} has period {}", show(l)))
-                .with_note("going up the hierarchy, layers run at the same rate or slower (the paper: 12 ms, 24 ms, 48 ms)")
-                .with_help(format!("give {upper_name} a period that is a multiple of {}", show(l))),
+            Diagnostic::error(
+                Code::PeriodDecreasing,
+                format!("{upper_name} runs faster than {lower_name} below it"),
+                upper.period.span,
+                format!("period {}", show(u)),
+            )
+            .with_label(lower.period.span, format!("{lower_name} has period {}", show(l)))
+            .with_note("going up the hierarchy, layers run at the same rate or slower (the paper: 12 ms, 24 ms, 48 ms)")
+            .with_help(format!("give {upper_name} a period that is a multiple of {}", show(l))),
         );
     } else if u % l != 0 {
         let lower_multiple = u / l * l;
@@ -391,29 +340,16 @@ fn period_pair(
                 upper.period.span,
                 format!("period {}", show(u)),
             )
-            .with_label(
-                lower.period.span,
-                format!("{lower_name} has period {}", show(l)),
-            )
-            .with_note(
-                "a layer takes one step every f steps of the layer below, for an integer f ≥ 1",
-            )
-            .with_help(format!(
-                "use {} or {}",
-                show(lower_multiple.max(l)),
-                show(lower_multiple + l)
-            )),
+            .with_label(lower.period.span, format!("{lower_name} has period {}", show(l)))
+            .with_note("a layer takes one step every f steps of the layer below, for an integer f ≥ 1")
+            .with_help(format!("use {} or {}", show(lower_multiple.max(l)), show(lower_multiple + l))),
         );
     }
 }
 
 /// `12 ms`, `500 us`.
 pub fn show(micros: u64) -> String {
-    if micros % 1000 == 0 {
-        format!("{} ms", micros / 1000)
-    } else {
-        format!("{micros} us")
-    }
+    if micros % 1000 == 0 { format!("{} ms", micros / 1000) } else { format!("{micros} us") }
 }
 
 /// Checks between parents and parts: periods, mirrors, masters and slaves.
@@ -427,8 +363,7 @@ pub fn hierarchy(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>]
                 continue;
             };
             let child_ast = asts[part.agent.index()];
-            if let (Some(lowest), Some(top)) = (parent_ast.layers.first(), child_ast.layers.last())
-            {
+            if let (Some(lowest), Some(top)) = (parent_ast.layers.first(), child_ast.layers.last()) {
                 period_pair(
                     diags,
                     lowest,
@@ -439,16 +374,35 @@ pub fn hierarchy(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>]
             }
             // The child's top layer mirrors the parent's lowest layer.
             if let (Some(top_ast), Some(above)) = (child_ast.layers.last(), parent.layers.first()) {
+                let part_ast = parent_ast.parts.iter().find(|p| p.name.name == part.name);
                 for decl in &top_ast.decls {
-                    if let ast::Decl::Mirror(m) = decl {
-                        mirror(
-                            env,
-                            diags,
-                            m,
-                            above,
-                            &parent.name,
-                            &[(child, child_ast), (parent, parent_ast)],
-                        );
+                    let ast::Decl::Mirror(m) = decl else { continue };
+                    let nearby = [(child, child_ast), (parent, parent_ast)];
+                    match &m.actuator {
+                        Some(source) => mirror(env, diags, m, source, m.layer.as_ref(), above, &parent.name, &nearby),
+                        None => match part_ast.and_then(|p| p.args.iter().find(|a| a.name.name == m.name.name)) {
+                            Some(arg) => {
+                                if let ast::ExprKind::Name(source) = &arg.value.kind {
+                                    mirror(env, diags, m, source, None, above, &parent.name, &nearby);
+                                }
+                            }
+                            None => diags.push(
+                                Diagnostic::error(
+                                    Code::UnboundMirror,
+                                    format!(
+                                        "mirror `{}` of `{}` is not bound by part `{}`",
+                                        m.name.name, child.name, part.name
+                                    ),
+                                    part.span,
+                                    format!("no `{} = ...` here", m.name.name),
+                                )
+                                .with_label(m.span, "this mirror has no source")
+                                .with_help(format!(
+                                    "bind it to an actuator of layer `{}`: `part {}: {}({} = actuator_name)`",
+                                    above.name, part.name, child.name, m.name.name
+                                )),
+                            ),
+                        },
                     }
                 }
             }
@@ -460,12 +414,27 @@ pub fn hierarchy(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>]
         let Some(agent) = agent else { continue };
         let agent_ast = asts[ai];
         for (i, layer_ast) in agent_ast.layers.iter().enumerate() {
-            let Some(above) = agent.layers.get(i + 1) else {
-                continue;
-            };
+            let above = agent.layers.get(i + 1);
             for decl in &layer_ast.decls {
-                if let ast::Decl::Mirror(m) = decl {
-                    mirror(env, diags, m, above, &agent.name, &[(agent, agent_ast)]);
+                let ast::Decl::Mirror(m) = decl else { continue };
+                match (above, &m.actuator) {
+                    (Some(above), Some(source)) => {
+                        mirror(env, diags, m, source, m.layer.as_ref(), above, &agent.name, &[(agent, agent_ast)])
+                    }
+                    (Some(above), None) => diags.push(
+                        Diagnostic::error(
+                            Code::UnboundMirror,
+                            format!("mirror `{}` has no source", m.name.name),
+                            m.span,
+                            "no `= actuator`",
+                        )
+                        .with_note("only mirrors of an agent's top layer are bound by the parent's part declaration")
+                        .with_help(format!(
+                            "name the actuator of layer `{}` above: `mirror {}: ... = actuator_name;`",
+                            above.name, m.name.name
+                        )),
+                    ),
+                    (None, _) => {}
                 }
             }
         }
@@ -474,60 +443,58 @@ pub fn hierarchy(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>]
 
 /// Checks one mirror against the layer directly above (`above`, in agent `above_agent`).
 /// `nearby` lists agents whose other layers are searched to explain a wrong layer.
+#[allow(clippy::too_many_arguments)]
 pub fn mirror(
     env: &Env,
     diags: &mut Diagnostics,
     m: &ast::Mirror,
+    source: &ast::Ident,
+    layer: Option<&ast::Ident>,
     above: &LayerDef,
     above_agent: &str,
     nearby: &[(&AgentDef, &ast::Agent)],
 ) {
-    let full = match &m.layer {
-        Some(l) => format!("{}.{}", l.name, m.actuator.name),
-        None => m.actuator.name.clone(),
+    let full = match layer {
+        Some(l) => format!("{}.{}", l.name, source.name),
+        None => source.name.clone(),
     };
     let elsewhere = || {
-        nearby
-            .iter()
-            .flat_map(|(a, _)| a.layers.iter().map(move |l| (*a, l)))
-            .find_map(|(a, l)| {
-                if std::ptr::eq(l, above) {
-                    return None;
-                }
-                let named_right = m.layer.as_ref().is_none_or(|n| n.name == l.name);
-                let act = l.actuators.iter().find(|x| x.name == m.actuator.name)?;
-                named_right.then(|| (a.name.clone(), l.name.clone(), act.span))
-            })
+        nearby.iter().flat_map(|(a, _)| a.layers.iter().map(move |l| (*a, l))).find_map(|(a, l)| {
+            if std::ptr::eq(l, above) {
+                return None;
+            }
+            let named_right = layer.is_none_or(|n| n.name == l.name);
+            let act = l.actuators.iter().find(|x| x.name == source.name)?;
+            named_right.then(|| (a.name.clone(), l.name.clone(), act.span))
+        })
     };
-    if let Some(l) = &m.layer
+    if let Some(l) = layer
         && l.name != above.name
     {
-        let mut d = Diagnostic::error(Code::MirrorNotAbove, format!("mirror `{}` reads layer `{}`, which is not directly above", m.name.name, l.name), l.span, "not the layer directly above")
-            .with_note(format!("the layer directly above is `{}` of `{above_agent}`", above.name))
-            .with_help("a layer can only mirror actuators of the layer directly above it; pass the value down through that layer");
+        let mut d = Diagnostic::error(
+            Code::MirrorNotAbove,
+            format!("mirror `{}` reads layer `{}`, which is not directly above", m.name.name, l.name),
+            l.span,
+            "not the layer directly above",
+        )
+        .with_note(format!("the layer directly above is `{}` of `{above_agent}`", above.name))
+        .with_help(
+            "a layer can only mirror actuators of the layer directly above it; pass the value down through that layer",
+        );
         if let Some((agent, layer, span)) = elsewhere() {
-            d = d.with_label(
-                span,
-                format!(
-                    "`{}` is an actuator of layer `{layer}` of `{agent}`",
-                    m.actuator.name
-                ),
-            );
+            d = d.with_label(span, format!("`{}` is an actuator of layer `{layer}` of `{agent}`", source.name));
         }
         diags.push(d);
         return;
     }
-    match above.actuators.iter().find(|a| a.name == m.actuator.name) {
+    match above.actuators.iter().find(|a| a.name == source.name) {
         Some(a) => {
             if a.ty != m_ty(env, m) && a.ty != Ty::Error && m_ty(env, m) != Ty::Error {
                 let (an, mn) = (env.hir.type_name(a.ty), env.hir.type_name(m_ty(env, m)));
                 diags.push(
                     Diagnostic::error(
                         Code::TypeMismatch,
-                        format!(
-                            "mirror `{}` is `{mn}` but actuator `{full}` is `{an}`",
-                            m.name.name
-                        ),
+                        format!("mirror `{}` is `{mn}` but actuator `{full}` is `{an}`", m.name.name),
                         m.ty.span,
                         format!("declared `{mn}`"),
                     )
@@ -539,8 +506,8 @@ pub fn mirror(
         None => {
             if let Some((agent, layer, span)) = elsewhere() {
                 diags.push(
-                    Diagnostic::error(Code::MirrorNotAbove, format!("mirror `{}` reads actuator `{}`, which is not in the layer directly above", m.name.name, m.actuator.name), m.actuator.span, "not in the layer directly above")
-                        .with_label(span, format!("`{}` is an actuator of layer `{layer}` of `{agent}`", m.actuator.name))
+                    Diagnostic::error(Code::MirrorNotAbove, format!("mirror `{}` reads actuator `{}`, which is not in the layer directly above", m.name.name, source.name), source.span, "not in the layer directly above")
+                        .with_label(span, format!("`{}` is an actuator of layer `{layer}` of `{agent}`", source.name))
                         .with_note(format!("the layer directly above is `{}` of `{above_agent}`", above.name))
                         .with_help("a layer can only mirror actuators of the layer directly above it; pass the value down through that layer"),
                 );
@@ -548,28 +515,16 @@ pub fn mirror(
             }
             let mut d = Diagnostic::error(
                 Code::UnknownActuator,
-                format!(
-                    "no actuator `{}` in layer `{}` of `{above_agent}` to mirror",
-                    m.actuator.name, above.name
-                ),
-                m.actuator.span,
+                format!("no actuator `{}` in layer `{}` of `{above_agent}` to mirror", source.name, above.name),
+                source.span,
                 "unknown actuator",
             );
-            d = if above.sensors.iter().any(|s| s.name == m.actuator.name) {
-                d.with_help(format!(
-                    "`{}` is a sensor there; mirrors read actuators",
-                    m.actuator.name
-                ))
+            d = if above.sensors.iter().any(|s| s.name == source.name) {
+                d.with_help(format!("`{}` is a sensor there; mirrors read actuators", source.name))
             } else {
-                match suggest::help(
-                    &m.actuator.name,
-                    above.actuators.iter().map(|a| a.name.as_str()),
-                ) {
+                match suggest::help(&source.name, above.actuators.iter().map(|a| a.name.as_str())) {
                     Some(h) => d.with_help(h),
-                    None => d.with_help(format!(
-                        "declare `actuator {}` in layer `{}`",
-                        m.actuator.name, above.name
-                    )),
+                    None => d.with_help(format!("declare `actuator {}` in layer `{}`", source.name, above.name)),
                 }
             };
             diags.push(d);
@@ -582,12 +537,7 @@ fn m_ty(env: &Env, m: &ast::Mirror) -> Ty {
 }
 
 /// Master/slave references among the parts of `parent`.
-fn masters(
-    diags: &mut Diagnostics,
-    parent: &AgentDef,
-    parent_ast: &ast::Agent,
-    agents: &[Option<AgentDef>],
-) {
+fn masters(diags: &mut Diagnostics, parent: &AgentDef, parent_ast: &ast::Agent, agents: &[Option<AgentDef>]) {
     let n = parent.parts.len();
     let mut adjacency = vec![Vec::new(); n];
     let mut edge_span: BTreeMap<(usize, usize), Span> = BTreeMap::new();
@@ -608,22 +558,12 @@ fn masters(
                         m.span,
                         "unknown sibling",
                     )
-                    .with_label(
-                        part.span,
-                        format!("`{}` is a part of `{}` here", part.name, parent.name),
-                    );
-                    let siblings: Vec<&str> = parent
-                        .parts
-                        .iter()
-                        .filter(|p| p.name != part.name)
-                        .map(|p| p.name.as_str())
-                        .collect();
+                    .with_label(part.span, format!("`{}` is a part of `{}` here", part.name, parent.name));
+                    let siblings: Vec<&str> =
+                        parent.parts.iter().filter(|p| p.name != part.name).map(|p| p.name.as_str()).collect();
                     d = match suggest::help(&m.part, siblings.iter().copied()) {
                         Some(h) => d.with_help(h),
-                        None => d.with_help(format!(
-                            "masters are behaviors of sibling parts: {}",
-                            siblings.join(", ")
-                        )),
+                        None => d.with_help(format!("masters are behaviors of sibling parts: {}", siblings.join(", "))),
                     };
                     diags.push(d);
                     continue;
@@ -639,17 +579,11 @@ fn masters(
                     .collect();
                 match found.as_slice() {
                     [] => {
-                        let all: Vec<&str> = sibling
-                            .layers
-                            .iter()
-                            .flat_map(|l| l.behaviors.iter().map(|b| b.name.as_str()))
-                            .collect();
+                        let all: Vec<&str> =
+                            sibling.layers.iter().flat_map(|l| l.behaviors.iter().map(|b| b.name.as_str())).collect();
                         let mut d = Diagnostic::error(
                             Code::UnknownMaster,
-                            format!(
-                                "part `{}` has no behavior `{}` to follow",
-                                m.part, m.behavior
-                            ),
+                            format!("part `{}` has no behavior `{}` to follow", m.part, m.behavior),
                             m.span,
                             "unknown master",
                         );
@@ -660,8 +594,7 @@ fn masters(
                     }
                     [master_layer] => {
                         if master_layer.period_us != layer.period_us {
-                            let master_def =
-                                master_layer.behaviors.iter().find(|x| x.name == m.behavior);
+                            let master_def = master_layer.behaviors.iter().find(|x| x.name == m.behavior);
                             let mut d = Diagnostic::error(
                                 Code::MasterPeriodMismatch,
                                 format!(
@@ -697,10 +630,7 @@ fn masters(
                         diags.push(
                             Diagnostic::error(
                                 Code::UnknownMaster,
-                                format!(
-                                    "part `{}` has a behavior `{}` in several layers",
-                                    m.part, m.behavior
-                                ),
+                                format!("part `{}` has a behavior `{}` in several layers", m.part, m.behavior),
                                 m.span,
                                 "ambiguous master",
                             )
@@ -721,24 +651,15 @@ fn masters(
         }
         let cycle = shortest_cycle(&adjacency, &component, start);
         let part = |i: usize| parent.parts[i].name.as_str();
-        let path = cycle
-            .iter()
-            .map(|&i| part(i))
-            .collect::<Vec<_>>()
-            .join(" → ");
-        let spans: Vec<(usize, usize, Span)> = cycle
-            .windows(2)
-            .filter_map(|w| edge_span.get(&(w[0], w[1])).map(|s| (w[0], w[1], *s)))
-            .collect();
+        let path = cycle.iter().map(|&i| part(i)).collect::<Vec<_>>().join(" → ");
+        let spans: Vec<(usize, usize, Span)> =
+            cycle.windows(2).filter_map(|w| edge_span.get(&(w[0], w[1])).map(|s| (w[0], w[1], *s))).collect();
         let Some(&(m0, s0, sp0)) = spans.first() else {
             continue;
         };
         let mut d = Diagnostic::error(
             Code::MasterSlaveCycle,
-            format!(
-                "masters and slaves of the parts of `{}` form a cycle",
-                parent.name
-            ),
+            format!("masters and slaves of the parts of `{}` form a cycle", parent.name),
             sp0,
             format!("`{}` follows `{}`", part(s0), part(m0)),
         );
@@ -748,9 +669,7 @@ fn masters(
         d = d
             .with_note(format!("cycle (master → slave): {path}"))
             .with_note(format!("in agent `{}`", parent_ast.name.name))
-            .with_help(
-                "masters run before their slaves in the same tick, so the relation must be acyclic",
-            );
+            .with_help("masters run before their slaves in the same tick, so the relation must be acyclic");
         diags.push(d);
     }
 }

@@ -9,19 +9,8 @@ use crate::hir::{Builtin, TExpr, TExprKind, Ty};
 use crate::span::Span;
 
 /// Built-ins with special arguments, checked by the expression checker itself.
-pub const SPECIAL: &[&str] = &[
-    "prev",
-    "active",
-    "active_time",
-    "since",
-    "hysteresis",
-    "mean",
-    "sum",
-    "first",
-    "last",
-    "any",
-    "all",
-];
+pub const SPECIAL: &[&str] =
+    &["prev", "active", "active_time", "since", "hysteresis", "mean", "sum", "first", "last", "any", "all"];
 
 pub const PURE: &[(&str, Builtin)] = &[
     ("min", Builtin::Min),
@@ -72,24 +61,14 @@ pub trait Report {
 fn to_real(e: TExpr) -> TExpr {
     if e.ty == Ty::Int {
         let span = e.span;
-        TExpr {
-            kind: TExprKind::ToReal(Box::new(e)),
-            ty: Ty::Real,
-            span,
-        }
+        TExpr { kind: TExprKind::ToReal(Box::new(e)), ty: Ty::Real, span }
     } else {
         e
     }
 }
 
 /// Checks a call of pure built-in `b` with checked arguments.
-pub fn check_pure(
-    b: Builtin,
-    name: &str,
-    args: Vec<TExpr>,
-    span: Span,
-    r: &mut impl Report,
-) -> TExpr {
+pub fn check_pure(b: Builtin, name: &str, args: Vec<TExpr>, span: Span, r: &mut impl Report) -> TExpr {
     use Builtin::*;
     let arity = |n: usize, sig: &str, r: &mut dyn FnMut(Diagnostic)| -> bool {
         if args.len() == n {
@@ -97,11 +76,7 @@ pub fn check_pure(
         }
         r(Diagnostic::error(
             Code::WrongArity,
-            format!(
-                "`{name}` takes {n} argument{}, {} given",
-                if n == 1 { "" } else { "s" },
-                args.len()
-            ),
+            format!("`{name}` takes {n} argument{}, {} given", if n == 1 { "" } else { "s" }, args.len()),
             span,
             format!("expected `{name}({sig})`"),
         ));
@@ -136,38 +111,26 @@ pub fn check_pure(
         let got = r.type_name(tys[i]);
         r.report(Diagnostic::error(
             Code::TypeMismatch,
-            format!(
-                "argument {} of `{name}` must be {want}, found `{got}`",
-                i + 1
-            ),
+            format!("argument {} of `{name}` must be {want}, found `{got}`", i + 1),
             args[i].span,
             format!("this is `{got}`"),
         ));
         TExpr::error(span)
     };
-    let make = |b: Builtin, args: Vec<TExpr>, ty: Ty| TExpr {
-        kind: TExprKind::Builtin(b, args),
-        ty,
-        span,
-    };
+    let make = |b: Builtin, args: Vec<TExpr>, ty: Ty| TExpr { kind: TExprKind::Builtin(b, args), ty, span };
     match b {
         Min | Max | Clamp => {
             if let Some(i) = tys.iter().position(|t| !t.is_numeric()) {
                 return mismatch(i, "a number", r);
             }
-            if tys.iter().all(|t| *t == Ty::Int) {
-                make(b, args, Ty::Int)
-            } else {
-                make(b, real_args(args), Ty::Real)
-            }
+            if tys.iter().all(|t| *t == Ty::Int) { make(b, args, Ty::Int) } else { make(b, real_args(args), Ty::Real) }
         }
         Abs | Sign => match tys[0] {
             Ty::Int => make(b, args, Ty::Int),
             Ty::Real => make(b, args, Ty::Real),
             _ => mismatch(0, "a number", r),
         },
-        Sqrt | Sin | Cos | Tan | Asin | Acos | Atan | Exp | Ln | Floor | Round | WrapAngle
-        | ToReal => {
+        Sqrt | Sin | Cos | Tan | Asin | Acos | Atan | Exp | Ln | Floor | Round | WrapAngle | ToReal => {
             if !tys[0].is_numeric() {
                 return mismatch(0, "a number", r);
             }
@@ -194,9 +157,7 @@ pub fn check_pure(
         },
         Dot => match (tys[0], tys[1]) {
             (Ty::Vec2, Ty::Vec2) | (Ty::Vec3, Ty::Vec3) => make(b, args, Ty::Real),
-            (Ty::Vec2 | Ty::Vec3, _) => {
-                mismatch(1, &format!("a `{}` like the first", r.type_name(tys[0])), r)
-            }
+            (Ty::Vec2 | Ty::Vec3, _) => mismatch(1, &format!("a `{}` like the first", r.type_name(tys[0])), r),
             _ => mismatch(0, "a vector (`vec2` or `vec3`)", r),
         },
         Rotate => {
@@ -213,8 +174,15 @@ pub fn check_pure(
             let numeric_pair = a.is_numeric() && bt.is_numeric();
             if !numeric_pair && !a.is_blendable() {
                 r.report(
-                    Diagnostic::error(Code::NotBlendable, format!("`lerp` cannot blend `{}`", r.type_name(a)), args[0].span, format!("`{}` cannot be interpolated", r.type_name(a)))
-                        .with_help("only real, vec2 and vec3 values can be blended; choose between discrete values with `if`"),
+                    Diagnostic::error(
+                        Code::NotBlendable,
+                        format!("`lerp` cannot blend `{}`", r.type_name(a)),
+                        args[0].span,
+                        format!("`{}` cannot be interpolated", r.type_name(a)),
+                    )
+                    .with_help(
+                        "only real, vec2 and vec3 values can be blended; choose between discrete values with `if`",
+                    ),
                 );
                 return TExpr::error(span);
             }

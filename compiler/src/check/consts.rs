@@ -63,22 +63,14 @@ pub fn eval(e: &TExpr, env: &Env, params: Option<&[Value]>) -> Option<Value> {
         },
         TExprKind::Binary(op, l, r) => binary(*op, eval(l, env, params)?, eval(r, env, params)?)?,
         TExprKind::Vector(items) => {
-            let v: Vec<f64> = items
-                .iter()
-                .map(|i| eval(i, env, params)?.as_real())
-                .collect::<Option<_>>()?;
+            let v: Vec<f64> = items.iter().map(|i| eval(i, env, params)?.as_real()).collect::<Option<_>>()?;
             match v.as_slice() {
                 [x, y] => Vec2([*x, *y]),
                 [x, y, z] => Vec3([*x, *y, *z]),
                 _ => return None,
             }
         }
-        TExprKind::Struct(_, fields) => Struct(
-            fields
-                .iter()
-                .map(|f| eval(f, env, params))
-                .collect::<Option<_>>()?,
-        ),
+        TExprKind::Struct(_, fields) => Struct(fields.iter().map(|f| eval(f, env, params)).collect::<Option<_>>()?),
         TExprKind::Field(base, i) => match eval(base, env, params)? {
             Vec2(v) => Real(*v.get(*i as usize)?),
             Vec3(v) | Pose2(v) => Real(*v.get(*i as usize)?),
@@ -97,13 +89,9 @@ pub fn eval(e: &TExpr, env: &Env, params: Option<&[Value]>) -> Option<Value> {
             }
             eval(otherwise, env, params)?
         }
-        TExprKind::Builtin(b, args) => builtin(
-            *b,
-            &args
-                .iter()
-                .map(|a| eval(a, env, params))
-                .collect::<Option<Vec<_>>>()?,
-        )?,
+        TExprKind::Builtin(b, args) => {
+            builtin(*b, &args.iter().map(|a| eval(a, env, params)).collect::<Option<Vec<_>>>()?)?
+        }
         _ => return None,
     })
 }
@@ -191,21 +179,15 @@ fn builtin(b: Builtin, args: &[Value]) -> Option<Value> {
         }
         Builtin::Ramp => {
             let (x, a, b) = (r(0)?, r(1)?, r(2)?);
-            Real(if a == b {
-                if x >= b { 1.0 } else { 0.0 }
-            } else {
-                ((x - a) / (b - a)).clamp(0.0, 1.0)
-            })
+            Real(if a == b { if x >= b { 1.0 } else { 0.0 } } else { ((x - a) / (b - a)).clamp(0.0, 1.0) })
         }
         Builtin::Lerp => {
             let t = r(2)?;
             match (args.first()?, args.get(1)?) {
                 (Vec2(a), Vec2(b)) => Vec2([a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t]),
-                (Vec3(a), Vec3(b)) => Vec3([
-                    a[0] + (b[0] - a[0]) * t,
-                    a[1] + (b[1] - a[1]) * t,
-                    a[2] + (b[2] - a[2]) * t,
-                ]),
+                (Vec3(a), Vec3(b)) => {
+                    Vec3([a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t, a[2] + (b[2] - a[2]) * t])
+                }
                 _ => Real(r(0)? + (r(1)? - r(0)?) * t),
             }
         }

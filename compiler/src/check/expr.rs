@@ -29,11 +29,7 @@ impl Report for LayerCx<'_> {
 pub(crate) fn to_real(e: TExpr) -> TExpr {
     if e.ty == Ty::Int {
         let span = e.span;
-        TExpr {
-            kind: TExprKind::ToReal(Box::new(e)),
-            ty: Ty::Real,
-            span,
-        }
+        TExpr { kind: TExprKind::ToReal(Box::new(e)), ty: Ty::Real, span }
     } else {
         e
     }
@@ -128,10 +124,7 @@ impl LayerCx<'_> {
                         Ty::Error
                     }
                 };
-                let items: Vec<TExpr> = items
-                    .iter()
-                    .map(|i| self.expect(i, Ty::Real, "a vector component"))
-                    .collect();
+                let items: Vec<TExpr> = items.iter().map(|i| self.expect(i, Ty::Real, "a vector component")).collect();
                 if ty == Ty::Error {
                     return TExpr::error(span);
                 }
@@ -163,10 +156,7 @@ impl LayerCx<'_> {
                 let ty = self.unify_branch(ty, &o);
                 // Widen int branches when the others are real.
                 let (checked, o) = if ty == Ty::Real {
-                    (
-                        checked.into_iter().map(|(c, v)| (c, to_real(v))).collect(),
-                        to_real(o),
-                    )
+                    (checked.into_iter().map(|(c, v)| (c, to_real(v))).collect(), to_real(o))
                 } else {
                     (checked, o)
                 };
@@ -213,11 +203,7 @@ impl LayerCx<'_> {
             return value;
         }
         let ty = value.ty;
-        TExpr {
-            kind: TExprKind::Block(lets, Box::new(value)),
-            ty,
-            span: b.span,
-        }
+        TExpr { kind: TExprKind::Block(lets, Box::new(value)), ty, span: b.span }
     }
 
     /// Checks a `let` and brings its name into scope.
@@ -253,11 +239,7 @@ impl LayerCx<'_> {
         if let Some((_, local)) = self.scope.iter().rev().find(|(n, _)| n == name) {
             let local = *local;
             let ty = self.locals[local.index()].1;
-            return TExpr {
-                kind: TExprKind::Local(local),
-                ty,
-                span,
-            };
+            return TExpr { kind: TExprKind::Local(local), ty, span };
         }
         if let Some(&sid) = self.sensor_names.get(name) {
             if self.place.is_constant() {
@@ -265,34 +247,28 @@ impl LayerCx<'_> {
             }
             let ty = self.sensor_type(sid);
             self.note_read(sid, span);
-            return TExpr {
-                kind: TExprKind::Sensor(sid),
-                ty,
-                span,
-            };
+            return TExpr { kind: TExprKind::Sensor(sid), ty, span };
         }
         if let Some(i) = self.params.iter().position(|(n, _)| n == name) {
             if !self.params_allowed {
                 return self.not_constant(&format!("parameter `{name}`"), span);
             }
-            return TExpr {
-                kind: TExprKind::Param(i as u32),
-                ty: self.params[i].1,
-                span,
-            };
+            return TExpr { kind: TExprKind::Param(i as u32), ty: self.params[i].1, span };
         }
         if let Some(Global::Const(c)) = self.env.g.lookup(name) {
-            let ty = self
-                .env
-                .hir
-                .consts
-                .get(c.index())
-                .map_or(Ty::Error, |c| c.ty);
-            return TExpr {
-                kind: TExprKind::Const(c),
-                ty,
-                span,
+            let Some(def) = self.env.hir.consts.get(c.index()) else {
+                self.diags.push(
+                    Diagnostic::error(
+                        Code::UnknownName,
+                        format!("constant `{name}` is used before its definition"),
+                        span,
+                        "defined later",
+                    )
+                    .with_help("a constant can only use constants defined before it; move this definition below"),
+                );
+                return TExpr::error(span);
             };
+            return TExpr { kind: TExprKind::Const(c), ty: def.ty, span };
         }
         if name == "active_time" {
             return self.active_time(None, span);
@@ -300,22 +276,22 @@ impl LayerCx<'_> {
         // Known things that cannot be read like this: say why.
         if self.actuator_names.contains_key(name) {
             self.diags.push(
-                Diagnostic::error(Code::UnknownName, format!("actuator `{name}` cannot be read directly"), span, "an actuator")
-                    .with_help(format!("its value of the previous step is `prev({name})`; the layers below see it through a `mirror`")),
+                Diagnostic::error(
+                    Code::UnknownName,
+                    format!("actuator `{name}` cannot be read directly"),
+                    span,
+                    "an actuator",
+                )
+                .with_help(format!(
+                    "its value of the previous step is `prev({name})`; the layers below see it through a `mirror`"
+                )),
             );
             return TExpr::error(span);
         }
         if self.behavior_names.contains_key(name) {
             self.diags.push(
-                Diagnostic::error(
-                    Code::UnknownName,
-                    format!("behavior `{name}` is not a value"),
-                    span,
-                    "a behavior",
-                )
-                .with_help(format!(
-                    "its activation of the previous step is `active({name})`"
-                )),
+                Diagnostic::error(Code::UnknownName, format!("behavior `{name}` is not a value"), span, "a behavior")
+                    .with_help(format!("its activation of the previous step is `active({name})`")),
             );
             return TExpr::error(span);
         }
@@ -327,9 +303,7 @@ impl LayerCx<'_> {
                     span,
                     "a child agent",
                 )
-                .with_help(format!(
-                    "read its sensors through an aggregate, e.g. `last({part}.sensor)`"
-                )),
+                .with_help(format!("read its sensors through an aggregate, e.g. `last({part}.sensor)`")),
             );
             return TExpr::error(span);
         }
@@ -339,26 +313,14 @@ impl LayerCx<'_> {
             .map(|(n, _)| n.clone())
             .chain(self.sensor_names.keys().cloned())
             .chain(self.params.iter().map(|(n, _)| n.clone()))
-            .chain(
-                self.env
-                    .g
-                    .names_of(|g| matches!(g, Global::Const(_)))
-                    .map(str::to_string),
-            )
+            .chain(self.env.g.names_of(|g| matches!(g, Global::Const(_))).map(str::to_string))
             .collect();
-        let mut d = Diagnostic::error(
-            Code::UnknownName,
-            format!("cannot find `{name}` in this scope"),
-            span,
-            "not found",
-        );
+        let mut d =
+            Diagnostic::error(Code::UnknownName, format!("cannot find `{name}` in this scope"), span, "not found");
         if let Some(help) = suggest::help(name, candidates.iter().map(String::as_str)) {
             d = d.with_help(help);
         } else if let Some(g) = self.env.g.lookup(name) {
-            d = d.with_help(format!(
-                "`{name}` is {}, not a value",
-                crate::resolve::describe(g)
-            ));
+            d = d.with_help(format!("`{name}` is {}, not a value", crate::resolve::describe(g)));
         }
         self.diags.push(d);
         TExpr::error(span)
@@ -369,11 +331,7 @@ impl LayerCx<'_> {
             Some(Global::Enum(id)) => {
                 let def = &self.env.hir.enums[id.index()];
                 match def.variants.iter().position(|v| *v == variant.name) {
-                    Some(i) => TExpr {
-                        kind: TExprKind::Variant(id, i as u32),
-                        ty: Ty::Enum(id),
-                        span,
-                    },
+                    Some(i) => TExpr { kind: TExprKind::Variant(id, i as u32), ty: Ty::Enum(id), span },
                     None => {
                         let mut d = Diagnostic::error(
                             Code::UnknownVariant,
@@ -382,14 +340,9 @@ impl LayerCx<'_> {
                             "unknown variant",
                         )
                         .with_label(def.span, format!("`{}` is defined here", def.name));
-                        d = match suggest::help(
-                            &variant.name,
-                            def.variants.iter().map(String::as_str),
-                        ) {
+                        d = match suggest::help(&variant.name, def.variants.iter().map(String::as_str)) {
                             Some(h) => d.with_help(h),
-                            None => {
-                                d.with_help(format!("the variants are {}", def.variants.join(", ")))
-                            }
+                            None => d.with_help(format!("the variants are {}", def.variants.join(", "))),
                         };
                         self.diags.push(d);
                         TExpr::error(span)
@@ -403,10 +356,7 @@ impl LayerCx<'_> {
                     enum_name.span,
                     "not an enum",
                 );
-                if let Some(h) = suggest::help(
-                    &enum_name.name,
-                    self.env.g.names_of(|g| matches!(g, Global::Enum(_))),
-                ) {
+                if let Some(h) = suggest::help(&enum_name.name, self.env.g.names_of(|g| matches!(g, Global::Enum(_)))) {
                     d = d.with_help(h);
                 }
                 self.diags.push(d);
@@ -420,39 +370,23 @@ impl LayerCx<'_> {
         if l.ty == Ty::Error || r.ty == Ty::Error {
             return TExpr::error(span);
         }
-        let make = |l: TExpr, r: TExpr, ty| TExpr {
-            kind: TExprKind::Binary(op, Box::new(l), Box::new(r)),
-            ty,
-            span,
-        };
+        let make = |l: TExpr, r: TExpr, ty| TExpr { kind: TExprKind::Binary(op, Box::new(l), Box::new(r)), ty, span };
         let numeric = l.ty.is_numeric() && r.ty.is_numeric();
         let both_int = l.ty == Ty::Int && r.ty == Ty::Int;
         let is_vec = |t: Ty| matches!(t, Ty::Vec2 | Ty::Vec3);
         match op {
             Or | And if l.ty == Ty::Bool && r.ty == Ty::Bool => return make(l, r, Ty::Bool),
             Eq | Ne if numeric => {
-                return if both_int {
-                    make(l, r, Ty::Bool)
-                } else {
-                    make(to_real(l), to_real(r), Ty::Bool)
-                };
+                return if both_int { make(l, r, Ty::Bool) } else { make(to_real(l), to_real(r), Ty::Bool) };
             }
             Eq | Ne if l.ty == r.ty && matches!(l.ty, Ty::Bool | Ty::Enum(_)) => {
                 return make(l, r, Ty::Bool);
             }
             Lt | Le | Gt | Ge if numeric => {
-                return if both_int {
-                    make(l, r, Ty::Bool)
-                } else {
-                    make(to_real(l), to_real(r), Ty::Bool)
-                };
+                return if both_int { make(l, r, Ty::Bool) } else { make(to_real(l), to_real(r), Ty::Bool) };
             }
             Add | Sub | Mul | Div | Rem if numeric => {
-                return if both_int {
-                    make(l, r, Ty::Int)
-                } else {
-                    make(to_real(l), to_real(r), Ty::Real)
-                };
+                return if both_int { make(l, r, Ty::Int) } else { make(to_real(l), to_real(r), Ty::Real) };
             }
             Add | Sub if l.ty == r.ty && is_vec(l.ty) => {
                 let ty = l.ty;
@@ -478,10 +412,8 @@ impl LayerCx<'_> {
             Code::BadOperand,
             format!("cannot apply `{sym}` to `{lt}` and `{rt}`"),
             span,
-            format!("`{lt}` {sym} `{rt}` is not defined"),
-        )
-        .with_label(l.span, format!("`{lt}`"))
-        .with_label(r.span, format!("`{rt}`"));
+            format!("`{lt} {sym} {rt}` is not defined"),
+        );
         d = match op {
             Or | And => d.with_help("`&&` and `||` combine two `bool`s"),
             Eq | Ne => d.with_help("`==` compares two values of the same type (numbers, bools or enum values)"),
@@ -495,15 +427,8 @@ impl LayerCx<'_> {
     fn field(&mut self, base: &ast::Expr, field: &ast::Ident, span: Span) -> TExpr {
         // `trunk.pitch` outside an aggregate: a lower sensor read directly.
         if let ExprKind::Name(b) = &base.kind {
-            let is_local = self.scope.iter().any(|(n, _)| *n == b.name)
-                || self.sensor_names.contains_key(&b.name);
-            if !is_local
-                && self
-                    .below
-                    .part_names()
-                    .chain(self.below.layer_name())
-                    .any(|p| p == b.name)
-            {
+            let is_local = self.scope.iter().any(|(n, _)| *n == b.name) || self.sensor_names.contains_key(&b.name);
+            if !is_local && self.below.part_names().chain(self.below.layer_name()).any(|p| p == b.name) {
                 self.diags.push(
                     Diagnostic::error(
                         Code::LowerSensorWithoutAggregate,
@@ -519,21 +444,15 @@ impl LayerCx<'_> {
         }
         let b = self.expr(base);
         let name = field.name.as_str();
-        let component = |i: u32, ty| TExpr {
-            kind: TExprKind::Field(Box::new(b.clone()), i),
-            ty,
-            span,
-        };
+        let component = |i: u32, ty| TExpr { kind: TExprKind::Field(Box::new(b.clone()), i), ty, span };
         match (b.ty, name) {
             (Ty::Error, _) => TExpr::error(span),
             (Ty::Vec2 | Ty::Vec3 | Ty::Pose2, "x") => component(0, Ty::Real),
             (Ty::Vec2 | Ty::Vec3 | Ty::Pose2, "y") => component(1, Ty::Real),
             (Ty::Vec3, "z") | (Ty::Pose2, "theta") => component(2, Ty::Real),
-            (Ty::Pose2, "pos") | (Ty::Vec3, "xy") => TExpr {
-                kind: TExprKind::Position(Box::new(b)),
-                ty: Ty::Vec2,
-                span,
-            },
+            (Ty::Pose2, "pos") | (Ty::Vec3, "xy") => {
+                TExpr { kind: TExprKind::Position(Box::new(b)), ty: Ty::Vec2, span }
+            }
             (Ty::Struct(id), _) => {
                 let def = &self.env.hir.structs[id.index()];
                 match def.fields.iter().position(|(n, _)| n == name) {
@@ -553,11 +472,7 @@ impl LayerCx<'_> {
                             Some(h) => d.with_help(h),
                             None => d.with_help(format!(
                                 "its fields are {}",
-                                def.fields
-                                    .iter()
-                                    .map(|(n, _)| n.as_str())
-                                    .collect::<Vec<_>>()
-                                    .join(", ")
+                                def.fields.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")
                             )),
                         };
                         self.diags.push(d);
@@ -587,12 +502,7 @@ impl LayerCx<'_> {
         }
     }
 
-    fn struct_literal(
-        &mut self,
-        name: &ast::Ident,
-        fields: &[(ast::Ident, ast::Expr)],
-        span: Span,
-    ) -> TExpr {
+    fn struct_literal(&mut self, name: &ast::Ident, fields: &[(ast::Ident, ast::Expr)], span: Span) -> TExpr {
         let Some(Global::Struct(id)) = self.env.g.lookup(&name.name) else {
             let mut d = Diagnostic::error(
                 Code::UnknownType,
@@ -600,10 +510,7 @@ impl LayerCx<'_> {
                 name.span,
                 "not a struct",
             );
-            if let Some(h) = suggest::help(
-                &name.name,
-                self.env.g.names_of(|g| matches!(g, Global::Struct(_))),
-            ) {
+            if let Some(h) = suggest::help(&name.name, self.env.g.names_of(|g| matches!(g, Global::Struct(_)))) {
                 d = d.with_help(h);
             }
             self.diags.push(d);
@@ -633,21 +540,15 @@ impl LayerCx<'_> {
                         f.span,
                         "unknown field",
                     );
-                    if let Some(h) =
-                        suggest::help(&f.name, def_fields.iter().map(|(n, _)| n.as_str()))
-                    {
+                    if let Some(h) = suggest::help(&f.name, def_fields.iter().map(|(n, _)| n.as_str())) {
                         d = d.with_help(h);
                     }
                     self.diags.push(d);
                 }
             }
         }
-        let missing: Vec<&str> = def_fields
-            .iter()
-            .zip(&values)
-            .filter(|(_, v)| v.is_none())
-            .map(|((n, _), _)| n.as_str())
-            .collect();
+        let missing: Vec<&str> =
+            def_fields.iter().zip(&values).filter(|(_, v)| v.is_none()).map(|((n, _), _)| n.as_str()).collect();
         if !missing.is_empty() {
             self.diags.push(
                 Diagnostic::error(
@@ -655,11 +556,7 @@ impl LayerCx<'_> {
                     format!(
                         "missing field{} {} in `{def_name}`",
                         if missing.len() == 1 { "" } else { "s" },
-                        missing
-                            .iter()
-                            .map(|m| format!("`{m}`"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        missing.iter().map(|m| format!("`{m}`")).collect::<Vec<_>>().join(", ")
                     ),
                     span,
                     "incomplete struct",
@@ -668,40 +565,22 @@ impl LayerCx<'_> {
             );
             return TExpr::error(span);
         }
-        let values = values
-            .into_iter()
-            .map(|v| v.unwrap_or_else(|| TExpr::error(span)))
-            .collect();
-        TExpr {
-            kind: TExprKind::Struct(id, values),
-            ty: Ty::Struct(id),
-            span,
-        }
+        let values = values.into_iter().map(|v| v.unwrap_or_else(|| TExpr::error(span))).collect();
+        TExpr { kind: TExprKind::Struct(id, values), ty: Ty::Struct(id), span }
     }
 
-    fn method_call(
-        &mut self,
-        recv: &ast::Expr,
-        method: &ast::Ident,
-        args: &[ast::Expr],
-        span: Span,
-    ) -> TExpr {
+    fn method_call(&mut self, recv: &ast::Expr, method: &ast::Ident, args: &[ast::Expr], span: Span) -> TExpr {
         let ExprKind::Name(r) = &recv.kind else {
             let checked: Vec<TExpr> = args.iter().map(|a| self.expr(a)).collect();
             let _ = checked;
             self.diags.push(
                 Diagnostic::error(
                     Code::UnknownFunction,
-                    format!(
-                        "`{}` is called on something that is not a component",
-                        method.name
-                    ),
+                    format!("`{}` is called on something that is not a component", method.name),
                     recv.span,
                     "not a component instance",
                 )
-                .with_help(
-                    "methods exist only on `component` instances of the layer: `gait.step(...)`",
-                ),
+                .with_help("methods exist only on `component` instances of the layer: `gait.step(...)`"),
             );
             return TExpr::error(span);
         };
@@ -734,9 +613,7 @@ impl LayerCx<'_> {
                 "unknown method",
             )
             .with_label(def.span, format!("`{}` is declared here", def.name));
-            if let Some(h) =
-                suggest::help(&method.name, def.methods.iter().map(|m| m.name.as_str()))
-            {
+            if let Some(h) = suggest::help(&method.name, def.methods.iter().map(|m| m.name.as_str())) {
                 d = d.with_help(h);
             }
             self.diags.push(d);
@@ -747,31 +624,13 @@ impl LayerCx<'_> {
         let Some(args) = args else {
             return TExpr::error(span);
         };
-        TExpr {
-            kind: TExprKind::Method {
-                component: index,
-                method: mi as u32,
-                args,
-            },
-            ty: m.ret,
-            span,
-        }
+        TExpr { kind: TExprKind::Method { component: index, method: mi as u32, args }, ty: m.ret, span }
     }
 
     /// Checks positional arguments against a signature.
-    fn call_args(
-        &mut self,
-        name: &str,
-        params: &[(String, Ty)],
-        args: &[ast::Expr],
-        span: Span,
-    ) -> Option<Vec<TExpr>> {
+    fn call_args(&mut self, name: &str, params: &[(String, Ty)], args: &[ast::Expr], span: Span) -> Option<Vec<TExpr>> {
         if params.len() != args.len() {
-            let sig = params
-                .iter()
-                .map(|(n, t)| format!("{n}: {}", self.type_name(*t)))
-                .collect::<Vec<_>>()
-                .join(", ");
+            let sig = params.iter().map(|(n, t)| format!("{n}: {}", self.type_name(*t))).collect::<Vec<_>>().join(", ");
             self.diags.push(Diagnostic::error(
                 Code::WrongArity,
                 format!(
@@ -788,13 +647,7 @@ impl LayerCx<'_> {
             }
             return None;
         }
-        Some(
-            params
-                .iter()
-                .zip(args)
-                .map(|((pn, pt), a)| self.expect(a, *pt, &format!("argument `{pn}`")))
-                .collect(),
-        )
+        Some(params.iter().zip(args).map(|((pn, pt), a)| self.expect(a, *pt, &format!("argument `{pn}`"))).collect())
     }
 
     fn call(&mut self, name: &ast::Ident, args: &[ast::Expr], span: Span) -> TExpr {
@@ -805,12 +658,7 @@ impl LayerCx<'_> {
             "active_time" => {
                 return match args {
                     [] => self.active_time(None, span),
-                    [
-                        ast::Expr {
-                            kind: ExprKind::Name(b),
-                            ..
-                        },
-                    ] => self.active_time(Some(b), span),
+                    [ast::Expr { kind: ExprKind::Name(b), .. }] => self.active_time(Some(b), span),
                     _ => {
                         self.diags.push(Diagnostic::error(
                             Code::WrongArity,
@@ -837,11 +685,7 @@ impl LayerCx<'_> {
             Some(Global::Fn(id)) => {
                 let def = self.env.hir.functions[id.index()].clone();
                 match self.call_args(n, &def.params, args, span) {
-                    Some(args) => TExpr {
-                        kind: TExprKind::Call(id, args),
-                        ty: def.ret,
-                        span,
-                    },
+                    Some(args) => TExpr { kind: TExprKind::Call(id, args), ty: def.ret, span },
                     None => TExpr::error(span),
                 }
             }
@@ -857,12 +701,7 @@ impl LayerCx<'_> {
                 );
                 let candidates: Vec<String> = builtins::all_names()
                     .map(str::to_string)
-                    .chain(
-                        self.env
-                            .g
-                            .names_of(|g| matches!(g, Global::Fn(_)))
-                            .map(str::to_string),
-                    )
+                    .chain(self.env.g.names_of(|g| matches!(g, Global::Fn(_))).map(str::to_string))
                     .collect();
                 d = match (suggest::help(n, candidates.iter().map(String::as_str)), other) {
                     (Some(h), _) => d.with_help(h),
@@ -885,8 +724,13 @@ impl LayerCx<'_> {
                     Some(v) if (1..=MAX_PREV_DEPTH).contains(&v) => (t, v as u32),
                     Some(v) => {
                         self.diags.push(
-                            Diagnostic::error(Code::BadPrev, format!("`prev` looks {v} steps back; it must be between 1 and {MAX_PREV_DEPTH}"), k.span, "out of range")
-                                .with_help("`prev(x)` is the previous step, `prev(x, 2)` the one before"),
+                            Diagnostic::error(
+                                Code::BadPrev,
+                                format!("`prev` looks {v} steps back; it must be between 1 and {MAX_PREV_DEPTH}"),
+                                k.span,
+                                "out of range",
+                            )
+                            .with_help("`prev(x)` is the previous step, `prev(x, 2)` the one before"),
                         );
                         return TExpr::error(span);
                     }
@@ -937,39 +781,26 @@ impl LayerCx<'_> {
             let slot = &mut self.sensors[sid.index()];
             slot.prev_depth = slot.prev_depth.max(k);
             slot.prev_uses.push(span);
-            return TExpr {
-                kind: TExprKind::PrevSensor(sid, k),
-                ty,
-                span,
-            };
+            return TExpr { kind: TExprKind::PrevSensor(sid, k), ty, span };
         }
         if let Some(&(aid, ty)) = self.actuator_names.get(&name.name) {
             let depth = &mut self.actuator_prev_depth[aid.index()];
             *depth = (*depth).max(k);
-            return TExpr {
-                kind: TExprKind::PrevActuator(aid, k),
-                ty,
-                span,
-            };
+            return TExpr { kind: TExprKind::PrevActuator(aid, k), ty, span };
         }
-        let candidates: Vec<&str> = self
-            .sensor_names
-            .keys()
-            .chain(self.actuator_names.keys())
-            .map(String::as_str)
-            .collect();
+        let candidates: Vec<&str> =
+            self.sensor_names.keys().chain(self.actuator_names.keys()).map(String::as_str).collect();
         let mut d = Diagnostic::error(
             Code::BadPrev,
-            format!(
-                "`prev` of `{}`, which is not a sensor or actuator of this layer",
-                name.name
-            ),
+            format!("`prev` of `{}`, which is not a sensor or actuator of this layer", name.name),
             name.span,
             "no history kept for this",
         );
         d = match suggest::help(&name.name, candidates) {
             Some(h) => d.with_help(h),
-            None => d.with_help("`prev` works on sensors and actuators of the same layer; for other values make a sensor first"),
+            None => d.with_help(
+                "`prev` works on sensors and actuators of the same layer; for other values make a sensor first",
+            ),
         };
         self.diags.push(d);
         TExpr::error(span)
@@ -985,9 +816,7 @@ impl LayerCx<'_> {
                     b.span,
                     "unknown behavior",
                 );
-                if let Some(h) =
-                    suggest::help(&b.name, self.behavior_names.keys().map(String::as_str))
-                {
+                if let Some(h) = suggest::help(&b.name, self.behavior_names.keys().map(String::as_str)) {
                     d = d.with_help(h);
                 }
                 self.diags.push(d);
@@ -997,13 +826,7 @@ impl LayerCx<'_> {
     }
 
     fn active(&mut self, args: &[ast::Expr], span: Span) -> TExpr {
-        let [
-            ast::Expr {
-                kind: ExprKind::Name(b),
-                ..
-            },
-        ] = args
-        else {
+        let [ast::Expr { kind: ExprKind::Name(b), .. }] = args else {
             self.diags.push(Diagnostic::error(
                 Code::WrongArity,
                 "`active` takes the name of one behavior of this layer",
@@ -1016,11 +839,7 @@ impl LayerCx<'_> {
             return self.not_constant("`active`", span);
         }
         match self.behavior_arg(b) {
-            Some(id) => TExpr {
-                kind: TExprKind::Activation(id),
-                ty: Ty::Real,
-                span,
-            },
+            Some(id) => TExpr { kind: TExprKind::Activation(id), ty: Ty::Real, span },
             None => TExpr::error(span),
         }
     }
@@ -1048,11 +867,7 @@ impl LayerCx<'_> {
             },
         };
         match id {
-            Some(id) => TExpr {
-                kind: TExprKind::ActiveTime(id),
-                ty: Ty::Real,
-                span,
-            },
+            Some(id) => TExpr { kind: TExprKind::ActiveTime(id), ty: Ty::Real, span },
             None => TExpr::error(span),
         }
     }
@@ -1063,21 +878,12 @@ impl LayerCx<'_> {
         }
         let (slot, want, ret, sig) = match name {
             "since" => (StateSlot::Since, 1, Ty::Real, "since(condition)"),
-            _ => (
-                StateSlot::Hysteresis,
-                3,
-                Ty::Bool,
-                "hysteresis(x, low, high)",
-            ),
+            _ => (StateSlot::Hysteresis, 3, Ty::Bool, "hysteresis(x, low, high)"),
         };
         if args.len() != want {
             self.diags.push(Diagnostic::error(
                 Code::WrongArity,
-                format!(
-                    "`{name}` takes {want} argument{}, {} given",
-                    if want == 1 { "" } else { "s" },
-                    args.len()
-                ),
+                format!("`{name}` takes {want} argument{}, {} given", if want == 1 { "" } else { "s" }, args.len()),
                 span,
                 format!("expected `{sig}`"),
             ));
@@ -1096,17 +902,11 @@ impl LayerCx<'_> {
             }
             vec![c]
         } else {
-            args.iter()
-                .map(|a| self.expect(a, Ty::Real, "an argument of `hysteresis`"))
-                .collect()
+            args.iter().map(|a| self.expect(a, Ty::Real, "an argument of `hysteresis`")).collect()
         };
         let id = StateId(self.states.len() as u32);
         self.states.push(slot);
-        TExpr {
-            kind: TExprKind::Stateful(id, checked),
-            ty: ret,
-            span,
-        }
+        TExpr { kind: TExprKind::Stateful(id, checked), ty: ret, span }
     }
 
     fn aggregate(&mut self, name: &str, args: &[ast::Expr], span: Span) -> TExpr {
@@ -1123,10 +923,7 @@ impl LayerCx<'_> {
         let [arg] = args else {
             self.diags.push(Diagnostic::error(
                 Code::WrongArity,
-                format!(
-                    "the aggregate `{name}` takes one sensor of the layer below, {} given",
-                    args.len()
-                ),
+                format!("the aggregate `{name}` takes one sensor of the layer below, {} given", args.len()),
                 span,
                 format!("expected `{name}(part.sensor)`"),
             ));
@@ -1140,9 +937,7 @@ impl LayerCx<'_> {
                     span,
                     "aggregates define sensors",
                 )
-                .with_help(format!(
-                    "define a sensor, `sensor s = {name}(...);`, and use it here"
-                )),
+                .with_help(format!("define a sensor, `sensor s = {name}(...);`, and use it here")),
             );
             return TExpr::error(span);
         }
@@ -1164,9 +959,7 @@ impl LayerCx<'_> {
             )
             .with_label(sensor_def.span, format!("`{}` is defined here, in the layer below", sensor.name))
             .with_note("sensors are aggregated in the bottom-up sense pass, but mirrors are only known in the top-down act pass of the same tick");
-            d = d.with_help(
-                "aggregate the sensors it is computed from instead, or compute it in this layer",
-            );
+            d = d.with_help("aggregate the sensors it is computed from instead, or compute it in this layer");
             self.diags.push(d);
             return TExpr::error(span);
         }
@@ -1175,9 +968,7 @@ impl LayerCx<'_> {
             (_, Ty::Error) => Ty::Error,
             (AggregateOp::Mean, Ty::Int | Ty::Real) => Ty::Real,
             (AggregateOp::Mean | AggregateOp::Sum, Ty::Vec2 | Ty::Vec3) => input_ty,
-            (AggregateOp::Sum | AggregateOp::Min | AggregateOp::Max, Ty::Int | Ty::Real) => {
-                input_ty
-            }
+            (AggregateOp::Sum | AggregateOp::Min | AggregateOp::Max, Ty::Int | Ty::Real) => input_ty,
             (AggregateOp::First | AggregateOp::Last, t) => t,
             (AggregateOp::Any | AggregateOp::All, Ty::Bool) => Ty::Bool,
             (op, t) => {
@@ -1194,9 +985,7 @@ impl LayerCx<'_> {
                         arg.span,
                         format!("this is `{tn}`"),
                     )
-                    .with_help(format!(
-                        "`{name}` works on {accepted}; `first` and `last` work on every type"
-                    )),
+                    .with_help(format!("`{name}` works on {accepted}; `first` and `last` work on every type")),
                 );
                 Ty::Error
             }
@@ -1205,17 +994,8 @@ impl LayerCx<'_> {
             return TExpr::error(span);
         }
         let id = StateId(self.states.len() as u32);
-        self.states.push(StateSlot::Aggregate {
-            op,
-            source: lower,
-            input_ty,
-            ty,
-        });
-        TExpr {
-            kind: TExprKind::Stateful(id, Vec::new()),
-            ty,
-            span,
-        }
+        self.states.push(StateSlot::Aggregate { op, source: lower, input_ty, ty });
+        TExpr { kind: TExprKind::Stateful(id, Vec::new()), ty, span }
     }
 
     fn bad_aggregate_arg(&mut self, name: &str, span: Span) -> TExpr {
@@ -1227,11 +1007,7 @@ impl LayerCx<'_> {
     }
 
     /// Resolves `source.sensor` in the layer below.
-    fn lower_sensor(
-        &mut self,
-        source: &ast::Ident,
-        sensor: &ast::Ident,
-    ) -> Option<(LowerSource, SensorDef)> {
+    fn lower_sensor(&mut self, source: &ast::Ident, sensor: &ast::Ident) -> Option<(LowerSource, SensorDef)> {
         let (lower, layer): (Box<dyn Fn(SensorId) -> LowerSource>, &LayerDef) = match &self.below {
             Below::Nothing => {
                 self.diags.push(
@@ -1242,22 +1018,13 @@ impl LayerCx<'_> {
             }
             Below::Layer { index, name, layer } if *name == source.name => {
                 let index = *index;
-                (
-                    Box::new(move |s| LowerSource::Layer {
-                        layer: index,
-                        sensor: s,
-                    }),
-                    *layer,
-                )
+                (Box::new(move |s| LowerSource::Layer { layer: index, sensor: s }), *layer)
             }
             Below::Parts(parts) => match parts.iter().find(|p| p.name == source.name) {
                 Some(p) => {
                     let part = p.part;
                     match p.top {
-                        Some(top) => (
-                            Box::new(move |s| LowerSource::Part { part, sensor: s }),
-                            top,
-                        ),
+                        Some(top) => (Box::new(move |s| LowerSource::Part { part, sensor: s }), top),
                         // The child has no layers (or failed to check): already reported.
                         None => return None,
                     }
@@ -1271,21 +1038,13 @@ impl LayerCx<'_> {
             None => {
                 let mut d = Diagnostic::error(
                     Code::UnknownLowerSensor,
-                    format!(
-                        "`{}` has no sensor `{}` in its layer `{}`",
-                        source.name, sensor.name, layer.name
-                    ),
+                    format!("`{}` has no sensor `{}` in its layer `{}`", source.name, sensor.name, layer.name),
                     sensor.span,
                     "unknown sensor",
                 );
                 if layer.actuators.iter().any(|a| a.name == sensor.name) {
-                    d = d.with_help(format!(
-                        "`{}` is an actuator there; only sensors can be aggregated",
-                        sensor.name
-                    ));
-                } else if let Some(h) =
-                    suggest::help(&sensor.name, layer.sensors.iter().map(|s| s.name.as_str()))
-                {
+                    d = d.with_help(format!("`{}` is an actuator there; only sensors can be aggregated", sensor.name));
+                } else if let Some(h) = suggest::help(&sensor.name, layer.sensors.iter().map(|s| s.name.as_str())) {
                     d = d.with_help(h);
                 }
                 self.diags.push(d);
@@ -1295,12 +1054,8 @@ impl LayerCx<'_> {
     }
 
     fn unknown_lower<T>(&mut self, source: &ast::Ident) -> Option<T> {
-        let candidates: Vec<String> = self
-            .below
-            .part_names()
-            .chain(self.below.layer_name())
-            .map(str::to_string)
-            .collect();
+        let candidates: Vec<String> =
+            self.below.part_names().chain(self.below.layer_name()).map(str::to_string).collect();
         let mut d = Diagnostic::error(
             Code::UnknownLowerSensor,
             format!("`{}` is not a part or the layer below", source.name),

@@ -55,10 +55,7 @@ pub fn check(
                 let by: Vec<_> = inh.by.iter().map(|b| resolve(b, diags)).collect();
                 for k in by.iter().flatten() {
                     for j in targets.iter().flatten() {
-                        edges.entry((*k, *j)).or_insert(Origin {
-                            span: inh.span,
-                            from_chain: false,
-                        });
+                        edges.entry((*k, *j)).or_insert(Origin { span: inh.span, from_chain: false });
                     }
                 }
             }
@@ -68,10 +65,7 @@ pub fn check(
                     for (j, lo) in ids.iter().enumerate().skip(i + 1) {
                         if let (Some(hi), Some(lo)) = (hi, lo) {
                             let span = p.chain[i].span.to(p.chain[j].span);
-                            edges.entry((*hi, *lo)).or_insert(Origin {
-                                span,
-                                from_chain: true,
-                            });
+                            edges.entry((*hi, *lo)).or_insert(Origin { span, from_chain: true });
                         }
                     }
                 }
@@ -89,18 +83,13 @@ pub fn check(
                     origin.span,
                     format!("`{}` inhibits a slave here", behaviors[k.index()].name),
                 )
-                .with_note(
-                    "a slave takes the final activation of its master; inhibit the master instead",
-                )
+                .with_note("a slave takes the final activation of its master; inhibit the master instead")
                 .with_help("remove this edge"),
             );
         }
     }
     report_cycles(diags, layer, &edges, behaviors);
-    edges
-        .into_keys()
-        .map(|(inhibitor, target)| Inhibition { inhibitor, target })
-        .collect()
+    edges.into_keys().map(|(inhibitor, target)| Inhibition { inhibitor, target }).collect()
 }
 
 fn report_cycles(
@@ -124,20 +113,10 @@ fn report_cycles(
         let name = |i: usize| behaviors[i].name.as_str();
         let mut cycle_edges: Vec<(usize, usize, &Origin)> = cycle
             .windows(2)
-            .map(|w| {
-                (
-                    w[0],
-                    w[1],
-                    &edges[&(BehaviorId(w[0] as u32), BehaviorId(w[1] as u32))],
-                )
-            })
+            .map(|w| (w[0], w[1], &edges[&(BehaviorId(w[0] as u32), BehaviorId(w[1] as u32))]))
             .collect();
         // The edge written last is usually the one that closed the cycle: make it the primary.
-        let primary_at = cycle_edges
-            .iter()
-            .enumerate()
-            .max_by_key(|(_, (_, _, o))| o.span)
-            .map_or(0, |(i, _)| i);
+        let primary_at = cycle_edges.iter().enumerate().max_by_key(|(_, (_, _, o))| o.span).map_or(0, |(i, _)| i);
         let (pk, pj, po) = cycle_edges.remove(primary_at);
         let describe = |k: usize, j: usize, o: &Origin| {
             if k == j {
@@ -148,32 +127,21 @@ fn report_cycles(
                 format!("`{}` inhibits `{}`", name(k), name(j))
             }
         };
-        let path = cycle
-            .iter()
-            .map(|&i| name(i))
-            .collect::<Vec<_>>()
-            .join(" → ");
+        let path = cycle.iter().map(|&i| name(i)).collect::<Vec<_>>().join(" → ");
         let message = if pk == pj {
-            format!(
-                "behavior `{}` inhibits itself in layer `{}`",
-                name(pk),
-                layer.name.name
-            )
+            format!("behavior `{}` inhibits itself in layer `{}`", name(pk), layer.name.name)
         } else {
             format!("inhibition cycle in layer `{}`", layer.name.name)
         };
-        let closing = if pk == pj {
-            describe(pk, pj, po)
-        } else {
-            format!("{}, closing the cycle", describe(pk, pj, po))
-        };
+        let closing =
+            if pk == pj { describe(pk, pj, po) } else { format!("{}, closing the cycle", describe(pk, pj, po)) };
         let mut d = Diagnostic::error(Code::InhibitionCycle, message, po.span, closing);
         for (k, j, o) in cycle_edges {
             d = d.with_label(o.span, describe(k, j, o));
         }
-        d = d.with_note(format!("cycle: {path}")).with_help(
-            "inhibition encodes priority and must be acyclic; remove one of these edges",
-        );
+        d = d
+            .with_note(format!("cycle: {path}"))
+            .with_help("inhibition encodes priority and must be acyclic; remove one of these edges");
         diags.push(d);
     }
 }
@@ -232,11 +200,7 @@ pub(crate) fn strongly_connected(adjacency: &[Vec<usize>]) -> Vec<Vec<usize>> {
 }
 
 /// The shortest cycle through `start` inside `component`, as a node path that ends at `start`.
-pub(crate) fn shortest_cycle(
-    adjacency: &[Vec<usize>],
-    component: &[usize],
-    start: usize,
-) -> Vec<usize> {
+pub(crate) fn shortest_cycle(adjacency: &[Vec<usize>], component: &[usize], start: usize) -> Vec<usize> {
     if adjacency[start].contains(&start) {
         return vec![start, start];
     }

@@ -244,11 +244,7 @@ impl<'a> LayerCx<'a> {
                 from_init = Some(t.ty);
             }
         }
-        let saved = (
-            self.place,
-            std::mem::take(&mut self.scope),
-            std::mem::take(&mut self.current_reads),
-        );
+        let saved = (self.place, std::mem::take(&mut self.scope), std::mem::take(&mut self.current_reads));
         self.place = Place::Sensor(sid);
         let mut value = self.expr(&s.value);
         let reads = std::mem::replace(&mut self.current_reads, saved.2);
@@ -261,14 +257,7 @@ impl<'a> LayerCx<'a> {
             }
             (None, Some(Ty::Int)) if value.ty == Ty::Real => Ty::Real,
             (None, Some(t)) => {
-                value = self.coerce(
-                    value,
-                    t,
-                    &format!(
-                        "the value of sensor `{}` (typed by its `init`)",
-                        s.name.name
-                    ),
-                );
+                value = self.coerce(value, t, &format!("the value of sensor `{}` (typed by its `init`)", s.name.name));
                 t
             }
             (None, None) => value.ty,
@@ -309,9 +298,14 @@ pub fn check_layer<'a>(
         if let Some(name) = name {
             if let Some(first) = seen.get(name.name.as_str()) {
                 cx.diags.push(
-                    Diagnostic::error(Code::DuplicateName, format!("`{}` is declared twice in layer `{}`", name.name, layer.name.name), name.span, "declared again here")
-                        .with_label(*first, "first declared here")
-                        .with_help("sensors, actuators, components and behaviors of a layer share one namespace"),
+                    Diagnostic::error(
+                        Code::DuplicateName,
+                        format!("`{}` is declared twice in layer `{}`", name.name, layer.name.name),
+                        name.span,
+                        "declared again here",
+                    )
+                    .with_label(*first, "first declared here")
+                    .with_help("sensors, actuators, components and behaviors of a layer share one namespace"),
                 );
                 continue;
             }
@@ -330,8 +324,7 @@ pub fn check_layer<'a>(
             }
             ast::Decl::Component(c) => component_decls.push(c),
             ast::Decl::Behavior(b) => {
-                cx.behavior_names
-                    .insert(b.name.name.clone(), BehaviorId(behavior_decls.len() as u32));
+                cx.behavior_names.insert(b.name.name.clone(), BehaviorId(behavior_decls.len() as u32));
                 behavior_decls.push(b);
             }
             ast::Decl::Inhibit(_) | ast::Decl::Priority(_) => edges.push(decl),
@@ -349,14 +342,9 @@ pub fn check_layer<'a>(
         .enumerate()
         .map(|(i, b)| cx.check_behavior(BehaviorId(i as u32), b, &actuators))
         .collect();
-    let inhibitions =
-        crate::check::inhibition::check(cx.diags, layer, &edges, &cx.behavior_names, &behaviors);
+    let inhibitions = crate::check::inhibition::check(cx.diags, layer, &edges, &cx.behavior_names, &behaviors);
     let (sensors, sensor_order) = crate::check::sensors::finish(&mut cx, layer);
-    let used: Vec<(bool, Span)> = cx
-        .sensors
-        .iter()
-        .map(|s| (s.read, s.decl.name().span))
-        .collect();
+    let used: Vec<(bool, Span)> = cx.sensors.iter().map(|s| (s.read, s.decl.name().span)).collect();
     crate::check::warnings::layer(cx.diags, layer, &actuators, &behaviors, env);
     let LayerCx { states, locals, .. } = cx;
     let def = LayerDef {
@@ -407,9 +395,17 @@ impl<'a> LayerCx<'a> {
                             if a != pty && a != Ty::Error && pty != Ty::Error {
                                 let (an, pn) = (self.type_name(a), self.type_name(pty));
                                 self.diags.push(
-                                    Diagnostic::error(Code::TypeMismatch, format!("input `{}` is declared `{an}` but port `{}` gives `{pn}`", input.name.name, input.port.name.name), input.port.span, format!("this port is `{pn}`"))
-                                        .with_label(self.env.hir.ports[pid.index()].span, "port declared here")
-                                        .with_help("drop the type annotation; inputs take the type of their port"),
+                                    Diagnostic::error(
+                                        Code::TypeMismatch,
+                                        format!(
+                                            "input `{}` is declared `{an}` but port `{}` gives `{pn}`",
+                                            input.name.name, input.port.name.name
+                                        ),
+                                        input.port.span,
+                                        format!("this port is `{pn}`"),
+                                    )
+                                    .with_label(self.env.hir.ports[pid.index()].span, "port declared here")
+                                    .with_help("drop the type annotation; inputs take the type of their port"),
                                 );
                             }
                             a
@@ -438,11 +434,7 @@ impl<'a> LayerCx<'a> {
     }
 
     /// Resolves a port reference (`servo[id]`) of the given direction.
-    pub fn port(
-        &mut self,
-        r: &ast::PortRef,
-        direction: PortDirection,
-    ) -> Option<(PortId, Option<TExpr>)> {
+    pub fn port(&mut self, r: &ast::PortRef, direction: PortDirection) -> Option<(PortId, Option<TExpr>)> {
         let pid = match self.env.g.lookup(&r.name.name) {
             Some(Global::Port(pid)) => pid,
             _ => {
@@ -452,16 +444,10 @@ impl<'a> LayerCx<'a> {
                     r.name.span,
                     "unknown port",
                 );
-                let candidates: Vec<&str> = self
-                    .env
-                    .g
-                    .names_of(|g| matches!(g, Global::Port(_)))
-                    .collect();
+                let candidates: Vec<&str> = self.env.g.names_of(|g| matches!(g, Global::Port(_))).collect();
                 d = match suggest::help(&r.name.name, candidates) {
                     Some(h) => d.with_help(h),
-                    None => d.with_help(
-                        "declare it in a `hardware { in NAME: TYPE; out NAME: TYPE; }` block",
-                    ),
+                    None => d.with_help("declare it in a `hardware { in NAME: TYPE; out NAME: TYPE; }` block"),
                 };
                 self.diags.push(d);
                 if let Some(i) = &r.index {
@@ -497,10 +483,7 @@ impl<'a> LayerCx<'a> {
                     self.diags.push(
                         Diagnostic::error(
                             Code::BadIndex,
-                            format!(
-                                "index {v} is out of range for port `{}` of {size}",
-                                port.name
-                            ),
+                            format!("index {v} is out of range for port `{}` of {size}", port.name),
                             i.span,
                             format!("valid indices are 0 to {}", size.saturating_sub(1)),
                         )
@@ -513,10 +496,7 @@ impl<'a> LayerCx<'a> {
                 self.diags.push(
                     Diagnostic::error(
                         Code::BadIndex,
-                        format!(
-                            "port `{}` is an array of {size} and needs an index",
-                            port.name
-                        ),
+                        format!("port `{}` is an array of {size} and needs an index", port.name),
                         r.span,
                         "no index",
                     )
@@ -559,22 +539,10 @@ impl<'a> LayerCx<'a> {
                 continue;
             };
             let def = &self.env.hir.components[cid.index()];
-            let args = crate::check::agents::named_args(
-                self,
-                &def.name,
-                &def.params,
-                &c.args,
-                c.span,
-                "a component argument",
-            );
-            self.component_names
-                .insert(c.name.name.clone(), (out.len() as u32, cid));
-            out.push(ComponentInstance {
-                name: c.name.name.clone(),
-                component: cid,
-                args,
-                span: c.span,
-            });
+            let args =
+                crate::check::agents::named_args(self, &def.name, &def.params, &c.args, c.span, "a component argument");
+            self.component_names.insert(c.name.name.clone(), (out.len() as u32, cid));
+            out.push(ComponentInstance { name: c.name.name.clone(), component: cid, args, span: c.span });
         }
         out
     }
@@ -596,32 +564,36 @@ impl<'a> LayerCx<'a> {
             let kind = if ty.is_blendable() {
                 if let Some(h) = a.hold {
                     self.diags.push(
-                        Diagnostic::error(Code::NotBlendable, format!("`hold` on continuous actuator `{}`", a.name.name), h, "only for discrete actuators")
-                            .with_help("continuous actuators always keep their value between updates; remove `hold`"),
+                        Diagnostic::error(
+                            Code::NotBlendable,
+                            format!("`hold` on continuous actuator `{}`", a.name.name),
+                            h,
+                            "only for discrete actuators",
+                        )
+                        .with_help("continuous actuators always keep their value between updates; remove `hold`"),
                     );
                 }
                 let tau = match &a.tau {
                     Some(t) => self.gain(t),
-                    None => TExpr {
-                        kind: TExprKind::Real(1.0),
-                        ty: Ty::Real,
-                        span: a.name.span,
-                    },
+                    None => TExpr { kind: TExprKind::Real(1.0), ty: Ty::Real, span: a.name.span },
                 };
                 ActuatorKind::Continuous { tau }
             } else {
                 if let Some(t) = &a.tau {
                     let tn = self.type_name(*ty);
                     self.diags.push(
-                        Diagnostic::error(Code::NotBlendable, format!("actuator `{}` of type `{tn}` cannot be blended", a.name.name), t.span, "a gain needs a blendable type")
-                            .with_label(a.ty.span, format!("`{tn}` is discrete"))
-                            .with_note("discrete actuators take the value of their strongest writer with activation ≥ 0.5")
-                            .with_help("remove `tau`, or make the actuator `real`, `vec2` or `vec3`"),
+                        Diagnostic::error(
+                            Code::NotBlendable,
+                            format!("actuator `{}` of type `{tn}` cannot be blended", a.name.name),
+                            t.span,
+                            "a gain needs a blendable type",
+                        )
+                        .with_label(a.ty.span, format!("`{tn}` is discrete"))
+                        .with_note("discrete actuators take the value of their strongest writer with activation ≥ 0.5")
+                        .with_help("remove `tau`, or make the actuator `real`, `vec2` or `vec3`"),
                     );
                 }
-                ActuatorKind::Discrete {
-                    hold: a.hold.is_some(),
-                }
+                ActuatorKind::Discrete { hold: a.hold.is_some() }
             };
             let output = a.output.as_ref().and_then(|o| {
                 let port = self.port(o, PortDirection::Out)?;
@@ -631,10 +603,7 @@ impl<'a> LayerCx<'a> {
                     self.diags.push(
                         Diagnostic::error(
                             Code::TypeMismatch,
-                            format!(
-                                "actuator `{}` is `{an}` but port `{}` takes `{pn}`",
-                                a.name.name, o.name.name
-                            ),
+                            format!("actuator `{}` is `{an}` but port `{}` takes `{pn}`", a.name.name, o.name.name),
                             o.span,
                             format!("this port takes `{pn}`"),
                         )
@@ -676,12 +645,7 @@ impl<'a> LayerCx<'a> {
         t
     }
 
-    fn check_behavior(
-        &mut self,
-        id: BehaviorId,
-        b: &'a ast::Behavior,
-        actuators: &[ActuatorDef],
-    ) -> BehaviorDef {
+    fn check_behavior(&mut self, id: BehaviorId, b: &'a ast::Behavior, actuators: &[ActuatorDef]) -> BehaviorDef {
         self.place = Place::Behavior(id);
         self.scope.clear();
         let mut activation: Option<(TExpr, Span)> = None;
@@ -740,16 +704,28 @@ impl<'a> LayerCx<'a> {
         match (&master, &activation) {
             (Some(m), Some((_, span))) => {
                 self.diags.push(
-                    Diagnostic::error(Code::SlaveWithActivation, format!("slave behavior `{}` has its own activation", b.name.name), *span, "a slave cannot compute an activation")
-                        .with_label(m.span, "it follows this master")
-                        .with_note("a slave takes the final activation of its master in the same tick")
-                        .with_help("remove the activation, or remove `follows` to make it an ordinary behavior"),
+                    Diagnostic::error(
+                        Code::SlaveWithActivation,
+                        format!("slave behavior `{}` has its own activation", b.name.name),
+                        *span,
+                        "a slave cannot compute an activation",
+                    )
+                    .with_label(m.span, "it follows this master")
+                    .with_note("a slave takes the final activation of its master in the same tick")
+                    .with_help("remove the activation, or remove `follows` to make it an ordinary behavior"),
                 );
             }
             (None, None) if b.follows.is_none() => {
                 self.diags.push(
-                    Diagnostic::error(Code::MissingActivation, format!("behavior `{}` has no activation", b.name.name), b.name.span, "no `activation = ...;`")
-                        .with_help("give it `activation = <expression in [0, 1]>;`, or make it a slave with `follows part.Master`"),
+                    Diagnostic::error(
+                        Code::MissingActivation,
+                        format!("behavior `{}` has no activation", b.name.name),
+                        b.name.span,
+                        "no `activation = ...;`",
+                    )
+                    .with_help(
+                        "give it `activation = <expression in [0, 1]>;`, or make it a slave with `follows part.Master`",
+                    ),
                 );
             }
             _ => {}
@@ -777,8 +753,13 @@ impl<'a> LayerCx<'a> {
             let value = self.expr(&t.value);
             let _ = value;
             let mut d = if self.sensor_names.contains_key(name) {
-                Diagnostic::error(Code::BadTarget, format!("`{name}` is a sensor; behaviors write actuators"), t.actuator.span, "not an actuator")
-                    .with_help("declare an actuator in this layer and write it; sensors are computed from their definition")
+                Diagnostic::error(
+                    Code::BadTarget,
+                    format!("`{name}` is a sensor; behaviors write actuators"),
+                    t.actuator.span,
+                    "not an actuator",
+                )
+                .with_help("declare an actuator in this layer and write it; sensors are computed from their definition")
             } else {
                 let mut d = Diagnostic::error(
                     Code::UnknownActuator,
@@ -820,20 +801,20 @@ impl<'a> LayerCx<'a> {
             (ActuatorKind::Discrete { .. }, Some(e)) => {
                 let tn = self.type_name(ty);
                 self.diags.push(
-                    Diagnostic::error(Code::NotBlendable, format!("`{name}` is a discrete actuator (`{tn}`) and cannot be blended"), e.span, "no gain for discrete actuators")
-                        .with_label(def.span, "declared here")
-                        .with_note("discrete actuators take the value of their strongest writer with activation ≥ 0.5")
-                        .with_help("remove `tau`"),
+                    Diagnostic::error(
+                        Code::NotBlendable,
+                        format!("`{name}` is a discrete actuator (`{tn}`) and cannot be blended"),
+                        e.span,
+                        "no gain for discrete actuators",
+                    )
+                    .with_label(def.span, "declared here")
+                    .with_note("discrete actuators take the value of their strongest writer with activation ≥ 0.5")
+                    .with_help("remove `tau`"),
                 );
                 None
             }
             (ActuatorKind::Discrete { .. }, None) => None,
         };
-        Some(TargetDef {
-            actuator: aid,
-            value,
-            tau,
-            span: t.span,
-        })
+        Some(TargetDef { actuator: aid, value, tau, span: t.span })
     }
 }

@@ -38,11 +38,7 @@ pub fn check(files: &[ast::File], diags: &mut Diagnostics) -> Hir {
     let mut const_values = Vec::new();
     // Constants in order; each may use the ones before it.
     for c in &g.consts {
-        let env = Env {
-            g: &g,
-            hir: &hir,
-            const_values: &const_values,
-        };
+        let env = Env { g: &g, hir: &hir, const_values: &const_values };
         let ty = g.ty(&c.ty, diags);
         let mut cx = LayerCx::constant(&env, diags, &[], "a `const` item");
         cx.params_allowed = false;
@@ -52,10 +48,7 @@ pub fn check(files: &[ast::File], diags: &mut Diagnostics) -> Hir {
             diags.push(
                 Diagnostic::error(
                     Code::NotConstant,
-                    format!(
-                        "the value of `{}` cannot be computed at compile time",
-                        c.name.name
-                    ),
+                    format!("the value of `{}` cannot be computed at compile time", c.name.name),
                     c.value.span,
                     "not computable",
                 )
@@ -63,18 +56,9 @@ pub fn check(files: &[ast::File], diags: &mut Diagnostics) -> Hir {
             );
         }
         const_values.push(v);
-        hir.consts.push(ConstDef {
-            name: c.name.name.clone(),
-            ty,
-            value,
-            span: c.name.span,
-        });
+        hir.consts.push(ConstDef { name: c.name.name.clone(), ty, value, span: c.name.span });
     }
-    let env = Env {
-        g: &g,
-        hir: &hir,
-        const_values: &const_values,
-    };
+    let env = Env { g: &g, hir: &hir, const_values: &const_values };
     let order = agents::order(&env, diags);
     let recursive = diags.iter().any(|d| d.code == Code::RecursiveAgent);
     let mut built: Vec<Option<AgentDef>> = vec![None; g.agents.len()];
@@ -88,23 +72,13 @@ pub fn check(files: &[ast::File], diags: &mut Diagnostics) -> Hir {
     let programs = programs::check(&env, diags, &built, recursive);
     warnings::unused_sensors(diags, &built, &uses);
     let mut hir = hir;
-    hir.agents = built
-        .into_iter()
-        .zip(&g.agents)
-        .map(|(a, ast)| a.unwrap_or_else(|| empty_agent(ast)))
-        .collect();
+    hir.agents = built.into_iter().zip(&g.agents).map(|(a, ast)| a.unwrap_or_else(|| empty_agent(ast))).collect();
     hir.programs = programs;
     hir
 }
 
 fn empty_agent(a: &ast::Agent) -> AgentDef {
-    AgentDef {
-        name: a.name.name.clone(),
-        params: Vec::new(),
-        parts: Vec::new(),
-        layers: Vec::new(),
-        span: a.span,
-    }
+    AgentDef { name: a.name.name.clone(), params: Vec::new(), parts: Vec::new(), layers: Vec::new(), span: a.span }
 }
 
 /// Enums, structs, functions, components and ports.
@@ -116,10 +90,7 @@ fn globals(g: &Globals, hir: &mut Hir, diags: &mut Diagnostics) {
                 diags.push(
                     Diagnostic::error(
                         Code::DuplicateName,
-                        format!(
-                            "variant `{}` appears twice in enum `{}`",
-                            v.name, e.name.name
-                        ),
+                        format!("variant `{}` appears twice in enum `{}`", v.name, e.name.name),
                         v.span,
                         "again here",
                     )
@@ -153,10 +124,7 @@ fn globals(g: &Globals, hir: &mut Hir, diags: &mut Diagnostics) {
                 diags.push(
                     Diagnostic::error(
                         Code::DuplicateName,
-                        format!(
-                            "field `{}` appears twice in struct `{}`",
-                            f.name.name, s.name.name
-                        ),
+                        format!("field `{}` appears twice in struct `{}`", f.name.name, s.name.name),
                         f.name.span,
                         "again here",
                     )
@@ -200,10 +168,7 @@ fn globals(g: &Globals, hir: &mut Hir, diags: &mut Diagnostics) {
                 diags.push(
                     Diagnostic::error(
                         Code::DuplicateName,
-                        format!(
-                            "method `{}` declared twice in component `{}`",
-                            m.name.name, c.name.name
-                        ),
+                        format!("method `{}` declared twice in component `{}`", m.name.name, c.name.name),
                         m.name.span,
                         "again here",
                     )
@@ -281,12 +246,24 @@ fn check_rust_path(
 ) {
     match (is_extern, path) {
         (true, None) => diags.push(
-            Diagnostic::error(Code::SyntaxError, format!("extern {what} `{}` needs a Rust path", name.name), name.span, "no `= \"path\"`")
-                .with_help(format!("write `extern {what} {} {{ ... }} = \"crate::module::{}\";`", name.name, name.name)),
+            Diagnostic::error(
+                Code::SyntaxError,
+                format!("extern {what} `{}` needs a Rust path", name.name),
+                name.span,
+                "no `= \"path\"`",
+            )
+            .with_help(format!("write `extern {what} {} {{ ... }} = \"crate::module::{}\";`", name.name, name.name)),
         ),
         (false, Some(p)) => diags.push(
-            Diagnostic::error(Code::SyntaxError, format!("{what} `{}` has a Rust path but is not `extern`", name.name), p.span, "only extern items name Rust types")
-                .with_help(format!("write `extern {what}` to use an existing Rust type, or remove the path to generate one")),
+            Diagnostic::error(
+                Code::SyntaxError,
+                format!("{what} `{}` has a Rust path but is not `extern`", name.name),
+                p.span,
+                "only extern items name Rust types",
+            )
+            .with_help(format!(
+                "write `extern {what}` to use an existing Rust type, or remove the path to generate one"
+            )),
         ),
         (true, Some(p)) => rust_path_shape(diags, p),
         (false, None) => {}
@@ -298,9 +275,7 @@ fn rust_path_shape(diags: &mut Diagnostics, p: &ast::RustPath) {
     let ok = !p.path.is_empty()
         && p.path.split("::").all(|seg| {
             let mut chars = seg.chars();
-            chars
-                .next()
-                .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            chars.next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
                 && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
         });
     if !ok {

@@ -24,12 +24,7 @@ pub const DEFAULT_BASE_PERIOD_US: u64 = 12_000;
 /// More instances than this is a mistake (or an attack), not a robot.
 pub const MAX_INSTANCES: usize = 100_000;
 
-pub fn check(
-    env: &Env,
-    diags: &mut Diagnostics,
-    agents: &[Option<AgentDef>],
-    recursive: bool,
-) -> Vec<ProgramDef> {
+pub fn check(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>], recursive: bool) -> Vec<ProgramDef> {
     let mut out = Vec::new();
     for program in &env.g.programs {
         let base = program.period.map_or(DEFAULT_BASE_PERIOD_US, |p| p.micros);
@@ -52,10 +47,7 @@ pub fn check(
                 root.agent.span,
                 "not an agent",
             );
-            if let Some(h) = suggest::help(
-                &root.agent.name,
-                env.g.names_of(|g| matches!(g, Global::Agent(_))),
-            ) {
+            if let Some(h) = suggest::help(&root.agent.name, env.g.names_of(|g| matches!(g, Global::Agent(_)))) {
                 d = d.with_help(h);
             }
             diags.push(d);
@@ -65,20 +57,8 @@ pub fn check(
             continue;
         };
         let mut cx = LayerCx::constant(env, diags, &[], "an agent argument");
-        let args = named_args(
-            &mut cx,
-            &def.name,
-            &def.params,
-            &root.args,
-            root.span,
-            "an agent argument",
-        );
-        let root_part = PartDef {
-            name: root.name.name.clone(),
-            agent,
-            args,
-            span: root.span,
-        };
+        let args = named_args(&mut cx, &def.name, &def.params, &root.args, root.span, "an agent argument");
+        let root_part = PartDef { name: root.name.name.clone(), agent, args, bindings: Vec::new(), span: root.span };
         root_rules(env, diags, def, agent);
         if !recursive {
             instances(env, diags, agents, &root_part, base, program);
@@ -100,8 +80,15 @@ fn root_rules(env: &Env, diags: &mut Diagnostics, def: &AgentDef, agent: AgentId
     for decl in &top.decls {
         if let ast::Decl::Mirror(m) = decl {
             diags.push(
-                Diagnostic::error(Code::MirrorNotAbove, format!("mirror `{}` in the top layer of the root agent `{}`", m.name.name, def.name), m.span, "there is no layer above")
-                    .with_help("the root agent's top layer is the top of the robot; use an `input` for values from outside"),
+                Diagnostic::error(
+                    Code::MirrorNotAbove,
+                    format!("mirror `{}` in the top layer of the root agent `{}`", m.name.name, def.name),
+                    m.span,
+                    "there is no layer above",
+                )
+                .with_help(
+                    "the root agent's top layer is the top of the robot; use an `input` for values from outside",
+                ),
             );
         }
     }
@@ -111,10 +98,7 @@ fn root_rules(env: &Env, diags: &mut Diagnostics, def: &AgentDef, agent: AgentId
                 diags.push(
                     Diagnostic::error(
                         Code::UnknownMaster,
-                        format!(
-                            "slave `{}` of the root agent `{}` has no siblings to follow",
-                            b.name, def.name
-                        ),
+                        format!("slave `{}` of the root agent `{}` has no siblings to follow", b.name, def.name),
                         m.span,
                         "no sibling `".to_string() + &m.part + "`",
                     )
@@ -140,11 +124,8 @@ fn instances(
     base: u64,
     program: &ast::Program,
 ) {
-    let root_values: Vec<Value> = root
-        .args
-        .iter()
-        .map(|a| consts::eval(a, env, Some(&[])).unwrap_or(Value::Int(0)))
-        .collect();
+    let root_values: Vec<Value> =
+        root.args.iter().map(|a| consts::eval(a, env, Some(&[])).unwrap_or(Value::Int(0))).collect();
     let mut stack = vec![(root.agent, root_values, root.name.clone(), root.span)];
     let mut inputs: BTreeMap<(PortId, i64), Binding> = BTreeMap::new();
     let mut outputs: BTreeMap<(PortId, i64), Binding> = BTreeMap::new();
@@ -156,16 +137,11 @@ fn instances(
             diags.push(
                 Diagnostic::error(
                     Code::RecursiveAgent,
-                    format!(
-                        "program `{}` has more than {MAX_INSTANCES} agent instances",
-                        program.name.name
-                    ),
+                    format!("program `{}` has more than {MAX_INSTANCES} agent instances", program.name.name),
                     program.name.span,
                     "too many instances",
                 )
-                .with_help(
-                    "check the parts of the agents; a robot has tens of agents, not thousands",
-                ),
+                .with_help("check the parts of the agents; a robot has tens of agents, not thousands"),
             );
             return;
         }
@@ -174,25 +150,14 @@ fn instances(
         };
         for layer in &def.layers {
             if layer.period_us % base != 0 && reported.insert((layer.span, Code::PeriodNotBase)) {
-                let ast_layer = env.g.agents[agent.index()]
-                    .layers
-                    .iter()
-                    .find(|l| l.name.name == layer.name);
+                let ast_layer = env.g.agents[agent.index()].layers.iter().find(|l| l.name.name == layer.name);
                 let span = ast_layer.map_or(layer.span, |l| l.period.span);
                 diags.push(
                     Diagnostic::error(
                         Code::PeriodNotBase,
-                        format!(
-                            "period of layer `{}` is not a multiple of the base period {}",
-                            layer.name,
-                            show(base)
-                        ),
+                        format!("period of layer `{}` is not a multiple of the base period {}", layer.name, show(base)),
                         span,
-                        format!(
-                            "{} is not a multiple of {}",
-                            show(layer.period_us),
-                            show(base)
-                        ),
+                        format!("{} is not a multiple of {}", show(layer.period_us), show(base)),
                     )
                     .with_label(
                         program.period.map_or(program.name.span, |p| p.span),
@@ -208,17 +173,7 @@ fn instances(
                         path: format!("{path}.{}.{}", layer.name, sensor.name),
                         part: part_span,
                     };
-                    bind(
-                        env,
-                        diags,
-                        &mut inputs,
-                        &mut reported,
-                        *port,
-                        index.as_ref(),
-                        &values,
-                        at,
-                        true,
-                    );
+                    bind(env, diags, &mut inputs, &mut reported, *port, index.as_ref(), &values, at, true);
                 }
             }
             for actuator in &layer.actuators {
@@ -228,32 +183,14 @@ fn instances(
                         path: format!("{path}.{}.{}", layer.name, actuator.name),
                         part: part_span,
                     };
-                    bind(
-                        env,
-                        diags,
-                        &mut outputs,
-                        &mut reported,
-                        *port,
-                        index.as_ref(),
-                        &values,
-                        at,
-                        false,
-                    );
+                    bind(env, diags, &mut outputs, &mut reported, *port, index.as_ref(), &values, at, false);
                 }
             }
         }
         for part in def.parts.iter().rev() {
-            let child_values: Vec<Value> = part
-                .args
-                .iter()
-                .map(|a| consts::eval(a, env, Some(&values)).unwrap_or(Value::Int(0)))
-                .collect();
-            stack.push((
-                part.agent,
-                child_values,
-                format!("{path}.{}", part.name),
-                part.span,
-            ));
+            let child_values: Vec<Value> =
+                part.args.iter().map(|a| consts::eval(a, env, Some(&values)).unwrap_or(Value::Int(0))).collect();
+            stack.push((part.agent, child_values, format!("{path}.{}", part.name), part.span));
         }
     }
 }
@@ -284,10 +221,7 @@ fn bind(
                         diags.push(
                             Diagnostic::error(
                                 Code::BadIndex,
-                                format!(
-                                    "index {v} is out of range for port `{}` of {size}",
-                                    def.name
-                                ),
+                                format!("index {v} is out of range for port `{}` of {size}", def.name),
                                 e.span,
                                 format!("is {v} in instance `{path}`"),
                             )
@@ -305,19 +239,11 @@ fn bind(
     let key = (port, at);
     match map.get(&key) {
         Some(first) => {
-            let code = if input {
-                Code::SensorConnectedTwice
-            } else {
-                Code::OutputBoundTwice
-            };
+            let code = if input { Code::SensorConnectedTwice } else { Code::OutputBoundTwice };
             if !reported.insert((at_binding.part, code)) {
                 return;
             }
-            let element = if def.size.is_some() {
-                format!("`{}[{at}]`", def.name)
-            } else {
-                format!("`{}`", def.name)
-            };
+            let element = if def.size.is_some() { format!("`{}[{at}]`", def.name) } else { format!("`{}`", def.name) };
             let (message, help) = if input {
                 (
                     format!("physical sensor {element} is connected to more than one layer"),
@@ -331,14 +257,9 @@ fn bind(
             };
             let d = if first.span == span {
                 // Two instances of one definition: the parts' arguments are what differ.
-                Diagnostic::error(
-                    code,
-                    message,
-                    at_binding.part,
-                    format!("`{path}` connects it again"),
-                )
-                .with_label(first.part, format!("`{}` connects it first", first.path))
-                .with_label(span, "through this declaration")
+                Diagnostic::error(code, message, at_binding.part, format!("`{path}` connects it again"))
+                    .with_label(first.part, format!("`{}` connects it first", first.path))
+                    .with_label(span, "through this declaration")
             } else {
                 Diagnostic::error(code, message, span, format!("connected again in `{path}`"))
                     .with_label(first.span, format!("first connected in `{}`", first.path))

@@ -41,11 +41,7 @@ pub fn finish(cx: &mut LayerCx<'_>, layer: &ast::Layer) -> (Vec<SensorDef>, Vec<
         let cycle = shortest_cycle(&adjacency, &component, start);
         let mut reads = Vec::new();
         for w in cycle.windows(2) {
-            let span = cx.sensors[w[0]]
-                .reads
-                .iter()
-                .find(|(r, _)| r.index() == w[1])
-                .map(|(_, s)| *s);
+            let span = cx.sensors[w[0]].reads.iter().find(|(r, _)| r.index() == w[1]).map(|(_, s)| *s);
             if let Some(span) = span {
                 reads.push((w[0], w[1], span));
             }
@@ -53,11 +49,7 @@ pub fn finish(cx: &mut LayerCx<'_>, layer: &ast::Layer) -> (Vec<SensorDef>, Vec<
         let Some(&(a0, b0, s0)) = reads.first() else {
             continue;
         };
-        let path = cycle
-            .iter()
-            .map(|&i| name(cx, i))
-            .collect::<Vec<_>>()
-            .join(" → ");
+        let path = cycle.iter().map(|&i| name(cx, i)).collect::<Vec<_>>().join(" → ");
         let label = |cx: &LayerCx<'_>, a: usize, b: usize| {
             if a == b {
                 format!("`{}` reads itself", name(cx, a))
@@ -67,10 +59,7 @@ pub fn finish(cx: &mut LayerCx<'_>, layer: &ast::Layer) -> (Vec<SensorDef>, Vec<
         };
         let mut d = Diagnostic::error(
             Code::SensorCycle,
-            format!(
-                "sensors of layer `{}` depend on each other in a cycle",
-                layer.name.name
-            ),
+            format!("sensors of layer `{}` depend on each other in a cycle", layer.name.name),
             s0,
             label(cx, a0, b0),
         );
@@ -135,22 +124,15 @@ pub fn finish(cx: &mut LayerCx<'_>, layer: &ast::Layer) -> (Vec<SensorDef>, Vec<
             )
             .with_label(decl_span, format!("`{sensor_name}` has no `init`"))
             .with_note("at the first step there is no previous value")
-            .with_help(format!(
-                "add `init <value>` to the declaration of `{sensor_name}`"
-            ));
+            .with_help(format!("add `init <value>` to the declaration of `{sensor_name}`"));
             cx.diags.push(d);
         }
     }
 
-    let mut derived_order: Vec<usize> = order
-        .into_iter()
-        .filter(|&v| matches!(cx.sensors[v].decl, SensorDecl::Derived(_)) && !in_cycle[v])
-        .collect();
+    let mut derived_order: Vec<usize> =
+        order.into_iter().filter(|&v| matches!(cx.sensors[v].decl, SensorDecl::Derived(_)) && !in_cycle[v]).collect();
     derived_order.sort_by_key(|&v| phase[v] == Phase::Acted);
-    let sensor_order = derived_order
-        .into_iter()
-        .map(|v| SensorId(v as u32))
-        .collect();
+    let sensor_order = derived_order.into_iter().map(|v| SensorId(v as u32)).collect();
 
     let sensors = (0..n)
         .map(|i| {
@@ -159,33 +141,19 @@ pub fn finish(cx: &mut LayerCx<'_>, layer: &ast::Layer) -> (Vec<SensorDef>, Vec<
             let (name, span, kind) = match slot.decl {
                 SensorDecl::Input(x) => {
                     let (port, index) = slot.port.take().unwrap_or((PortId(u32::MAX), None));
-                    (
-                        x.name.name.clone(),
-                        x.span,
-                        SensorKind::Input { port, index },
-                    )
+                    (x.name.name.clone(), x.span, SensorKind::Input { port, index })
                 }
                 SensorDecl::Mirror(x) => (
                     x.name.name.clone(),
                     x.span,
-                    SensorKind::Mirror {
-                        actuator: x.actuator.name.clone(),
-                    },
+                    SensorKind::Mirror { actuator: x.actuator.as_ref().map(|a| a.name.clone()) },
                 ),
                 SensorDecl::Derived(x) => {
                     let value = slot.value.take().unwrap_or_else(|| TExpr::error(x.span));
                     (x.name.name.clone(), x.span, SensorKind::Derived { value })
                 }
             };
-            SensorDef {
-                name,
-                ty,
-                kind,
-                init: slot.init.take(),
-                phase: phase[i],
-                prev_depth: slot.prev_depth,
-                span,
-            }
+            SensorDef { name, ty, kind, init: slot.init.take(), phase: phase[i], prev_depth: slot.prev_depth, span }
         })
         .collect();
     (sensors, sensor_order)

@@ -19,9 +19,7 @@ pub fn layer(
     env: &Env,
 ) {
     for (i, a) in actuators.iter().enumerate() {
-        let written = behaviors
-            .iter()
-            .any(|b| b.targets.iter().any(|t| t.actuator.index() == i));
+        let written = behaviors.iter().any(|b| b.targets.iter().any(|t| t.actuator.index() == i));
         if !written {
             let name_span = layer.decls.iter().find_map(|d| match d {
                 ast::Decl::Actuator(x) if x.name.name == a.name => Some(x.name.span),
@@ -35,10 +33,7 @@ pub fn layer(
                     "no behavior writes this actuator",
                 )
                 .with_note("it keeps its default value forever")
-                .with_help(format!(
-                    "write it from a behavior (`{} <- ...;`) or remove it",
-                    a.name
-                )),
+                .with_help(format!("write it from a behavior (`{} <- ...;`) or remove it", a.name)),
             );
         }
     }
@@ -54,32 +49,18 @@ pub fn layer(
                     act.span,
                     "this activation is always 0",
                 )
-                .with_note(
-                    "activations are clamped to [0, 1]; a behavior with activation 0 has no effect",
-                )
-                .with_help(
-                    "give it an activation that depends on the sensors, or remove the behavior",
-                ),
+                .with_note("activations are clamped to [0, 1]; a behavior with activation 0 has no effect")
+                .with_help("give it an activation that depends on the sensors, or remove the behavior"),
             );
         }
     }
 }
 
 /// W0502 over all agents: a sensor is used if its layer reads it or a layer above aggregates it.
-pub fn unused_sensors(
-    diags: &mut Diagnostics,
-    agents: &[Option<AgentDef>],
-    uses: &[Option<SensorUse>],
-) {
+pub fn unused_sensors(diags: &mut Diagnostics, agents: &[Option<AgentDef>], uses: &[Option<SensorUse>]) {
     let mut used: Vec<Vec<Vec<bool>>> = uses
         .iter()
-        .map(|u| {
-            u.as_ref().map_or(Vec::new(), |u| {
-                u.iter()
-                    .map(|l| l.iter().map(|(r, _)| *r).collect())
-                    .collect()
-            })
-        })
+        .map(|u| u.as_ref().map_or(Vec::new(), |u| u.iter().map(|l| l.iter().map(|(r, _)| *r).collect()).collect()))
         .collect();
     for agent in agents.iter().flatten() {
         for layer in &agent.layers {
@@ -95,16 +76,10 @@ pub fn unused_sensors(
                         let Some(Some(child)) = agents.get(p.agent.index()) else {
                             continue;
                         };
-                        (
-                            p.agent.index(),
-                            child.layers.len().saturating_sub(1),
-                            *sensor,
-                        )
+                        (p.agent.index(), child.layers.len().saturating_sub(1), *sensor)
                     }
                     LowerSource::Layer { layer, sensor } => {
-                        let Some(id) = agents
-                            .iter()
-                            .position(|a| a.as_ref().is_some_and(|a| std::ptr::eq(a, agent)))
+                        let Some(id) = agents.iter().position(|a| a.as_ref().is_some_and(|a| std::ptr::eq(a, agent)))
                         else {
                             continue;
                         };

@@ -202,14 +202,16 @@ pub struct PortRef {
     pub span: Span,
 }
 
-/// `mirror gait: vec3 = gait;` or `mirror role: Role = tactics.role;`
+/// `mirror gait: vec3 = gait;`, `mirror role: Role = tactics.role;`, or `mirror target: real;`
+/// (bound by each parent in its `part` declaration: `part knee: Joint(target = knee)`).
 #[derive(Clone, Debug)]
 pub struct Mirror {
     pub name: Ident,
     pub ty: TypeRef,
-    /// Optional layer name, then the actuator name.
+    /// Optional layer name of the source.
     pub layer: Option<Ident>,
-    pub actuator: Ident,
+    /// The mirrored actuator; `None` when the parent binds it.
+    pub actuator: Option<Ident>,
     pub init: Option<Expr>,
     pub span: Span,
 }

@@ -55,13 +55,7 @@ impl Cx<'_> {
                     _ => UnaryOp::Not,
                 };
                 let span = op_span.to(rhs.span);
-                self.limit(
-                    Expr {
-                        kind: ExprKind::Unary(kind, Box::new(rhs)),
-                        span,
-                    },
-                    d + 1,
-                )
+                self.limit(Expr { kind: ExprKind::Unary(kind, Box::new(rhs)), span }, d + 1)
             })
             .map_postfix(|(lhs, d), op| {
                 let op_span = self.span_of(&op);
@@ -74,21 +68,9 @@ impl Cx<'_> {
                 match rule {
                     Rule::method_call => {
                         let (args, ad) = it.next().map(|a| self.args(a)).unwrap_or_default();
-                        self.limit(
-                            Expr {
-                                kind: ExprKind::MethodCall(Box::new(lhs), name, args),
-                                span,
-                            },
-                            d.max(ad) + 1,
-                        )
+                        self.limit(Expr { kind: ExprKind::MethodCall(Box::new(lhs), name, args), span }, d.max(ad) + 1)
                     }
-                    _ => self.limit(
-                        Expr {
-                            kind: ExprKind::Field(Box::new(lhs), name),
-                            span,
-                        },
-                        d + 1,
-                    ),
+                    _ => self.limit(Expr { kind: ExprKind::Field(Box::new(lhs), name), span }, d + 1),
                 }
             })
             .map_infix(|(lhs, ld), op, (rhs, rd)| {
@@ -108,23 +90,11 @@ impl Cx<'_> {
                     _ => BinaryOp::Rem,
                 };
                 let span = lhs.span.to(rhs.span);
-                self.limit(
-                    Expr {
-                        kind: ExprKind::Binary(kind, Box::new(lhs), Box::new(rhs)),
-                        span,
-                    },
-                    ld.max(rd) + 1,
-                )
+                self.limit(Expr { kind: ExprKind::Binary(kind, Box::new(lhs), Box::new(rhs)), span }, ld.max(rd) + 1)
             })
             .parse(pair.into_inner());
         // The Pratt parser's span is that of the pieces; keep the whole pair's span for the root.
-        (
-            Expr {
-                kind: result.0.kind,
-                span,
-            },
-            result.1,
-        )
+        (Expr { kind: result.0.kind, span }, result.1)
     }
 
     /// Replaces a tree deeper than [`MAX_EXPR_DEPTH`] with an error node (reported once).
@@ -141,13 +111,7 @@ impl Cx<'_> {
             );
         }
         if depth > MAX_EXPR_DEPTH {
-            return (
-                Expr {
-                    kind: ExprKind::Error,
-                    span: expr.span,
-                },
-                MAX_EXPR_DEPTH + 2,
-            );
+            return (Expr { kind: ExprKind::Error, span: expr.span }, MAX_EXPR_DEPTH + 2);
         }
         (expr, depth)
     }
@@ -205,13 +169,7 @@ impl Cx<'_> {
                         e
                     })
                     .collect();
-                self.limit(
-                    Expr {
-                        kind: ExprKind::Vector(items),
-                        span,
-                    },
-                    depth + 1,
-                )
+                self.limit(Expr { kind: ExprKind::Vector(items), span }, depth + 1)
             }
             Rule::call => {
                 let mut it = p.into_inner();
@@ -219,13 +177,7 @@ impl Cx<'_> {
                     return leaf(ExprKind::Error);
                 };
                 let (args, d) = it.next().map(|a| self.args(a)).unwrap_or_default();
-                self.limit(
-                    Expr {
-                        kind: ExprKind::Call(name, args),
-                        span,
-                    },
-                    d + 1,
-                )
+                self.limit(Expr { kind: ExprKind::Call(name, args), span }, d + 1)
             }
             Rule::variant => {
                 let mut it = p.into_inner();
@@ -249,13 +201,7 @@ impl Cx<'_> {
                         Some((field, value))
                     })
                     .collect();
-                self.limit(
-                    Expr {
-                        kind: ExprKind::Struct(name, fields),
-                        span,
-                    },
-                    depth + 1,
-                )
+                self.limit(Expr { kind: ExprKind::Struct(name, fields), span }, depth + 1)
             }
             Rule::if_expr => {
                 let mut branches = Vec::new();
@@ -288,25 +234,15 @@ impl Cx<'_> {
                     }
                 }
                 match otherwise {
-                    Some(o) if !branches.is_empty() => self.limit(
-                        Expr {
-                            kind: ExprKind::If(branches, Box::new(o)),
-                            span,
-                        },
-                        depth + 1,
-                    ),
+                    Some(o) if !branches.is_empty() => {
+                        self.limit(Expr { kind: ExprKind::If(branches, Box::new(o)), span }, depth + 1)
+                    }
                     _ => leaf(ExprKind::Error),
                 }
             }
             Rule::block => {
                 let (b, d) = self.block(p);
-                self.limit(
-                    Expr {
-                        kind: ExprKind::Block(Box::new(b)),
-                        span,
-                    },
-                    d + 1,
-                )
+                self.limit(Expr { kind: ExprKind::Block(Box::new(b)), span }, d + 1)
             }
             _ => leaf(ExprKind::Error),
         }
@@ -315,10 +251,7 @@ impl Cx<'_> {
     fn block(&self, p: Pair<'_, Rule>) -> (Block, u32) {
         let span = self.span_of(&p);
         let mut lets = Vec::new();
-        let mut value = Expr {
-            kind: ExprKind::Error,
-            span,
-        };
+        let mut value = Expr { kind: ExprKind::Error, span };
         let mut depth = 0;
         for c in p.into_inner() {
             match c.as_rule() {

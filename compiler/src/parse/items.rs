@@ -40,11 +40,7 @@ impl Cx<'_> {
         Some(match p.as_rule() {
             Rule::use_item => {
                 let span = self.span(&p);
-                let path = p
-                    .into_inner()
-                    .next()
-                    .map(|s| unquote(s.as_str()))
-                    .unwrap_or_default();
+                let path = p.into_inner().next().map(|s| unquote(s.as_str())).unwrap_or_default();
                 Item::Use(Use { path, span })
             }
             Rule::const_item => {
@@ -68,12 +64,7 @@ impl Cx<'_> {
                         _ => {}
                     }
                 }
-                Item::Enum(EnumDef {
-                    name: name?,
-                    variants,
-                    rust_path,
-                    is_extern,
-                })
+                Item::Enum(EnumDef { name: name?, variants, rust_path, is_extern })
             }
             Rule::struct_item => {
                 let mut is_extern = false;
@@ -89,12 +80,7 @@ impl Cx<'_> {
                         _ => {}
                     }
                 }
-                Item::Struct(StructDef {
-                    name: name?,
-                    fields,
-                    rust_path,
-                    is_extern,
-                })
+                Item::Struct(StructDef { name: name?, fields, rust_path, is_extern })
             }
             Rule::extern_fn => {
                 let mut it = p.into_inner();
@@ -102,12 +88,7 @@ impl Cx<'_> {
                 let params = self.params(it.next()?);
                 let ret = self.return_type(it.next()?)?;
                 let rust_path = self.rust_path(it.next()?);
-                Item::ExternFn(ExternFn {
-                    name,
-                    params,
-                    ret,
-                    rust_path,
-                })
+                Item::ExternFn(ExternFn { name, params, ret, rust_path })
             }
             Rule::extern_component => {
                 let mut name = None;
@@ -130,12 +111,7 @@ impl Cx<'_> {
                         _ => {}
                     }
                 }
-                Item::Component(ComponentDef {
-                    name: name?,
-                    params,
-                    rust_path: rust_path?,
-                    methods,
-                })
+                Item::Component(ComponentDef { name: name?, params, rust_path: rust_path?, methods })
             }
             Rule::hardware => {
                 let span = self.span(&p);
@@ -162,20 +138,13 @@ impl Cx<'_> {
                 for c in p.into_inner() {
                     match c.as_rule() {
                         Rule::ident => name = Some(self.ident(c)),
-                        Rule::program_period => {
-                            period = c.into_inner().next().and_then(|d| self.duration(d))
-                        }
+                        Rule::program_period => period = c.into_inner().next().and_then(|d| self.duration(d)),
                         Rule::program_root => root = self.part(c),
                         Rule::recover => self.recovered(c, Rule::program_member_strict),
                         _ => {}
                     }
                 }
-                Item::Program(Program {
-                    name: name?,
-                    period,
-                    root,
-                    span,
-                })
+                Item::Program(Program { name: name?, period, root, span })
             }
             _ => return None,
         })
@@ -193,38 +162,21 @@ impl Cx<'_> {
         let mut size = None;
         if next.as_rule() == Rule::port_size {
             let n = next.clone().into_inner().next()?;
-            size = Some((
-                self.int_literal(&n)
-                    .map_or(0, |v| v.clamp(0, u32::MAX as i64) as u32),
-                self.span(&n),
-            ));
+            size = Some((self.int_literal(&n).map_or(0, |v| v.clamp(0, u32::MAX as i64) as u32), self.span(&n)));
             next = it.next()?;
         }
         let ty = self.type_ref(next);
-        Some(Port {
-            direction,
-            name,
-            size,
-            ty,
-            span,
-        })
+        Some(Port { direction, name, size, ty, span })
     }
 
     fn rust_path(&self, p: Pair<'_, Rule>) -> RustPath {
         let span = self.span(&p);
-        let path = p
-            .into_inner()
-            .next()
-            .map(|s| unquote(s.as_str()))
-            .unwrap_or_default();
+        let path = p.into_inner().next().map(|s| unquote(s.as_str())).unwrap_or_default();
         RustPath { path, span }
     }
 
     pub(super) fn type_ref(&self, p: Pair<'_, Rule>) -> TypeRef {
-        TypeRef {
-            name: p.as_str().to_string(),
-            span: self.span(&p),
-        }
+        TypeRef { name: p.as_str().to_string(), span: self.span(&p) }
     }
 
     fn param(&self, p: Pair<'_, Rule>) -> Option<Param> {
@@ -255,11 +207,7 @@ impl Cx<'_> {
         };
         let value: f64 = number.as_str().replace('_', "").parse().ok()?;
         let micros = value * scale;
-        if !(micros.is_finite()
-            && micros >= 1.0
-            && micros <= 1e12
-            && (micros - micros.round()).abs() < 1e-6)
-        {
+        if !(micros.is_finite() && micros >= 1.0 && micros <= 1e12 && (micros - micros.round()).abs() < 1e-6) {
             self.report(
                 Diagnostic::error(
                     Code::BadDuration,
@@ -271,10 +219,7 @@ impl Cx<'_> {
             );
             return None;
         }
-        Some(Duration {
-            micros: micros.round() as u64,
-            span,
-        })
+        Some(Duration { micros: micros.round() as u64, span })
     }
 
     fn agent(&self, p: Pair<'_, Rule>) -> Option<Agent> {
@@ -293,13 +238,7 @@ impl Cx<'_> {
                 _ => {}
             }
         }
-        Some(Agent {
-            name: name?,
-            params,
-            parts,
-            layers,
-            span,
-        })
+        Some(Agent { name: name?, params, parts, layers, span })
     }
 
     fn part(&self, p: Pair<'_, Rule>) -> Option<Part> {
@@ -308,12 +247,7 @@ impl Cx<'_> {
         let name = self.ident(it.next()?);
         let agent = self.ident(it.next()?);
         let args = it.next().map(|a| self.named_args(a)).unwrap_or_default();
-        Some(Part {
-            name,
-            agent,
-            args,
-            span,
-        })
+        Some(Part { name, agent, args, span })
     }
 
     fn named_args(&self, p: Pair<'_, Rule>) -> Vec<NamedArg> {
@@ -331,9 +265,7 @@ impl Cx<'_> {
         let span = self.span(&p);
         let mut it = p.into_inner();
         let name = self.ident(it.next()?);
-        let period = self
-            .duration(it.next()?)
-            .unwrap_or(Duration { micros: 0, span });
+        let period = self.duration(it.next()?).unwrap_or(Duration { micros: 0, span });
         let mut decls = Vec::new();
         for c in it {
             if c.as_rule() == Rule::recover {
@@ -342,12 +274,7 @@ impl Cx<'_> {
                 decls.push(d);
             }
         }
-        Some(Layer {
-            name,
-            period,
-            decls,
-            span,
-        })
+        Some(Layer { name, period, decls, span })
     }
 
     fn port_ref(&self, p: Pair<'_, Rule>) -> Option<PortRef> {
@@ -375,34 +302,25 @@ impl Cx<'_> {
                         _ => {}
                     }
                 }
-                Decl::Input(Input {
-                    name: name?,
-                    ty,
-                    port: port?,
-                    init,
-                    span,
-                })
+                Decl::Input(Input { name: name?, ty, port: port?, init, span })
             }
             Rule::mirror => {
                 let mut it = p.into_inner();
                 let name = self.ident(it.next()?);
                 let ty = self.type_ref(it.next()?.into_inner().next()?);
-                let mut source: Vec<Ident> =
-                    it.next()?.into_inner().map(|i| self.ident(i)).collect();
-                let actuator = source.pop()?;
-                let layer = source.pop();
-                let init = it
-                    .next()
-                    .and_then(|c| c.into_inner().next())
-                    .map(|e| self.expr(e));
-                Decl::Mirror(Mirror {
-                    name,
-                    ty,
-                    layer,
-                    actuator,
-                    init,
-                    span,
-                })
+                let (mut layer, mut actuator, mut init) = (None, None, None);
+                for c in it {
+                    match c.as_rule() {
+                        Rule::mirror_source => {
+                            let mut source: Vec<Ident> = c.into_inner().map(|i| self.ident(i)).collect();
+                            actuator = source.pop();
+                            layer = source.pop();
+                        }
+                        Rule::init_clause => init = c.into_inner().next().map(|e| self.expr(e)),
+                        _ => {}
+                    }
+                }
+                Decl::Mirror(Mirror { name, ty, layer, actuator, init, span })
             }
             Rule::sensor => {
                 let mut name = None;
@@ -418,13 +336,7 @@ impl Cx<'_> {
                         _ => {}
                     }
                 }
-                Decl::Sensor(Sensor {
-                    name: name?,
-                    ty,
-                    value: value?,
-                    init,
-                    span,
-                })
+                Decl::Sensor(Sensor { name: name?, ty, value: value?, init, span })
             }
             Rule::actuator => {
                 let mut it = p.into_inner();
@@ -438,33 +350,18 @@ impl Cx<'_> {
                     match c.as_rule() {
                         Rule::tau_clause => tau = c.into_inner().next().map(|e| self.expr(e)),
                         Rule::hold_flag => hold = Some(self.span(&c)),
-                        Rule::output_clause => {
-                            output = c.into_inner().next().and_then(|r| self.port_ref(r))
-                        }
+                        Rule::output_clause => output = c.into_inner().next().and_then(|r| self.port_ref(r)),
                         _ => {}
                     }
                 }
-                Decl::Actuator(Actuator {
-                    name,
-                    ty,
-                    default,
-                    tau,
-                    hold,
-                    output,
-                    span,
-                })
+                Decl::Actuator(Actuator { name, ty, default, tau, hold, output, span })
             }
             Rule::component => {
                 let mut it = p.into_inner();
                 let name = self.ident(it.next()?);
                 let component = self.ident(it.next()?);
                 let args = it.next().map(|a| self.named_args(a)).unwrap_or_default();
-                Decl::Component(ComponentInstance {
-                    name,
-                    component,
-                    args,
-                    span,
-                })
+                Decl::Component(ComponentInstance { name, component, args, span })
             }
             Rule::behavior => Decl::Behavior(self.behavior(p)?),
             Rule::inhibit => {
@@ -473,10 +370,7 @@ impl Cx<'_> {
                 let by = it.next()?.into_inner().map(|i| self.ident(i)).collect();
                 Decl::Inhibit(Inhibit { targets, by, span })
             }
-            Rule::priority => Decl::Priority(Priority {
-                chain: p.into_inner().map(|i| self.ident(i)).collect(),
-                span,
-            }),
+            Rule::priority => Decl::Priority(Priority { chain: p.into_inner().map(|i| self.ident(i)).collect(), span }),
             _ => return None,
         })
     }
@@ -503,10 +397,7 @@ impl Cx<'_> {
                     let (Some(actuator), Some(value)) = (it.next(), it.next()) else {
                         continue;
                     };
-                    let tau = it
-                        .next()
-                        .and_then(|t| t.into_inner().next())
-                        .map(|e| self.expr(e));
+                    let tau = it.next().and_then(|t| t.into_inner().next()).map(|e| self.expr(e));
                     body.push(BehaviorStmt::Target(Target {
                         actuator: self.ident(actuator),
                         value: self.expr(value),
@@ -518,12 +409,7 @@ impl Cx<'_> {
                 _ => {}
             }
         }
-        Some(Behavior {
-            name: name?,
-            follows,
-            body,
-            span,
-        })
+        Some(Behavior { name: name?, follows, body, span })
     }
 
     pub(super) fn let_stmt(&self, p: Pair<'_, Rule>) -> Option<Let> {
@@ -539,12 +425,7 @@ impl Cx<'_> {
                 _ => {}
             }
         }
-        Some(Let {
-            name: name?,
-            ty,
-            value: value?,
-            span,
-        })
+        Some(Let { name: name?, ty, value: value?, span })
     }
 
     pub(super) fn int_literal(&self, p: &Pair<'_, Rule>) -> Option<i64> {
@@ -566,8 +447,5 @@ impl Cx<'_> {
 }
 
 fn unquote(s: &str) -> String {
-    s.strip_prefix('"')
-        .and_then(|s| s.strip_suffix('"'))
-        .unwrap_or(s)
-        .to_string()
+    s.strip_prefix('"').and_then(|s| s.strip_suffix('"')).unwrap_or(s).to_string()
 }

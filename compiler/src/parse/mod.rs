@@ -35,11 +35,7 @@ pub fn parse_file(file: FileId, text: &str) -> (ast::File, Vec<Diagnostic>) {
     if !pre.is_empty() {
         return (ast::File::default(), pre);
     }
-    let cx = Cx {
-        file,
-        text,
-        diags: RefCell::new(Vec::new()),
-    };
+    let cx = Cx { file, text, diags: RefCell::new(Vec::new()) };
     let ast = match NbhParser::parse(Rule::file, text) {
         Ok(mut pairs) => match pairs.next() {
             Some(file_pair) => cx.file(file_pair),
@@ -73,10 +69,7 @@ impl<'t> Cx<'t> {
     }
 
     fn ident(&self, pair: Pair<'_, Rule>) -> ast::Ident {
-        ast::Ident {
-            name: pair.as_str().to_string(),
-            span: self.span(&pair),
-        }
+        ast::Ident { name: pair.as_str().to_string(), span: self.span(&pair) }
     }
 
     /// A chunk the recovering grammar skipped: parse it again with the rule it should have
@@ -84,10 +77,7 @@ impl<'t> Cx<'t> {
     fn recovered(&self, pair: Pair<'_, Rule>, strict: Rule) {
         let start = pair.as_span().start();
         let chunk = pair.as_str();
-        let first = chunk
-            .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-            .next()
-            .unwrap_or("");
+        let first = chunk.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).next().unwrap_or("");
         if belongs_elsewhere(first, strict) {
             return self.misplaced(pair);
         }
@@ -103,33 +93,19 @@ impl<'t> Cx<'t> {
         let span = self.span(&pair);
         let first = pair.as_str().split_whitespace().next().unwrap_or("");
         let (what, help) = match first {
-            "input" | "mirror" | "sensor" | "actuator" | "behavior" | "inhibit" | "priority"
-            | "component" => (
+            "input" | "mirror" | "sensor" | "actuator" | "behavior" | "inhibit" | "priority" | "component" => (
                 format!("`{first}` declarations belong in a layer"),
                 "move it into a `layer NAME period N ms { ... }` block of an agent",
             ),
-            "part" | "layer" => (
-                format!("`{first}` belongs in an agent"),
-                "move it into an `agent NAME { ... }` block",
-            ),
-            "activation" | "let" => (
-                format!("`{first}` belongs in a behavior"),
-                "move it into a `behavior NAME { ... }` block",
-            ),
-            _ => (
-                "this is not valid here".to_string(),
-                "see docs/language.md for what each block may contain",
-            ),
+            "part" | "layer" => {
+                (format!("`{first}` belongs in an agent"), "move it into an `agent NAME { ... }` block")
+            }
+            "activation" | "let" => {
+                (format!("`{first}` belongs in a behavior"), "move it into a `behavior NAME { ... }` block")
+            }
+            _ => ("this is not valid here".to_string(), "see docs/language.md for what each block may contain"),
         };
-        self.report(
-            Diagnostic::error(
-                Code::SyntaxError,
-                format!("{what}"),
-                span,
-                "not allowed here",
-            )
-            .with_help(help),
-        );
+        self.report(Diagnostic::error(Code::SyntaxError, format!("{what}"), span, "not allowed here").with_help(help));
     }
 
     fn pest_error(&self, error: &pest::error::Error<Rule>, offset: usize) {
@@ -142,14 +118,8 @@ impl<'t> Cx<'t> {
         let pos = match error.parse_attempts() {
             Some(attempts) if attempts.max_position > located => {
                 let text = self.text.get(offset..).unwrap_or("");
-                let at = text
-                    .get(attempts.max_position..)
-                    .and_then(|t| t.chars().next());
-                if at.is_some_and(|c| !c.is_whitespace()) {
-                    attempts.max_position
-                } else {
-                    located
-                }
+                let at = text.get(attempts.max_position..).and_then(|t| t.chars().next());
+                if at.is_some_and(|c| !c.is_whitespace()) { attempts.max_position } else { located }
             }
             _ => located,
         };
@@ -161,12 +131,7 @@ impl<'t> Cx<'t> {
             (Some(list), found) => format!("expected {list}, found {found}"),
             (None, found) => format!("unexpected {found}"),
         };
-        let mut d = Diagnostic::error(
-            Code::SyntaxError,
-            message,
-            Span::new(self.file, at, end),
-            "unexpected here",
-        );
+        let mut d = Diagnostic::error(Code::SyntaxError, message, Span::new(self.file, at, end), "unexpected here");
         if let Some(help) = syntax_help(self.text, at, &expected) {
             d = d.with_help(help);
         }
@@ -177,20 +142,9 @@ impl<'t> Cx<'t> {
 /// Whether a chunk starting with keyword `first` is a construct of another block than the one
 /// whose `strict` rule failed (then "belongs in a layer" says more than "expected ...").
 fn belongs_elsewhere(first: &str, strict: Rule) -> bool {
-    const ITEM: &[&str] = &[
-        "use", "const", "enum", "struct", "extern", "hardware", "agent", "program",
-    ];
+    const ITEM: &[&str] = &["use", "const", "enum", "struct", "extern", "hardware", "agent", "program"];
     const AGENT: &[&str] = &["part", "layer"];
-    const LAYER: &[&str] = &[
-        "input",
-        "mirror",
-        "sensor",
-        "actuator",
-        "component",
-        "behavior",
-        "inhibit",
-        "priority",
-    ];
+    const LAYER: &[&str] = &["input", "mirror", "sensor", "actuator", "component", "behavior", "inhibit", "priority"];
     const BEHAVIOR: &[&str] = &["activation", "let"];
     let here: &[&str] = match strict {
         Rule::item_strict => ITEM,
@@ -199,9 +153,7 @@ fn belongs_elsewhere(first: &str, strict: Rule) -> bool {
         Rule::behavior_stmt_strict => BEHAVIOR,
         _ => return false,
     };
-    let elsewhere = [ITEM, AGENT, LAYER, BEHAVIOR]
-        .iter()
-        .any(|set| set.contains(&first));
+    let elsewhere = [ITEM, AGENT, LAYER, BEHAVIOR].iter().any(|set| set.contains(&first));
     elsewhere && !here.contains(&first)
 }
 
@@ -212,8 +164,7 @@ fn found_token(text: &str, at: usize) -> (String, usize) {
         return ("end of file".to_string(), 0);
     };
     let len = if c.is_ascii_alphanumeric() || c == '_' {
-        rest.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '.'))
-            .unwrap_or(rest.len())
+        rest.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '.')).unwrap_or(rest.len())
     } else {
         ["<-", "->", "::", "==", "!=", "<=", ">=", "&&", "||"]
             .iter()
@@ -231,8 +182,7 @@ fn expected_list(error: &pest::error::Error<Rule>) -> Option<String> {
             // Ranges and built-in rules (`a..z`, `BUILTIN_RULE`) say nothing to a user.
             let token = token.to_string();
             let noise = ["BUILTIN_RULE", "/*", "//", "_", "\u{feff}"];
-            if !token.contains("..") && !noise.contains(&token.as_str()) && !token.trim().is_empty()
-            {
+            if !token.contains("..") && !noise.contains(&token.as_str()) && !token.trim().is_empty() {
                 items.push(format!("`{token}`"));
             }
         }
@@ -243,51 +193,26 @@ fn expected_list(error: &pest::error::Error<Rule>) -> Option<String> {
         }
     }
     if let pest::error::ErrorVariant::ParsingError { positives, .. } = &error.variant {
-        items.extend(
-            positives
-                .iter()
-                .filter_map(|r| rule_name(*r))
-                .map(str::to_string),
-        );
+        items.extend(positives.iter().filter_map(|r| rule_name(*r)).map(str::to_string));
     }
     if items.iter().any(|i| i == "`(`" || i == "`[`") && items.iter().any(|i| i == "`if`") {
         items.push("an expression".to_string());
     }
     if items.iter().any(|i| i == "an expression") {
         // An expression can start with these; listing them separately is noise.
-        let starts = [
-            "an identifier",
-            "`-`",
-            "`!`",
-            "`(`",
-            "`[`",
-            "`{`",
-            "`if`",
-            "`true`",
-            "`false`",
-        ];
+        let starts = ["an identifier", "`-`", "`!`", "`(`", "`[`", "`{`", "`if`", "`true`", "`false`"];
         items.retain(|i| !starts.contains(&i.as_str()));
     }
     // Operators clutter the list: fold them into one entry.
-    let operators = [
-        "`||`", "`&&`", "`==`", "`!=`", "`<`", "`<=`", "`>`", "`>=`", "`+`", "`-`", "`*`", "`/`",
-        "`%`", "`.`",
-    ];
+    let operators =
+        ["`||`", "`&&`", "`==`", "`!=`", "`<`", "`<=`", "`>`", "`>=`", "`+`", "`-`", "`*`", "`/`", "`%`", "`.`"];
     let had_operator = items.iter().any(|i| operators.contains(&i.as_str()));
     items.retain(|i| !operators.contains(&i.as_str()));
     if had_operator {
         items.push("an operator".to_string());
     }
     if items.iter().any(|i| i == "a type") {
-        let builtins = [
-            "`bool`",
-            "`int`",
-            "`real`",
-            "`vec2`",
-            "`vec3`",
-            "`pose2`",
-            "an identifier",
-        ];
+        let builtins = ["`bool`", "`int`", "`real`", "`vec2`", "`vec3`", "`pose2`", "an identifier"];
         items.retain(|i| !builtins.contains(&i.as_str()));
     }
     items.sort_by_key(|i| (!i.starts_with('`'), i.clone()));
@@ -335,24 +260,11 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
 
 fn syntax_help(text: &str, at: usize, expected: &Option<String>) -> Option<String> {
     let rest = text.get(at..).unwrap_or("");
-    let word: String = rest
-        .chars()
-        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-        .collect();
-    if expected
-        .as_deref()
-        .is_some_and(|e| e.contains("an identifier"))
-        && is_keyword(&word)
-    {
-        return Some(format!(
-            "`{word}` is a keyword and cannot be used as a name"
-        ));
+    let word: String = rest.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+    if expected.as_deref().is_some_and(|e| e.contains("an identifier")) && is_keyword(&word) {
+        return Some(format!("`{word}` is a keyword and cannot be used as a name"));
     }
-    if expected
-        .as_deref()
-        .is_some_and(|e| e.contains("an expression"))
-        && rest.starts_with(';')
-    {
+    if expected.as_deref().is_some_and(|e| e.contains("an expression")) && rest.starts_with(';') {
         return Some("a value is missing before `;`".to_string());
     }
     if expected.as_deref().is_some_and(|e| e.contains("`;`")) {
@@ -386,11 +298,9 @@ pub(crate) fn is_keyword(word: &str) -> bool {
             | "inhibit"
             | "init"
             | "input"
-            | "in"
             | "layer"
             | "let"
             | "mirror"
-            | "out"
             | "part"
             | "period"
             | "priority"
@@ -409,11 +319,7 @@ mod tests {
     use super::*;
 
     fn errors(src: &str) -> Vec<String> {
-        parse_file(FileId(0), src)
-            .1
-            .into_iter()
-            .map(|d| d.message)
-            .collect()
+        parse_file(FileId(0), src).1.into_iter().map(|d| d.message).collect()
     }
 
     #[test]
