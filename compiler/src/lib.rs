@@ -20,6 +20,7 @@ pub mod parse;
 pub mod resolve;
 pub mod span;
 pub mod suggest;
+pub mod synth;
 
 use std::path::PathBuf;
 

@@ -150,7 +150,6 @@ impl Cx<'_> {
                 }
             },
             Rule::boolean => leaf(ExprKind::Bool(p.as_str() == "true")),
-            Rule::ident => leaf(ExprKind::Name(self.ident(p))),
             Rule::paren => match p.into_inner().next() {
                 Some(inner) => {
                     let (e, d) = self.expr_depth(inner);
@@ -171,37 +170,34 @@ impl Cx<'_> {
                     .collect();
                 self.limit(Expr { kind: ExprKind::Vector(items), span }, depth + 1)
             }
-            Rule::call => {
+            Rule::named => {
                 let mut it = p.into_inner();
-                let Some(name) = it.next().map(|n| self.ident(n)) else {
-                    return leaf(ExprKind::Error);
-                };
-                let (args, d) = it.next().map(|a| self.args(a)).unwrap_or_default();
-                self.limit(Expr { kind: ExprKind::Call(name, args), span }, d + 1)
-            }
-            Rule::variant => {
-                let mut it = p.into_inner();
-                match (it.next(), it.next()) {
-                    (Some(e), Some(v)) => leaf(ExprKind::Variant(self.ident(e), self.ident(v))),
-                    _ => leaf(ExprKind::Error),
+                let Some(name) = it.next().map(|n| self.ident(n)) else { return leaf(ExprKind::Error) };
+                let Some(tail) = it.next() else { return leaf(ExprKind::Name(name)) };
+                match tail.as_rule() {
+                    Rule::call_args => {
+                        let (args, d) = self.args(tail);
+                        self.limit(Expr { kind: ExprKind::Call(name, args), span }, d + 1)
+                    }
+                    Rule::variant_tail => match tail.into_inner().next() {
+                        Some(v) => leaf(ExprKind::Variant(name, self.ident(v))),
+                        None => leaf(ExprKind::Error),
+                    },
+                    _ => {
+                        let mut depth = 0;
+                        let fields = tail
+                            .into_inner()
+                            .filter_map(|f| {
+                                let mut fi = f.into_inner();
+                                let field = self.ident(fi.next()?);
+                                let (value, d) = self.expr_depth(fi.next()?);
+                                depth = depth.max(d);
+                                Some((field, value))
+                            })
+                            .collect();
+                        self.limit(Expr { kind: ExprKind::Struct(name, fields), span }, depth + 1)
+                    }
                 }
-            }
-            Rule::struct_lit => {
-                let mut it = p.into_inner();
-                let Some(name) = it.next().map(|n| self.ident(n)) else {
-                    return leaf(ExprKind::Error);
-                };
-                let mut depth = 0;
-                let fields = it
-                    .filter_map(|f| {
-                        let mut fi = f.into_inner();
-                        let field = self.ident(fi.next()?);
-                        let (value, d) = self.expr_depth(fi.next()?);
-                        depth = depth.max(d);
-                        Some((field, value))
-                    })
-                    .collect();
-                self.limit(Expr { kind: ExprKind::Struct(name, fields), span }, depth + 1)
             }
             Rule::if_expr => {
                 let mut branches = Vec::new();

@@ -29,7 +29,9 @@ struct NbhParser;
 pub fn parse_file(file: FileId, text: &str) -> (ast::File, Vec<Diagnostic>) {
     static DETAIL: Once = Once::new();
     // Expected-token lists for error messages. Set once: the flag is process-wide.
-    DETAIL.call_once(|| pest::set_error_detail(true));
+    if std::env::var_os("NBH_NO_DETAIL").is_none() {
+        DETAIL.call_once(|| pest::set_error_detail(true));
+    }
 
     let pre = prescan::prescan(file, text);
     if !pre.is_empty() {
@@ -177,12 +179,18 @@ fn found_token(text: &str, at: usize) -> (String, usize) {
 /// "`;`, `+` or an expression": the tokens and rules pest tried at the error position.
 fn expected_list(error: &pest::error::Error<Rule>) -> Option<String> {
     let mut items: Vec<String> = Vec::new();
+    let mut operator_expected = false;
     if let Some(attempts) = error.parse_attempts() {
-        for token in attempts.expected_tokens() {
-            // Ranges and built-in rules (`a..z`, `BUILTIN_RULE`) say nothing to a user.
-            let token = token.to_string();
-            let noise = ["BUILTIN_RULE", "/*", "//", "_", "\u{feff}"];
-            if !token.contains("..") && !noise.contains(&token.as_str()) && !token.trim().is_empty() {
+        let tokens: Vec<String> = attempts.expected_tokens().iter().map(ToString::to_string).collect();
+        // The `infix_start` guard of the grammar is the only place with the range `<..>`: where
+        // it was tried, an operator could have come next.
+        operator_expected = tokens.iter().any(|t| t == "<..>");
+        let guard = ["-", "!", "|"];
+        for token in tokens {
+            // Ranges, built-in rules, the comment start `/` and white space say nothing to a user.
+            let noise = ["BUILTIN_RULE", "/", "_", "\u{feff}"];
+            let is_guard = operator_expected && guard.contains(&token.as_str());
+            if !token.contains("..") && !noise.contains(&token.as_str()) && !token.trim().is_empty() && !is_guard {
                 items.push(format!("`{token}`"));
             }
         }
@@ -206,7 +214,7 @@ fn expected_list(error: &pest::error::Error<Rule>) -> Option<String> {
     // Operators clutter the list: fold them into one entry.
     let operators =
         ["`||`", "`&&`", "`==`", "`!=`", "`<`", "`<=`", "`>`", "`>=`", "`+`", "`-`", "`*`", "`/`", "`%`", "`.`"];
-    let had_operator = items.iter().any(|i| operators.contains(&i.as_str()));
+    let had_operator = operator_expected || items.iter().any(|i| operators.contains(&i.as_str()));
     items.retain(|i| !operators.contains(&i.as_str()));
     if had_operator {
         items.push("an operator".to_string());
@@ -233,9 +241,7 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::ident => "an identifier",
         Rule::paren
         | Rule::vector
-        | Rule::call
-        | Rule::variant
-        | Rule::struct_lit
+        | Rule::named
         | Rule::if_expr
         | Rule::block
         | Rule::real
