@@ -471,6 +471,15 @@ fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> ModelError {
         (Some(t), None) => t,
         (None, None) => "(document)".into(),
     };
+    // serde reports a missing key at its table: name the key itself.
+    let field = match message
+        .strip_prefix("missing field `")
+        .and_then(|rest| rest.split('`').next())
+    {
+        Some(missing) if field == "(document)" => missing.to_string(),
+        Some(missing) => format!("{field}.{missing}"),
+        None => field,
+    };
     ModelError {
         source: source.to_string(),
         field,
