@@ -68,6 +68,7 @@ pub struct GaitEngine {
     activity: f64,
     walking: bool,
     twist: f64,
+    gyro: Vec2,
     feet: [Pose2; 2],
     faults: i64,
 }
@@ -112,6 +113,7 @@ impl GaitEngine {
             activity: 0.0,
             walking: false,
             twist: 0.0,
+            gyro: Vec2::zeros(),
             feet: [Pose2::default(); 2],
             faults: 0,
         };
@@ -182,6 +184,8 @@ impl GaitEngine {
         }
         self.twist += (gaze - self.twist).clamp(-p.twist_rate * self.dt, p.twist_rate * self.dt);
 
+        self.gyro += (gyro - self.gyro) * (self.dt / (p.gyro_time_constant + self.dt));
+
         let velocity = self.velocity * self.activity;
         let pose = pattern(
             &p,
@@ -189,7 +193,7 @@ impl GaitEngine {
             self.phase,
             velocity,
             self.activity,
-            gyro,
+            self.gyro,
             self.twist,
         );
         let joints = self.kinematics.body_to_joints(&pose);

@@ -45,6 +45,9 @@ pub struct GaitParams {
     pub gyro_roll_gain: f64,
     /// Largest foot angle correction from the gyro feedback, rad.
     pub gyro_limit: f64,
+    /// Time constant of the low-pass filter on the gyro feedback, s (0: unfiltered). Keeps gyro
+    /// noise and jumps from shaking the feet.
+    pub gyro_time_constant: f64,
     /// Arm pitch swing per rad of the opposite leg's pitch.
     pub arm_swing: f64,
     /// Outward arm roll while walking and standing, rad.
@@ -85,6 +88,7 @@ impl Default for GaitParams {
             gyro_pitch_gain: 0.08,
             gyro_roll_gain: 0.08,
             gyro_limit: 0.15,
+            gyro_time_constant: 0.05,
             arm_swing: 0.6,
             arm_roll: 0.15,
             arm_extension: 0.1,
@@ -99,7 +103,7 @@ impl Default for GaitParams {
 impl GaitParams {
     /// Checks every field; on failure returns the field name and what is wrong with it.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        let fields: [(&'static str, f64); 27] = [
+        let fields: [(&'static str, f64); 28] = [
             ("step_frequency", self.step_frequency),
             ("swing_duty", self.swing_duty),
             ("max_vx", self.max_vx),
@@ -120,6 +124,7 @@ impl GaitParams {
             ("gyro_pitch_gain", self.gyro_pitch_gain),
             ("gyro_roll_gain", self.gyro_roll_gain),
             ("gyro_limit", self.gyro_limit),
+            ("gyro_time_constant", self.gyro_time_constant),
             ("arm_swing", self.arm_swing),
             ("arm_roll", self.arm_roll),
             ("arm_extension", self.arm_extension),
@@ -156,6 +161,7 @@ impl GaitParams {
             ("shift", self.shift),
             ("shift_per_swing", self.shift_per_swing),
             ("gyro_limit", self.gyro_limit),
+            ("gyro_time_constant", self.gyro_time_constant),
             ("max_twist", self.max_twist),
         ];
         for (name, value) in non_negative {
