@@ -36,7 +36,7 @@ impl GetupMotion {
     /// Get-up sequences for any model.
     pub fn with_model(model: &RobotModel, dt: f64) -> Self {
         GetupMotion {
-            player: Player::new(model, dt),
+            player: Player::new(model, dt, lying_pose),
         }
     }
 
@@ -48,7 +48,7 @@ impl GetupMotion {
 
     /// The keyframe sequence for a posture, if there is one (for inspection and tests).
     pub fn sequence(&self, posture: Posture) -> Option<Sequence> {
-        getup_sequence(&self.player.rest(), posture)
+        getup_sequence(&self.player.stand(), posture)
     }
 }
 

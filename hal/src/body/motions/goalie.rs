@@ -3,7 +3,7 @@
 //!
 //! A dive collapses the leg on the diving side, pushes with the other, raises the arms, softens
 //! the joints for the impact and ends lying on that side (`done`; the robot then gets up). The
-//! bend lowers the body with spread legs and arms, holds for [`BEND_HOLD`] and returns to standing.
+//! bend lowers the body with spread legs and arms, holds for [`BEND_HOLD_S`] and returns to standing.
 //! A right dive is the mirror image of a left dive.
 //!
 //! Guarantees: [`GoalieMotion::Idle`] never starts anything; the motion is latched at the start.
@@ -14,7 +14,7 @@ use crate::body::model::{RobotKind, RobotModel};
 use crate::body::types::BodyPose;
 
 /// Time the bend holds its pose, s.
-pub const BEND_HOLD: f64 = 1.5;
+pub const BEND_HOLD_S: f64 = 1.5;
 
 /// Which goalie motion to perform.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -51,7 +51,7 @@ impl GoalieMotions {
     /// Goalie motions for any model.
     pub fn with_model(model: &RobotModel, dt: f64) -> Self {
         GoalieMotions {
-            player: Player::new(model, dt),
+            player: Player::new(model, dt, |stand| *stand),
         }
     }
 
@@ -63,7 +63,7 @@ impl GoalieMotions {
 
     /// The keyframe sequence of a motion (for inspection and tests).
     pub fn sequence(&self, motion: GoalieMotion) -> Option<Sequence> {
-        goalie_sequence(&self.player.rest(), motion)
+        goalie_sequence(&self.player.stand(), motion)
     }
 }
 
@@ -90,7 +90,7 @@ fn goalie_sequence(stand: &BodyPose, motion: GoalieMotion) -> Option<Sequence> {
             Some(
                 Sequence::new(*stand, 1.0)
                     .then(bend, 0.4, 1.0)
-                    .then(bend, BEND_HOLD, 1.0)
+                    .then(bend, BEND_HOLD_S, 1.0)
                     .then(*stand, 0.6, 1.0),
             )
         }
@@ -103,14 +103,16 @@ fn dive_left(stand: &BodyPose) -> Sequence {
     push.left_leg.roll = 0.3;
     // The right foot moves right relative to the trunk: it pushes the body to the left.
     push.right_leg.roll = -0.35;
-    push.left_arm.roll = 2.4;
+    push.left_arm.roll = 1.2;
     push.left_arm.extension = 0.0;
-    push.right_arm.roll = -1.5;
+    push.right_arm.roll = -0.9;
     let mut fall = push;
+    fall.left_arm.roll = 2.4;
+    fall.right_arm.roll = -1.5;
     fall.left_arm.pitch = -0.3;
     fall.right_arm.pitch = -0.3;
     Sequence::new(*stand, 1.0)
-        .then(push, 0.15, 1.0)
+        .then(push, 0.3, 1.0)
         .then(fall, 0.35, 0.3)
         .then(fall, 0.5, 0.3)
 }

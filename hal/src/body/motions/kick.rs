@@ -38,7 +38,7 @@ impl KickMotion {
     /// A kick for any model.
     pub fn with_model(model: &RobotModel, dt: f64) -> Self {
         KickMotion {
-            player: Player::new(model, dt),
+            player: Player::new(model, dt, |stand| *stand),
         }
     }
 
@@ -52,7 +52,7 @@ impl KickMotion {
 
     /// The full keyframe sequence of a kick (for inspection and tests).
     pub fn sequence(&self, leg: Side, strength: f64, yaw: f64) -> Sequence {
-        kick_sequence(&self.player.rest(), leg, strength, yaw)
+        kick_sequence(&self.player.stand(), leg, strength, yaw)
     }
 }
 
@@ -76,14 +76,14 @@ fn kick_sequence(stand: &BodyPose, leg: Side, strength: f64, yaw: f64) -> Sequen
     lifted.left_leg.yaw = yaw;
 
     let mut wound = lifted;
-    wound.left_leg.pitch = 0.25 + 0.15 * strength;
+    wound.left_leg.pitch = 0.2 + 0.1 * strength;
     wound.left_leg.foot_pitch = 0.1;
     wound.left_arm.pitch = -0.2;
     wound.right_arm.pitch = 0.2;
 
     let mut kicked = wound;
-    kicked.left_leg.pitch = -0.35 - 0.35 * strength;
-    kicked.left_leg.extension = 0.12;
+    kicked.left_leg.pitch = -0.3 - 0.3 * strength;
+    kicked.left_leg.extension = 0.2;
     kicked.left_leg.foot_pitch = -0.1;
     kicked.left_arm.pitch = 0.4;
     kicked.right_arm.pitch = -0.4;
@@ -98,7 +98,7 @@ fn kick_sequence(stand: &BodyPose, leg: Side, strength: f64, yaw: f64) -> Sequen
         .then(shifted, 0.6, 1.0)
         .then(lifted, 0.35, 1.0)
         .then(wound, 0.3, 1.0)
-        .then(kicked, 0.3 - 0.15 * strength, 1.0)
+        .then(kicked, 0.35 - 0.1 * strength, 1.0)
         .then(retracted, 0.35, 1.0)
         .then(down, 0.35, 1.0)
         .then(stand, 0.6, 1.0);

@@ -4,7 +4,8 @@
 //! Every motion is a keyframe sequence in interface coordinates, played with sinusoidal
 //! (raised-cosine) blends between keyframes, so positions are continuous and velocities are zero
 //! at every keyframe. All motions share one trigger protocol (a [`Player`]):
-//! - idle: output the rest pose (the gait's standing pose), `active = false`, `done = false`;
+//! - idle: hold a pose (initially the gait's standing pose, the lying pose for the get-up; after
+//!   a motion its final pose), full stiffness, `active = false`, `done = false`;
 //! - the trigger while idle starts the motion with the parameters of that step (they are latched);
 //! - running: `active = true`, `progress` rises from 0 to 1;
 //! - on the last step `done = true`, `progress = 1` and the pose is exactly the final keyframe;
@@ -19,9 +20,9 @@ mod kick;
 mod relax;
 
 pub use getup::GetupMotion;
-pub use goalie::{GoalieMotion, GoalieMotions};
-pub use kick::KickMotion;
-pub use relax::RelaxMotion;
+pub use goalie::{BEND_HOLD_S, GoalieMotion, GoalieMotions};
+pub use kick::{KickMotion, MAX_KICK_YAW};
+pub use relax::{RELAX_TIME_S, RelaxMotion, lying_pose};
 
 use std::f64::consts::PI;
 
@@ -170,36 +171,40 @@ enum State {
 pub struct Player {
     kinematics: Kinematics,
     dt: f64,
-    rest: BodyPose,
+    stand: BodyPose,
+    /// Held while idle: the initial pose, then the end of the last motion played.
+    idle: BodyPose,
     state: State,
     sequence: Sequence,
     elapsed: f64,
 }
 
 impl Player {
-    /// A player for this model at base period `dt`, resting in the gait's standing pose.
+    /// A player for this model at base period `dt`, idle in `initial(standing pose)`.
     ///
     /// # Panics
     /// If `dt` is not a positive finite number (a program constant, not a runtime input).
-    pub fn new(model: &RobotModel, dt: f64) -> Self {
+    pub fn new(model: &RobotModel, dt: f64, initial: impl FnOnce(&BodyPose) -> BodyPose) -> Self {
         assert!(
             dt.is_finite() && dt > 0.0,
             "motion: base period must be positive, got {dt}"
         );
-        let rest = GaitEngine::with_model(model, model.gait, dt).standing_pose();
+        let stand = GaitEngine::with_model(model, model.gait, dt).standing_pose();
+        let idle = initial(&stand);
         Player {
             kinematics: Kinematics::from_geometry(model.geometry),
             dt,
-            rest,
+            stand,
+            idle,
             state: State::Idle,
-            sequence: Sequence::new(rest, 1.0),
+            sequence: Sequence::new(idle, 1.0),
             elapsed: 0.0,
         }
     }
 
-    /// The pose the motion rests in while idle.
-    pub fn rest(&self) -> BodyPose {
-        self.rest
+    /// The gait's standing pose, which motions start from or return to.
+    pub fn stand(&self) -> BodyPose {
+        self.stand
     }
 
     /// The kinematic interface in use.
@@ -216,7 +221,7 @@ impl Player {
     ) -> MotionOutput {
         match self.state {
             State::Idle if trigger => {
-                if let Some(sequence) = build(&self.rest) {
+                if let Some(sequence) = build(&self.stand) {
                     self.sequence = sequence;
                     self.elapsed = 0.0;
                     self.state = State::Running;
@@ -226,24 +231,22 @@ impl Player {
             _ => {}
         }
         let total = self.sequence.duration();
+        let last_stiffness = self.sequence.frames().last().map_or(1.0, |k| k.stiffness);
         let (pose, stiffness, progress) = match self.state {
-            State::Idle => (self.rest, 1.0, 0.0),
+            State::Idle => (self.idle, 1.0, 0.0),
             State::Running => {
                 self.elapsed += self.dt;
                 // Tolerate rounding in the accumulated time so a motion of n·dt takes n steps.
                 if self.elapsed >= total - 1e-9 {
                     self.state = State::Finished;
-                    let last = self.sequence.frames().last().map_or(1.0, |k| k.stiffness);
-                    (self.sequence.end(), last, 1.0)
+                    self.idle = self.sequence.end();
+                    (self.idle, last_stiffness, 1.0)
                 } else {
                     let (pose, stiffness) = self.sequence.sample(self.elapsed);
                     (pose, stiffness, self.elapsed / total)
                 }
             }
-            State::Finished => {
-                let last = self.sequence.frames().last().map_or(1.0, |k| k.stiffness);
-                (self.sequence.end(), last, 1.0)
-            }
+            State::Finished => (self.sequence.end(), last_stiffness, 1.0),
         };
         MotionOutput {
             pose,

@@ -1,9 +1,9 @@
 //! Relaxing the joints before impact (paper, section 6): when a fall is detected, the stiffness
-//! drops to zero within [`RELAX_TIME`] while the body takes a protective pose (knees bent, arms
+//! drops to zero within [`RELAX_TIME_S`] while the body takes a protective pose (knees bent, arms
 //! in front), so the servos are not driven against the ground on impact.
 //!
 //! Guarantees: `falling` starts the motion; it is done (stiffness 0, lying pose) after
-//! [`RELAX_TIME`] and stays relaxed while `falling` remains true; releasing `falling` returns to
+//! [`RELAX_TIME_S`] and stays relaxed while `falling` remains true; releasing `falling` returns to
 //! the standing rest pose at full stiffness.
 
 use super::{MotionOutput, Player, Sequence};
@@ -11,7 +11,7 @@ use crate::body::model::{RobotKind, RobotModel};
 use crate::body::types::BodyPose;
 
 /// Time from fall detection to fully relaxed joints, s.
-pub const RELAX_TIME: f64 = 0.12;
+pub const RELAX_TIME_S: f64 = 0.2;
 
 /// The protective pose a relaxed robot lies in, and where the get-up sequences start.
 pub fn lying_pose(stand: &BodyPose) -> BodyPose {
@@ -55,14 +55,14 @@ impl RelaxMotion {
     /// Relaxing for any model.
     pub fn with_model(model: &RobotModel, dt: f64) -> Self {
         RelaxMotion {
-            player: Player::new(model, dt),
+            player: Player::new(model, dt, |stand| *stand),
         }
     }
 
     /// One step; `falling` is the attitude estimator's `fallen` flag.
     pub fn step(&mut self, falling: bool) -> MotionOutput {
         self.player.step(falling, |stand| {
-            Some(Sequence::new(*stand, 1.0).then(lying_pose(stand), RELAX_TIME, 0.0))
+            Some(Sequence::new(*stand, 1.0).then(lying_pose(stand), RELAX_TIME_S, 0.0))
         })
     }
 }
