@@ -83,7 +83,7 @@ fn kick_step(c: &mut Criterion) {
         b.iter(|| {
             n = n.wrapping_add(1);
             // Trigger held for the kick, released briefly so it restarts.
-            black_box(kick.step(black_box(n % 300 != 0), Side::Left, 0.8, 0.1))
+            black_box(kick.step(black_box(!n.is_multiple_of(300)), Side::Left, 0.8, 0.1))
         })
     });
 }
