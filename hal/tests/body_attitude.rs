@@ -37,15 +37,8 @@ fn constant_tilt_with_gyro_bias_converges_and_learns_the_bias() {
     }
     let a = last.expect("ran");
     assert!(worst_after_3s < 0.01, "error after 3 s: {worst_after_3s}");
-    assert!(
-        (a.roll - roll).abs() < 0.002 && (a.pitch - pitch).abs() < 0.002,
-        "{a:?}"
-    );
-    assert!(
-        (a.gyro_bias - bias).abs().max() < 0.001,
-        "bias {:?}",
-        a.gyro_bias
-    );
+    assert!((a.roll - roll).abs() < 0.002 && (a.pitch - pitch).abs() < 0.002, "{a:?}");
+    assert!((a.gyro_bias - bias).abs().max() < 0.001, "bias {:?}", a.gyro_bias);
     assert!(a.calibrated && a.still && a.posture == Posture::Upright && !a.fallen);
 }
 
@@ -59,11 +52,7 @@ fn bias_is_not_learned_while_moving() {
         let pitch = 0.2 * (w * t).sin();
         let a = est.step(gravity(0.0, pitch), Vec2::new(0.0, 0.2 * w * (w * t).cos()));
         assert!(a.gyro_bias.y.abs() < 1e-12 || !a.still);
-        assert!(
-            (a.pitch - pitch).abs() < 0.02,
-            "tracks the sway: {} vs {pitch}",
-            a.pitch
-        );
+        assert!((a.pitch - pitch).abs() < 0.02, "tracks the sway: {} vs {pitch}", a.pitch);
     }
 }
 
@@ -87,11 +76,7 @@ fn tilt_step_is_followed_immediately() {
         let a = est.step(gravity(0.0, pitch), gyro);
         worst = worst.max((a.pitch - pitch).abs());
         if i as f64 * DT > 2.1 {
-            assert!(
-                (a.pitch - pitch).abs() < 0.005,
-                "settled: {} vs {pitch}",
-                a.pitch
-            );
+            assert!((a.pitch - pitch).abs() < 0.005, "settled: {} vs {pitch}", a.pitch);
         }
     }
     assert!(worst < 0.02, "worst error during the step: {worst}");
@@ -114,9 +99,7 @@ fn vibration_does_not_disturb_the_estimate() {
         );
         let a = est.step(gravity(roll, pitch) + vib, jitter);
         if t > 3.0 {
-            worst = worst
-                .max((a.roll - roll).abs())
-                .max((a.pitch - pitch).abs());
+            worst = worst.max((a.roll - roll).abs()).max((a.pitch - pitch).abs());
         }
     }
     assert!(worst < 0.01, "worst error under vibration: {worst}");
@@ -131,11 +114,7 @@ fn short_linear_acceleration_is_ignored() {
     let mut worst: f64 = 0.0;
     for i in 0..steps(2.0) {
         // A forward push of 0.5 g for 0.1 s looks like a 30° tilt to the accelerometer alone.
-        let push = if i < steps(0.1) {
-            Vec2::new(-0.5, 0.0)
-        } else {
-            Vec2::zeros()
-        };
+        let push = if i < steps(0.1) { Vec2::new(-0.5, 0.0) } else { Vec2::zeros() };
         let a = est.step(gravity(0.0, 0.0) + push, Vec2::zeros());
         worst = worst.max(a.pitch.abs());
     }
@@ -161,16 +140,10 @@ fn fall(direction: (f64, f64)) -> (Vec<Posture>, usize) {
             rate = 0.0;
         }
         let (roll, pitch) = (direction.0 * tilt, direction.1 * tilt);
-        let a = est.step(
-            gravity(roll, pitch),
-            Vec2::new(direction.0 * rate, direction.1 * rate),
-        );
+        let a = est.step(gravity(roll, pitch), Vec2::new(direction.0 * rate, direction.1 * rate));
         if a.fallen && detected_at == usize::MAX {
             detected_at = i;
-            assert!(
-                tilt < 0.6,
-                "detected before the tilt reached 0.6 rad: {tilt}"
-            );
+            assert!(tilt < 0.6, "detected before the tilt reached 0.6 rad: {tilt}");
         }
         postures.push(a.posture);
     }
@@ -179,11 +152,9 @@ fn fall(direction: (f64, f64)) -> (Vec<Posture>, usize) {
 
 #[test]
 fn falls_are_detected_and_lying_postures_classified() {
-    for (direction, lying) in [
-        ((0.0, 1.0), Posture::Prone),
-        ((0.0, -1.0), Posture::Supine),
-        ((1.0, 0.0), Posture::Side),
-    ] {
+    for (direction, lying) in
+        [((0.0, 1.0), Posture::Prone), ((0.0, -1.0), Posture::Supine), ((1.0, 0.0), Posture::Side)]
+    {
         let (postures, detected_at) = fall(direction);
         assert!(detected_at < usize::MAX, "{lying:?}: fall not detected");
         assert_eq!(postures[detected_at], Posture::Falling);
@@ -197,10 +168,7 @@ fn standing_up_again_returns_to_upright() {
     for _ in 0..steps(1.0) {
         est.step(gravity(0.0, 1.5), Vec2::zeros());
     }
-    assert_eq!(
-        est.step(gravity(0.0, 1.5), Vec2::zeros()).posture,
-        Posture::Prone
-    );
+    assert_eq!(est.step(gravity(0.0, 1.5), Vec2::zeros()).posture, Posture::Prone);
     let mut posture = Posture::Prone;
     for _ in 0..steps(4.0) {
         posture = est.step(gravity(0.0, 0.0), Vec2::zeros()).posture;

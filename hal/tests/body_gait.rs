@@ -21,10 +21,7 @@ const MAX_STEP_CHANGE: f64 = 0.08;
 
 fn max_change(a: &BodyJoints, b: &BodyJoints) -> f64 {
     let (a, b) = (a.to_vector(), b.to_vector());
-    a.0.iter()
-        .zip(b.0.iter())
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
+    a.0.iter().zip(b.0.iter()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 
 fn steps(seconds: f64) -> usize {
@@ -52,33 +49,19 @@ fn abrupt_target_changes_give_continuous_joint_trajectories() {
         for (i, target) in extremes.iter().cycle().take(28).enumerate() {
             // Jump every 0.7 s, with the gaze jumping end to end and the gyro by ±0.5 rad/s too.
             let gaze = if i % 2 == 0 { 1.0 } else { -1.0 };
-            let gyro = Vec2::new(
-                if i % 3 == 0 { 0.5 } else { -0.5 },
-                if i % 2 == 0 { -0.5 } else { 0.5 },
-            );
+            let gyro = Vec2::new(if i % 3 == 0 { 0.5 } else { -0.5 }, if i % 2 == 0 { -0.5 } else { 0.5 });
             for _ in 0..steps(0.7) {
                 let out = gait.step(*target, gaze, gyro);
                 worst = worst.max(max_change(&out.joints, &prev.joints));
-                assert!(
-                    kin.body_limit_excess(&out.pose) == 0.0,
-                    "{robot:?}: pattern needs clamping: {:?}",
-                    out.pose
-                );
+                assert!(kin.body_limit_excess(&out.pose) == 0.0, "{robot:?}: pattern needs clamping: {:?}", out.pose);
                 walked |= out.walking;
                 prev = out;
             }
         }
         println!("{robot:?}: largest joint change per step {worst:.4} rad");
         assert!(walked);
-        assert!(
-            worst <= MAX_STEP_CHANGE,
-            "{robot:?}: joint change {worst} rad in one step"
-        );
-        assert_eq!(
-            prev.faults,
-            4 * steps(0.7) as i64,
-            "every NaN target component is counted"
-        );
+        assert!(worst <= MAX_STEP_CHANGE, "{robot:?}: joint change {worst} rad in one step");
+        assert_eq!(prev.faults, 4 * steps(0.7) as i64, "every NaN target component is counted");
     }
 }
 
@@ -93,11 +76,7 @@ fn velocity_follows_the_target_under_limits() {
         assert!(out.velocity.x <= raw_limit + 1e-12, "acceleration limited");
         assert!(out.velocity.x <= p.max_vx + 1e-12, "speed limited");
     }
-    assert!(
-        (out.velocity.x - p.max_vx).abs() < 1e-12,
-        "reaches the speed limit: {:?}",
-        out.velocity
-    );
+    assert!((out.velocity.x - p.max_vx).abs() < 1e-12, "reaches the speed limit: {:?}", out.velocity);
 }
 
 #[test]
@@ -107,10 +86,7 @@ fn zero_target_from_rest_stands_still() {
     assert!(!first.walking);
     for _ in 0..steps(5.0) {
         let out = gait.step(Vec3::new(1e-4, 0.0, 0.0), 0.0, Vec2::zeros());
-        assert!(
-            !out.walking,
-            "a target below the start threshold does not start walking"
-        );
+        assert!(!out.walking, "a target below the start threshold does not start walking");
         assert_eq!(out.joints, first.joints);
         assert_eq!(out.odometry, Pose2::default());
     }
@@ -128,10 +104,7 @@ fn zero_target_while_walking_steps_in_place_then_stands() {
     for i in 0..steps(5.0) {
         let out = gait.step(Vec3::zeros(), 0.0, Vec2::zeros());
         let p = gait.params();
-        if out.walking
-            && out.velocity == Vec3::zeros()
-            && out.pose.left_leg.extension > p.stand_extension + 0.01
-        {
+        if out.walking && out.velocity == Vec3::zeros() && out.pose.left_leg.extension > p.stand_extension + 0.01 {
             in_place_lifts += 1;
         }
         if !out.walking {
@@ -142,10 +115,7 @@ fn zero_target_while_walking_steps_in_place_then_stands() {
             stopped_after.get_or_insert(i as f64 * DT);
         }
     }
-    assert!(
-        in_place_lifts > 0,
-        "steps in place while the activity ramps out"
-    );
+    assert!(in_place_lifts > 0, "steps in place while the activity ramps out");
     let t = stopped_after.expect("stops");
     // 0.2 m/s at 0.4 m/s² takes 0.5 s (0.3 rad/s at 2 rad/s² less), then the 0.35 s ramp.
     assert!(t <= 0.5 + 0.35 + 2.0 * DT, "stopped after {t} s");
@@ -156,24 +126,12 @@ fn pattern_is_mirror_symmetric() {
     let p = RobotKind::KidSize.model().gait;
     for i in 0..100 {
         let phase = -PI + 2.0 * PI * f64::from(i) / 100.0;
-        for v in [
-            Vec3::new(0.2, 0.0, 0.0),
-            Vec3::new(0.1, 0.08, -0.5),
-            Vec3::new(-0.1, -0.1, 1.0),
-        ] {
+        for v in [Vec3::new(0.2, 0.0, 0.0), Vec3::new(0.1, 0.08, -0.5), Vec3::new(-0.1, -0.1, 1.0)] {
             let gyro = Vec2::new(0.3, -0.2);
             let twist = 0.25;
             let a = pattern(&p, 0.25, phase, v, 0.8, gyro, twist);
             let shifted = nbh_hal::body::gait::wrap_angle(phase + PI);
-            let b = pattern(
-                &p,
-                0.25,
-                shifted,
-                Vec3::new(v.x, -v.y, -v.z),
-                0.8,
-                Vec2::new(-gyro.x, gyro.y),
-                -twist,
-            );
+            let b = pattern(&p, 0.25, shifted, Vec3::new(v.x, -v.y, -v.z), 0.8, Vec2::new(-gyro.x, gyro.y), -twist);
             let m = a.mirrored();
             let close = |x: f64, y: f64| (x - y).abs() < 1e-12;
             for (l, r) in [(m.left_leg, b.left_leg), (m.right_leg, b.right_leg)] {
@@ -188,11 +146,7 @@ fn pattern_is_mirror_symmetric() {
                 );
             }
             for (l, r) in [(m.left_arm, b.left_arm), (m.right_arm, b.right_arm)] {
-                assert!(
-                    close(l.roll, r.roll)
-                        && close(l.pitch, r.pitch)
-                        && close(l.extension, r.extension)
-                );
+                assert!(close(l.roll, r.roll) && close(l.pitch, r.pitch) && close(l.extension, r.extension));
             }
             assert!(close(m.trunk.yaw, b.trunk.yaw));
         }
@@ -221,8 +175,7 @@ fn steady_walk(robot: RobotKind, target: Vec3, seconds: f64) -> (Pose2, f64, f64
         }
         prev_phase = out.phase;
     }
-    let (&(i0, p0, t0, s0), &(i1, p1, t1, s1)) =
-        (marks.first().expect("wraps"), marks.last().expect("wraps"));
+    let (&(i0, p0, t0, s0), &(i1, p1, t1, s1)) = (marks.first().expect("wraps"), marks.last().expect("wraps"));
     let t = (i1 - i0) as f64 * DT;
     (compose(inverse(p0), p1), t, t1 - t0, (s1 - s0) / t)
 }
@@ -253,9 +206,7 @@ fn odometry_matches_the_commanded_walk() {
             Vec3::new(0.15, 0.05, 0.4),
         ] {
             let (measured, t, turn, mean) = steady_walk(robot, target, 12.0);
-            let what = format!(
-                "{robot:?} {target:?}: mean velocity {mean:?}, moved {measured:?} in {t} s"
-            );
+            let what = format!("{robot:?} {target:?}: mean velocity {mean:?}, moved {measured:?} in {t} s");
             assert!((mean.x - target.x).abs() <= 0.02 * p.max_vx, "{what}");
             assert!((mean.y - target.y).abs() <= 0.02 * p.max_vy, "{what}");
             assert!((mean.z - target.z).abs() <= 0.02 * p.max_vtheta, "{what}");
@@ -263,19 +214,9 @@ fn odometry_matches_the_commanded_walk() {
             let expected = twist_pose(target, t);
             let distance = target.x.hypot(target.y) * t;
             let pos_err = (measured.x - expected.x).hypot(measured.y - expected.y);
-            let allowed = if target.z == 0.0 {
-                0.01 * distance + 0.01
-            } else {
-                0.06 * distance + 0.025
-            };
-            assert!(
-                pos_err <= allowed,
-                "{what}: {pos_err} m from the commanded {expected:?}"
-            );
-            assert!(
-                (turn - target.z * t).abs() <= 0.01 * (target.z * t).abs() + 0.02,
-                "{what}: turned {turn}"
-            );
+            let allowed = if target.z == 0.0 { 0.01 * distance + 0.01 } else { 0.06 * distance + 0.025 };
+            assert!(pos_err <= allowed, "{what}: {pos_err} m from the commanded {expected:?}");
+            assert!((turn - target.z * t).abs() <= 0.01 * (target.z * t).abs() + 0.02, "{what}: turned {turn}");
         }
     }
 }
@@ -288,9 +229,7 @@ fn mirrored_command_gives_mirrored_odometry() {
     // mirrored gait, so compare turns and mean velocities.
     // (Distances differ by the sway-heading coupling, which depends on the window's phase.)
     assert!((ta + tb).abs() < 0.01, "{a:?} vs {b:?}");
-    assert!(
-        (va.x - vb.x).abs() < 0.003 && (va.y + vb.y).abs() < 0.003 && (va.z + vb.z).abs() < 0.003
-    );
+    assert!((va.x - vb.x).abs() < 0.003 && (va.y + vb.y).abs() < 0.003 && (va.z + vb.z).abs() < 0.003);
 }
 
 #[test]
@@ -320,14 +259,8 @@ fn foot_angles_respond_to_trunk_angular_velocity() {
         assert!(dp >= 0.0 && dr >= 0.0 && dp <= p.gyro_limit + 1e-12);
         // The feedback is low-pass filtered; after ten time constants it has settled.
         if i as f64 * DT > 10.0 * p.gyro_time_constant {
-            assert!(
-                (dp - (p.gyro_pitch_gain * 1.0).min(p.gyro_limit)).abs() < 1e-4,
-                "{dp}"
-            );
-            assert!(
-                (dr - (p.gyro_roll_gain * 0.5).min(p.gyro_limit)).abs() < 1e-4,
-                "{dr}"
-            );
+            assert!((dp - (p.gyro_pitch_gain * 1.0).min(p.gyro_limit)).abs() < 1e-4, "{dp}");
+            assert!((dr - (p.gyro_roll_gain * 0.5).min(p.gyro_limit)).abs() < 1e-4, "{dr}");
         }
         assert_eq!(a.odometry, b.odometry, "foot angles do not move the trunk");
     }

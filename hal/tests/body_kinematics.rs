@@ -35,14 +35,7 @@ fn leg_joints(k: &Kinematics, side: Side, u: [f64; 6]) -> LegJoints {
         let l = k.geometry().limit(ids[i]);
         l.min + (l.max - l.min) * u[i]
     };
-    LegJoints {
-        hip_yaw: at(0),
-        hip_roll: at(1),
-        hip_pitch: at(2),
-        knee: at(3),
-        ankle_pitch: at(4),
-        ankle_roll: at(5),
-    }
+    LegJoints { hip_yaw: at(0), hip_roll: at(1), hip_pitch: at(2), knee: at(3), ankle_pitch: at(4), ankle_roll: at(5) }
 }
 
 fn leg_close(a: LegPose, b: LegPose) -> bool {
@@ -129,45 +122,20 @@ fn interface_meaning() {
     assert!(straight.knee.abs() < 1e-12 && straight.hip_pitch.abs() < 1e-12);
     let seg = k.geometry().segments;
     for eta in [0.1, 0.3, 0.5] {
-        let (x, y, _) = k.ankle_below_hip(LegPose {
-            extension: eta,
-            ..LegPose::default()
-        });
+        let (x, y, _) = k.ankle_below_hip(LegPose { extension: eta, ..LegPose::default() });
         assert!(x.abs() < 1e-12 && y.abs() < 1e-12);
-        let j = k.leg_to_joints(
-            LegPose {
-                extension: eta,
-                ..LegPose::default()
-            },
-            Side::Left,
-        );
+        let j = k.leg_to_joints(LegPose { extension: eta, ..LegPose::default() }, Side::Left);
         // Law of cosines on thigh, shank and the knee angle gives back L(1 − η).
-        let d =
-            (seg.thigh.powi(2) + seg.shank.powi(2) + 2.0 * seg.thigh * seg.shank * j.knee.cos())
-                .sqrt();
+        let d = (seg.thigh.powi(2) + seg.shank.powi(2) + 2.0 * seg.thigh * seg.shank * j.knee.cos()).sqrt();
         assert!((d - (seg.thigh + seg.shank) * (1.0 - eta)).abs() < 1e-12);
         // The foot stays parallel to the trunk: pitch angles sum to the foot pitch.
         assert!((j.hip_pitch + j.knee + j.ankle_pitch).abs() < 1e-12);
     }
     // The plain functions use the shipped KidSize model.
-    let pose = LegPose {
-        pitch: -0.3,
-        extension: 0.2,
-        ..LegPose::default()
-    };
-    assert_eq!(
-        nbh_hal::body::kinematics::leg_to_joints(pose, Side::Right),
-        k.leg_to_joints(pose, Side::Right)
-    );
-    let arm = ArmPose {
-        roll: 0.2,
-        pitch: -0.5,
-        extension: 0.3,
-    };
+    let pose = LegPose { pitch: -0.3, extension: 0.2, ..LegPose::default() };
+    assert_eq!(nbh_hal::body::kinematics::leg_to_joints(pose, Side::Right), k.leg_to_joints(pose, Side::Right));
+    let arm = ArmPose { roll: 0.2, pitch: -0.5, extension: 0.3 };
     let a = nbh_hal::body::kinematics::arm_to_joints(arm, Side::Left);
-    assert!(
-        a.elbow > 0.0 && a.shoulder_pitch > arm.pitch,
-        "elbow bends the forearm forward"
-    );
+    assert!(a.elbow > 0.0 && a.shoulder_pitch > arm.pitch, "elbow bends the forearm forward");
     assert!(k.geometry().limit(Joint::LeftElbow).excess(a.elbow) == 0.0);
 }

@@ -17,10 +17,7 @@ fn expect_error(text: &str, field: &str) -> ModelError {
         Err(e) => {
             assert_eq!(e.field, field, "error: {e}");
             let shown = e.to_string();
-            assert!(
-                shown.contains(field) && shown.contains("test.toml"),
-                "{shown}"
-            );
+            assert!(shown.contains(field) && shown.contains("test.toml"), "{shown}");
             e
         }
     }
@@ -32,20 +29,14 @@ fn shipped_files_match_the_paper() {
     assert_eq!(kid.name, "KidSize");
     assert!((kid.height - 0.60).abs() < 1e-12);
     assert_eq!(kid.drives.len(), 20);
-    let teen = RobotModel::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/config/teensize.toml"
-    )))
-    .expect("teensize.toml loads");
+    let teen = RobotModel::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/config/teensize.toml")))
+        .expect("teensize.toml loads");
     assert_eq!(teen.drives.len(), 21);
     assert_eq!(teen.servo_count(), 33);
     // Pairs everywhere in legs and trunk except the yaw axes.
     for d in &teen.drives {
         let is_arm = (12..18).contains(&d.joint.index());
-        let is_yaw = matches!(
-            d.joint,
-            Joint::LeftHipYaw | Joint::RightHipYaw | Joint::TrunkYaw
-        );
+        let is_yaw = matches!(d.joint, Joint::LeftHipYaw | Joint::RightHipYaw | Joint::TrunkYaw);
         assert_eq!(d.slave.is_some(), !is_arm && !is_yaw, "{:?}", d.joint);
     }
     assert_eq!(&teen, RobotKind::TeenSize.model());
@@ -64,10 +55,7 @@ fn wrong_type_is_named() {
     let text = kid_text().replace("shank = 0.13", "shank = \"long\"");
     let e = expect_error(&text, "segments.shank");
     let (line, _) = e.location.expect("line known");
-    assert_eq!(
-        text.lines().nth(line - 1).map(str::trim),
-        Some("shank = \"long\"")
-    );
+    assert_eq!(text.lines().nth(line - 1).map(str::trim), Some("shank = \"long\""));
 }
 
 #[test]
@@ -80,49 +68,22 @@ fn unknown_field_is_named() {
 #[test]
 fn semantic_errors_name_the_field() {
     let base = kid_text();
+    expect_error(&base.replace("thigh = 0.13", "thigh = -0.13"), "segments.thigh");
+    expect_error(&base.replace("swing_duty = 0.35", "swing_duty = 0.6"), "gait.swing_duty");
+    expect_error(&base.replace("voltage_critical = 16.5", "voltage_critical = 18.0"), "health.voltage_critical");
     expect_error(
-        &base.replace("thigh = 0.13", "thigh = -0.13"),
-        "segments.thigh",
-    );
-    expect_error(
-        &base.replace("swing_duty = 0.35", "swing_duty = 0.6"),
-        "gait.swing_duty",
-    );
-    expect_error(
-        &base.replace("voltage_critical = 16.5", "voltage_critical = 18.0"),
-        "health.voltage_critical",
-    );
-    expect_error(
-        &base.replace(
-            "[joints.left_knee]\nmin = 0.0\nmax = 2.4",
-            "[joints.left_knee]\nmin = 2.4\nmax = 0.0",
-        ),
+        &base.replace("[joints.left_knee]\nmin = 0.0\nmax = 2.4", "[joints.left_knee]\nmin = 2.4\nmax = 0.0"),
         "joints.left_knee.max",
     );
-    expect_error(
-        &base.replace("{ id = 4, sign = 1 }", "{ id = 3, sign = 1 }"),
-        "joints.left_knee.servos[0].id",
-    );
-    expect_error(
-        &base.replace("{ id = 4, sign = 1 }", "{ id = 400, sign = 1 }"),
-        "joints.left_knee.servos[0].id",
-    );
-    expect_error(
-        &base.replace("{ id = 4, sign = 1 }", "{ id = 4, sign = 2 }"),
-        "joints.left_knee.servos[0].sign",
-    );
+    expect_error(&base.replace("{ id = 4, sign = 1 }", "{ id = 3, sign = 1 }"), "joints.left_knee.servos[0].id");
+    expect_error(&base.replace("{ id = 4, sign = 1 }", "{ id = 400, sign = 1 }"), "joints.left_knee.servos[0].id");
+    expect_error(&base.replace("{ id = 4, sign = 1 }", "{ id = 4, sign = 2 }"), "joints.left_knee.servos[0].sign");
     expect_error(
         &base.replace("{ id = 4, sign = 1 }", "{ id = 4, sign = 1, offset = 1.0 }"),
         "joints.left_knee.servos[0].offset",
     );
-    expect_error(
-        &base.replace("[joints.left_knee]", "[joints.left_toe]"),
-        "joints.left_toe",
-    );
-    expect_error(
-        &base.replace("servos = [{ id = 4, sign = 1 }]", "servos = []"),
-        "joints.left_knee.servos",
-    );
+    expect_error(&base.replace("[joints.left_knee]", "[joints.left_toe]"), "joints.left_toe");
+    expect_error(&base.replace("servos = [{ id = 4, sign = 1 }]", "servos = []"), "joints.left_knee.servos");
 }
 
 #[test]
@@ -136,12 +97,8 @@ fn missing_joint_is_named() {
 
 #[test]
 fn unreadable_file_says_so() {
-    let e = RobotModel::load(std::path::Path::new("/nonexistent/robot.toml"))
-        .expect_err("no such file");
-    assert!(
-        e.to_string().contains("/nonexistent/robot.toml") && e.message.contains("cannot read"),
-        "{e}"
-    );
+    let e = RobotModel::load(std::path::Path::new("/nonexistent/robot.toml")).expect_err("no such file");
+    assert!(e.to_string().contains("/nonexistent/robot.toml") && e.message.contains("cannot read"), "{e}");
 }
 
 #[test]

@@ -4,8 +4,8 @@
 
 use nbh_hal::body::motions::{BEND_HOLD_S, MotionOutput, RELAX_TIME_S, lying_pose};
 use nbh_hal::body::{
-    BodyJoints, BodyPose, GaitEngine, GetupMotion, GoalieMotion, GoalieMotions, KickMotion,
-    Kinematics, Posture, RelaxMotion, RobotKind, Side,
+    BodyJoints, BodyPose, GaitEngine, GetupMotion, GoalieMotion, GoalieMotions, KickMotion, Kinematics, Posture,
+    RelaxMotion, RobotKind, Side,
 };
 
 const DT: f64 = 0.012;
@@ -15,45 +15,25 @@ const MAX_STEP_CHANGE: f64 = 0.08;
 
 fn max_change(a: &BodyJoints, b: &BodyJoints) -> f64 {
     let (a, b) = (a.to_vector(), b.to_vector());
-    a.0.iter()
-        .zip(b.0.iter())
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
+    a.0.iter().zip(b.0.iter()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 
 /// Runs a motion with the trigger held until done; checks the per-step properties and returns
 /// the outputs.
-fn run(
-    robot: RobotKind,
-    name: &str,
-    mut step: impl FnMut(bool) -> MotionOutput,
-) -> Vec<MotionOutput> {
+fn run(robot: RobotKind, name: &str, mut step: impl FnMut(bool) -> MotionOutput) -> Vec<MotionOutput> {
     let kin = Kinematics::new(robot);
     let idle = step(false);
-    assert!(
-        !idle.active && !idle.done && idle.progress == 0.0,
-        "{name}: idle before the trigger"
-    );
+    assert!(!idle.active && !idle.done && idle.progress == 0.0, "{name}: idle before the trigger");
     let mut outputs = vec![idle];
     for _ in 0..2000 {
         let out = step(true);
         let prev = outputs.last().copied().unwrap_or_default();
         let excess = kin.body_limit_excess(&out.pose);
-        assert!(
-            excess <= 1e-12,
-            "{robot:?} {name}: pose beyond joint limits by {excess} rad: {:?}",
-            out.pose
-        );
+        assert!(excess <= 1e-12, "{robot:?} {name}: pose beyond joint limits by {excess} rad: {:?}", out.pose);
         assert_eq!(out.joints, kin.body_to_joints(&out.pose));
         let change = max_change(&out.joints, &prev.joints);
-        assert!(
-            change <= MAX_STEP_CHANGE,
-            "{robot:?} {name}: joint change {change} rad in one step"
-        );
-        assert!(
-            out.progress >= prev.progress && (0.0..=1.0).contains(&out.progress),
-            "{name}: progress"
-        );
+        assert!(change <= MAX_STEP_CHANGE, "{robot:?} {name}: joint change {change} rad in one step");
+        assert!(out.progress >= prev.progress && (0.0..=1.0).contains(&out.progress), "{name}: progress");
         assert!((0.0..=1.0).contains(&out.stiffness));
         outputs.push(out);
         if out.done {
@@ -101,32 +81,17 @@ fn kick_parameters_shape_the_kick() {
     let kick = KickMotion::new(DT);
     let reach = |strength: f64, leg: Side| {
         let seq = kick.sequence(leg, strength, 0.0);
-        seq.frames()
-            .iter()
-            .map(|k| k.pose.leg(leg).pitch)
-            .fold(f64::INFINITY, f64::min)
+        seq.frames().iter().map(|k| k.pose.leg(leg).pitch).fold(f64::INFINITY, f64::min)
     };
-    assert!(
-        reach(1.0, Side::Left) < reach(0.0, Side::Left) - 0.25,
-        "a stronger kick swings further forward"
-    );
+    assert!(reach(1.0, Side::Left) < reach(0.0, Side::Left) - 0.25, "a stronger kick swings further forward");
     let fast = kick.sequence(Side::Left, 1.0, 0.0).duration();
     let slow = kick.sequence(Side::Left, 0.0, 0.0).duration();
     assert!(fast < slow, "a stronger kick is faster");
     // The yaw correction turns the kicking leg, the other leg keeps its yaw.
     let turned = kick.sequence(Side::Right, 0.5, 0.3);
-    let max_yaw = turned
-        .frames()
-        .iter()
-        .map(|k| k.pose.right_leg.yaw)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let max_yaw = turned.frames().iter().map(|k| k.pose.right_leg.yaw).fold(f64::NEG_INFINITY, f64::max);
     assert!((max_yaw - 0.3).abs() < 1e-12);
-    assert!(
-        turned
-            .frames()
-            .iter()
-            .all(|k| k.pose.left_leg.yaw.abs() < 1e-12)
-    );
+    assert!(turned.frames().iter().all(|k| k.pose.left_leg.yaw.abs() < 1e-12));
     // Left and right kicks are mirror images.
     let left = kick.sequence(Side::Left, 0.5, 0.2);
     let right = kick.sequence(Side::Right, 0.5, -0.2);
@@ -155,14 +120,8 @@ fn getup_sequences_from_prone_and_supine() {
             let mut getup = GetupMotion::for_robot(robot, DT);
             let name = format!("getup {posture:?}");
             let outputs = run(robot, &name, |t| getup.step(t, posture));
-            assert!(
-                close(&outputs[1].pose, &getup_start(robot, &outputs)),
-                "{name}: starts from lying"
-            );
-            assert!(
-                close(&outputs.last().expect("ran").pose, &standing(robot)),
-                "{name}: ends standing"
-            );
+            assert!(close(&outputs[1].pose, &getup_start(robot, &outputs)), "{name}: starts from lying");
+            assert!(close(&outputs.last().expect("ran").pose, &standing(robot)), "{name}: ends standing");
             let duration = (outputs.len() - 1) as f64 * DT;
             assert!((2.5..5.0).contains(&duration), "{name}: {duration} s");
         }
@@ -202,41 +161,25 @@ fn goalie_motions() {
     for robot in [RobotKind::KidSize, RobotKind::TeenSize] {
         let stand = standing(robot);
         let mut ends = Vec::new();
-        for motion in [
-            GoalieMotion::DiveLeft,
-            GoalieMotion::DiveRight,
-            GoalieMotion::BendForward,
-        ] {
+        for motion in [GoalieMotion::DiveLeft, GoalieMotion::DiveRight, GoalieMotion::BendForward] {
             let mut goalie = GoalieMotions::for_robot(robot, DT);
             let name = format!("goalie {motion:?}");
             let outputs = run(robot, &name, |t| goalie.step(t, motion));
             let last = *outputs.last().expect("ran");
             let expected = goalie.sequence(motion).expect("has a sequence").end();
-            assert!(
-                close(&last.pose, &expected),
-                "{name}: ends in its final keyframe"
-            );
+            assert!(close(&last.pose, &expected), "{name}: ends in its final keyframe");
             ends.push((motion, last, outputs.len()));
         }
         let (_, left, _) = ends[0];
         let (_, right, _) = ends[1];
-        assert!(
-            close(&left.pose.mirrored(), &right.pose),
-            "dives are mirror images"
-        );
-        assert!(
-            left.pose.left_arm.roll > 2.0,
-            "the arm on the diving side is raised"
-        );
+        assert!(close(&left.pose.mirrored(), &right.pose), "dives are mirror images");
+        assert!(left.pose.left_arm.roll > 2.0, "the arm on the diving side is raised");
         assert!(left.stiffness < 0.5, "softened for the impact");
         let (_, bend, steps) = ends[2];
         assert!(close(&bend.pose, &stand), "the bend returns to standing");
         assert!((steps - 1) as f64 * DT >= BEND_HOLD_S, "the bend holds");
         let mut goalie = GoalieMotions::for_robot(robot, DT);
-        assert!(
-            !goalie.step(true, GoalieMotion::Idle).active,
-            "Idle does nothing"
-        );
+        assert!(!goalie.step(true, GoalieMotion::Idle).active, "Idle does nothing");
     }
 }
 

@@ -123,10 +123,7 @@ impl AttitudeEstimator {
     /// # Panics
     /// If `dt` is not a positive finite number.
     pub fn with_params(dt: f64, params: AttitudeParams) -> Self {
-        assert!(
-            dt.is_finite() && dt > 0.0,
-            "AttitudeEstimator: base period must be positive, got {dt}"
-        );
+        assert!(dt.is_finite() && dt > 0.0, "AttitudeEstimator: base period must be positive, got {dt}");
         AttitudeEstimator {
             params,
             dt,
@@ -161,11 +158,7 @@ impl AttitudeEstimator {
             self.initialised = true;
         }
 
-        let rate = if gyro_ok {
-            gyro - self.bias
-        } else {
-            Vec2::zeros()
-        };
+        let rate = if gyro_ok { gyro - self.bias } else { Vec2::zeros() };
         if gyro_ok {
             self.angle += rate * self.dt;
         }
@@ -182,11 +175,7 @@ impl AttitudeEstimator {
             && rate.abs().max() < p.still_rate
             && (gyro - self.prev_gyro).abs().max() < p.still_rate_change
             && (acc - self.prev_acc).abs().max() < p.still_accel_change;
-        self.still_steps = if still {
-            self.still_steps.saturating_add(1)
-        } else {
-            0
-        };
+        self.still_steps = if still { self.still_steps.saturating_add(1) } else { 0 };
         let learning = f64::from(self.still_steps) * self.dt >= p.still_time;
         if learning {
             self.bias += (gyro - self.bias) * p.bias_gain;
@@ -219,17 +208,9 @@ impl AttitudeEstimator {
         let (roll, pitch) = (self.angle.x, self.angle.y);
         let tilt = roll.hypot(pitch);
         // Rate of the tilt magnitude: positive when moving away from upright.
-        let away = if tilt > 1e-9 {
-            (roll * rate.x + pitch * rate.y) / tilt
-        } else {
-            0.0
-        };
+        let away = if tilt > 1e-9 { (roll * rate.x + pitch * rate.y) / tilt } else { 0.0 };
         let resting = rate.abs().max() < p.still_rate;
-        self.rest_steps = if resting {
-            self.rest_steps.saturating_add(1)
-        } else {
-            0
-        };
+        self.rest_steps = if resting { self.rest_steps.saturating_add(1) } else { 0 };
         let rested = f64::from(self.rest_steps) * self.dt >= p.lying_time;
         self.posture = match self.posture {
             Posture::Upright => {
@@ -242,11 +223,7 @@ impl AttitudeEstimator {
             _ if tilt < p.upright_angle => Posture::Upright,
             _ if tilt > p.lying_angle && rested => {
                 if pitch.abs() >= roll.abs() {
-                    if pitch > 0.0 {
-                        Posture::Prone
-                    } else {
-                        Posture::Supine
-                    }
+                    if pitch > 0.0 { Posture::Prone } else { Posture::Supine }
                 } else {
                     Posture::Side
                 }

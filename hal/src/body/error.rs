@@ -20,17 +20,8 @@ pub struct ModelError {
 }
 
 impl ModelError {
-    pub(crate) fn field(
-        source: &str,
-        field: impl Into<String>,
-        message: impl Into<String>,
-    ) -> ModelError {
-        ModelError {
-            source: source.to_string(),
-            field: field.into(),
-            location: None,
-            message: message.into(),
-        }
+    pub(crate) fn field(source: &str, field: impl Into<String>, message: impl Into<String>) -> ModelError {
+        ModelError { source: source.to_string(), field: field.into(), location: None, message: message.into() }
     }
 }
 

@@ -57,16 +57,10 @@ impl HealthLimits {
             }
         }
         if self.temperature_critical <= self.temperature_warning {
-            return Err((
-                "temperature_critical",
-                "must be above temperature_warning".to_string(),
-            ));
+            return Err(("temperature_critical", "must be above temperature_warning".to_string()));
         }
         if self.voltage_critical >= self.voltage_warning {
-            return Err((
-                "voltage_critical",
-                "must be below voltage_warning".to_string(),
-            ));
+            return Err(("voltage_critical", "must be below voltage_warning".to_string()));
         }
         if self.temperature_hysteresis < 0.0 {
             return Err(("temperature_hysteresis", "must not be negative".to_string()));
@@ -115,11 +109,7 @@ impl Default for HealthMonitor {
 impl HealthMonitor {
     /// A monitor with these (validated) limits, starting at [`HealthLevel::Ok`].
     pub fn new(limits: HealthLimits) -> Self {
-        HealthMonitor {
-            limits,
-            temperature: HealthLevel::Ok,
-            voltage: HealthLevel::Ok,
-        }
+        HealthMonitor { limits, temperature: HealthLevel::Ok, voltage: HealthLevel::Ok }
     }
 
     /// One step: the hottest servo temperature (°C) and the supply voltage (V).
@@ -133,32 +123,19 @@ impl HealthMonitor {
             l.temperature_hysteresis,
         );
         // Voltage is bad when low: mirror it so the same rule applies.
-        self.voltage = rising_level(
-            self.voltage,
-            -voltage,
-            -l.voltage_warning,
-            -l.voltage_critical,
-            l.voltage_hysteresis,
-        );
+        self.voltage =
+            rising_level(self.voltage, -voltage, -l.voltage_warning, -l.voltage_critical, l.voltage_hysteresis);
         Health {
             temperature: self.temperature,
             voltage: self.voltage,
-            warning: self.temperature >= HealthLevel::Warning
-                || self.voltage >= HealthLevel::Warning,
-            critical: self.temperature == HealthLevel::Critical
-                || self.voltage == HealthLevel::Critical,
+            warning: self.temperature >= HealthLevel::Warning || self.voltage >= HealthLevel::Warning,
+            critical: self.temperature == HealthLevel::Critical || self.voltage == HealthLevel::Critical,
         }
     }
 }
 
 /// Level of a reading that is bad when high, with hysteresis on the way down.
-fn rising_level(
-    current: HealthLevel,
-    x: f64,
-    warn: f64,
-    crit: f64,
-    hysteresis: f64,
-) -> HealthLevel {
+fn rising_level(current: HealthLevel, x: f64, warn: f64, crit: f64, hysteresis: f64) -> HealthLevel {
     if !x.is_finite() {
         return HealthLevel::Critical;
     }

@@ -26,9 +26,7 @@ use std::sync::OnceLock;
 
 use super::joints::Joint;
 use super::model::{BodyGeometry, RobotKind};
-use super::types::{
-    ArmJoints, ArmPose, BodyJoints, BodyPose, LegJoints, LegPose, Side, TrunkJoints,
-};
+use super::types::{ArmJoints, ArmPose, BodyJoints, BodyPose, LegJoints, LegPose, Side, TrunkJoints};
 
 /// The kinematic interface of one robot model (its segment lengths and joint limits).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -78,9 +76,7 @@ impl Chain {
 impl Kinematics {
     /// The interface of a shipped robot model.
     pub fn new(robot: RobotKind) -> Self {
-        Kinematics {
-            geometry: robot.model().geometry,
-        }
+        Kinematics { geometry: robot.model().geometry }
     }
 
     /// The interface of any (validated) geometry.
@@ -94,17 +90,11 @@ impl Kinematics {
     }
 
     fn leg_chain(&self) -> Chain {
-        Chain {
-            a: self.geometry.segments.thigh,
-            b: self.geometry.segments.shank,
-        }
+        Chain { a: self.geometry.segments.thigh, b: self.geometry.segments.shank }
     }
 
     fn arm_chain(&self) -> Chain {
-        Chain {
-            a: self.geometry.segments.upper_arm,
-            b: self.geometry.segments.forearm,
-        }
+        Chain { a: self.geometry.segments.upper_arm, b: self.geometry.segments.forearm }
     }
 
     /// Joint angles for a leg pose, without joint limits (extension still clamped to the reachable
@@ -127,13 +117,7 @@ impl Kinematics {
     pub fn leg_to_joints(&self, pose: LegPose, side: Side) -> LegJoints {
         let j = self.leg_to_joints_unlimited(pose);
         let [yaw, roll, pitch, knee, ankle_pitch, ankle_roll] = leg_joint_ids(side);
-        let l = |joint: Joint, x: f64| {
-            clamp_nan(
-                x,
-                self.geometry.limit(joint).min,
-                self.geometry.limit(joint).max,
-            )
-        };
+        let l = |joint: Joint, x: f64| clamp_nan(x, self.geometry.limit(joint).min, self.geometry.limit(joint).max);
         LegJoints {
             hip_yaw: l(yaw, j.hip_yaw),
             hip_roll: l(roll, j.hip_roll),
@@ -147,19 +131,8 @@ impl Kinematics {
     /// How far (rad) the pose's joint angles lie outside the limits; 0 for a reachable pose.
     pub fn leg_limit_excess(&self, pose: LegPose, side: Side) -> f64 {
         let j = self.leg_to_joints_unlimited(pose);
-        let values = [
-            j.hip_yaw,
-            j.hip_roll,
-            j.hip_pitch,
-            j.knee,
-            j.ankle_pitch,
-            j.ankle_roll,
-        ];
-        let range = if pose.extension.is_nan() {
-            f64::INFINITY
-        } else {
-            0.0
-        };
+        let values = [j.hip_yaw, j.hip_roll, j.hip_pitch, j.knee, j.ankle_pitch, j.ankle_roll];
+        let range = if pose.extension.is_nan() { f64::INFINITY } else { 0.0 };
         leg_joint_ids(side)
             .into_iter()
             .zip(values)
@@ -188,24 +161,14 @@ impl Kinematics {
         let chain = self.arm_chain();
         let elbow = chain.bend(clamp_nan(pose.extension, 0.0, chain.max_extension()));
         // The elbow bends the forearm forward, so the upper arm points behind the shoulder–hand line.
-        ArmJoints {
-            shoulder_pitch: pose.pitch + chain.inner_offset(elbow),
-            shoulder_roll: pose.roll,
-            elbow,
-        }
+        ArmJoints { shoulder_pitch: pose.pitch + chain.inner_offset(elbow), shoulder_roll: pose.roll, elbow }
     }
 
     /// Joint angles for an arm pose, each clamped to its limit.
     pub fn arm_to_joints(&self, pose: ArmPose, side: Side) -> ArmJoints {
         let j = self.arm_to_joints_unlimited(pose);
         let [pitch, roll, elbow] = arm_joint_ids(side);
-        let l = |joint: Joint, x: f64| {
-            clamp_nan(
-                x,
-                self.geometry.limit(joint).min,
-                self.geometry.limit(joint).max,
-            )
-        };
+        let l = |joint: Joint, x: f64| clamp_nan(x, self.geometry.limit(joint).min, self.geometry.limit(joint).max);
         ArmJoints {
             shoulder_pitch: l(pitch, j.shoulder_pitch),
             shoulder_roll: l(roll, j.shoulder_roll),
@@ -216,11 +179,7 @@ impl Kinematics {
     /// How far (rad) the arm pose's joint angles lie outside the limits.
     pub fn arm_limit_excess(&self, pose: ArmPose, side: Side) -> f64 {
         let j = self.arm_to_joints_unlimited(pose);
-        let range = if pose.extension.is_nan() {
-            f64::INFINITY
-        } else {
-            0.0
-        };
+        let range = if pose.extension.is_nan() { f64::INFINITY } else { 0.0 };
         arm_joint_ids(side)
             .into_iter()
             .zip([j.shoulder_pitch, j.shoulder_roll, j.elbow])
@@ -240,13 +199,7 @@ impl Kinematics {
 
     /// Trunk joints clamped to their limits (KidSize has no trunk roll: it stays 0).
     pub fn trunk_to_joints(&self, trunk: TrunkJoints) -> TrunkJoints {
-        let l = |joint: Joint, x: f64| {
-            clamp_nan(
-                x,
-                self.geometry.limit(joint).min,
-                self.geometry.limit(joint).max,
-            )
-        };
+        let l = |joint: Joint, x: f64| clamp_nan(x, self.geometry.limit(joint).min, self.geometry.limit(joint).max);
         TrunkJoints {
             yaw: l(Joint::TrunkYaw, trunk.yaw),
             pitch: l(Joint::TrunkPitch, trunk.pitch),
@@ -256,14 +209,10 @@ impl Kinematics {
 
     /// Trunk excess over the limits.
     pub fn trunk_limit_excess(&self, trunk: TrunkJoints) -> f64 {
-        [
-            (Joint::TrunkYaw, trunk.yaw),
-            (Joint::TrunkPitch, trunk.pitch),
-            (Joint::TrunkRoll, trunk.roll),
-        ]
-        .into_iter()
-        .map(|(joint, x)| self.geometry.limit(joint).excess(x))
-        .fold(0.0, f64::max)
+        [(Joint::TrunkYaw, trunk.yaw), (Joint::TrunkPitch, trunk.pitch), (Joint::TrunkRoll, trunk.roll)]
+            .into_iter()
+            .map(|(joint, x)| self.geometry.limit(joint).excess(x))
+            .fold(0.0, f64::max)
     }
 
     /// The whole body: both legs, both arms and the trunk, clamped to the limits.
@@ -324,16 +273,8 @@ pub const fn leg_joint_ids(side: Side) -> [Joint; 6] {
 /// The three arm joints of one side.
 pub const fn arm_joint_ids(side: Side) -> [Joint; 3] {
     match side {
-        Side::Left => [
-            Joint::LeftShoulderPitch,
-            Joint::LeftShoulderRoll,
-            Joint::LeftElbow,
-        ],
-        Side::Right => [
-            Joint::RightShoulderPitch,
-            Joint::RightShoulderRoll,
-            Joint::RightElbow,
-        ],
+        Side::Left => [Joint::LeftShoulderPitch, Joint::LeftShoulderRoll, Joint::LeftElbow],
+        Side::Right => [Joint::RightShoulderPitch, Joint::RightShoulderRoll, Joint::RightElbow],
     }
 }
 
@@ -374,14 +315,7 @@ mod tests {
     #[test]
     fn equal_segments_match_the_nimbro_form() {
         let k = Kinematics::new(RobotKind::KidSize);
-        let pose = LegPose {
-            roll: 0.1,
-            pitch: -0.2,
-            yaw: 0.05,
-            foot_roll: 0.02,
-            foot_pitch: 0.1,
-            extension: 0.3,
-        };
+        let pose = LegPose { roll: 0.1, pitch: -0.2, yaw: 0.05, foot_roll: 0.02, foot_pitch: 0.1, extension: 0.3 };
         let j = k.leg_to_joints(pose, Side::Left);
         let alpha = (1.0f64 - 0.3).acos();
         assert!((j.knee - 2.0 * alpha).abs() < 1e-12);
@@ -393,46 +327,21 @@ mod tests {
     #[test]
     fn clamps_to_limits_and_nan() {
         let k = Kinematics::new(RobotKind::KidSize);
-        let wild = LegPose {
-            roll: 5.0,
-            pitch: -9.0,
-            yaw: f64::NAN,
-            foot_roll: 0.0,
-            foot_pitch: 0.0,
-            extension: 2.0,
-        };
+        let wild = LegPose { roll: 5.0, pitch: -9.0, yaw: f64::NAN, foot_roll: 0.0, foot_pitch: 0.0, extension: 2.0 };
         let j = k.leg_to_joints(wild, Side::Right);
         let lim = k.geometry().limit(Joint::RightHipRoll);
         assert_eq!(j.hip_roll, lim.max);
         assert_eq!(j.hip_yaw, k.geometry().limit(Joint::RightHipYaw).min);
         assert!(k.leg_limit_excess(wild, Side::Right) > 1.0);
-        assert_eq!(
-            k.leg_limit_excess(
-                LegPose {
-                    extension: 0.1,
-                    ..LegPose::default()
-                },
-                Side::Left
-            ),
-            0.0
-        );
+        assert_eq!(k.leg_limit_excess(LegPose { extension: 0.1, ..LegPose::default() }, Side::Left), 0.0);
     }
 
     #[test]
     fn ankle_position_follows_leg_angle() {
         let k = Kinematics::new(RobotKind::KidSize);
-        let (x, y, _) = k.ankle_below_hip(LegPose {
-            pitch: 0.2,
-            ..LegPose::default()
-        });
-        assert!(
-            x < 0.0 && y.abs() < 1e-15,
-            "positive pitch moves the foot backward"
-        );
-        let (_, y, _) = k.ankle_below_hip(LegPose {
-            roll: 0.2,
-            ..LegPose::default()
-        });
+        let (x, y, _) = k.ankle_below_hip(LegPose { pitch: 0.2, ..LegPose::default() });
+        assert!(x < 0.0 && y.abs() < 1e-15, "positive pitch moves the foot backward");
+        let (_, y, _) = k.ankle_below_hip(LegPose { roll: 0.2, ..LegPose::default() });
         assert!(y > 0.0, "positive roll moves the foot left");
     }
 }

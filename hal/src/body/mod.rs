@@ -28,13 +28,7 @@ pub use gait::{GaitEngine, GaitOutput, GaitParams};
 pub use health::{Health, HealthLevel, HealthLimits, HealthMonitor};
 pub use joints::{Joint, JointVector};
 pub use kinematics::Kinematics;
-pub use model::{
-    BodyGeometry, JointDrive, JointLimit, RobotKind, RobotModel, Segments, ServoBinding, ServoGoal,
-};
-pub use motions::{
-    GetupMotion, GoalieMotion, GoalieMotions, KickMotion, MotionOutput, RelaxMotion,
-};
+pub use model::{BodyGeometry, JointDrive, JointLimit, RobotKind, RobotModel, Segments, ServoBinding, ServoGoal};
+pub use motions::{GetupMotion, GoalieMotion, GoalieMotions, KickMotion, MotionOutput, RelaxMotion};
 pub use odometry::Odometry;
-pub use types::{
-    ArmJoints, ArmPose, BodyJoints, BodyPose, LegJoints, LegPose, Posture, Side, TrunkJoints,
-};
+pub use types::{ArmJoints, ArmPose, BodyJoints, BodyPose, LegJoints, LegPose, Posture, Side, TrunkJoints};

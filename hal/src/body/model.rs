@@ -50,12 +50,10 @@ impl RobotKind {
         };
         // The shipped files are checked by the unit tests of this module; failing here would mean
         // the crate was built from a broken checkout, which is not a runtime input.
-        cell.get_or_init(
-            || match RobotModel::from_toml_str(self.source_text(), name) {
-                Ok(model) => model,
-                Err(e) => panic!("{e}"),
-            },
-        )
+        cell.get_or_init(|| match RobotModel::from_toml_str(self.source_text(), name) {
+            Ok(model) => model,
+            Err(e) => panic!("{e}"),
+        })
     }
 }
 
@@ -194,27 +192,15 @@ impl RobotModel {
 
     /// Number of servos (a master–slave pair counts twice).
     pub fn servo_count(&self) -> usize {
-        self.drives
-            .iter()
-            .map(|d| 1 + usize::from(d.slave.is_some()))
-            .sum()
+        self.drives.iter().map(|d| 1 + usize::from(d.slave.is_some())).sum()
     }
 
     /// Goal angles for every servo, masters before their slaves, in joint order. Allocation-free.
-    pub fn servo_goals<'a>(
-        &'a self,
-        joints: &'a JointVector,
-    ) -> impl Iterator<Item = ServoGoal> + 'a {
+    pub fn servo_goals<'a>(&'a self, joints: &'a JointVector) -> impl Iterator<Item = ServoGoal> + 'a {
         self.drives.iter().flat_map(move |d| {
             let angle = joints[d.joint];
-            let master = ServoGoal {
-                id: d.master.id,
-                angle: d.servo_angle(&d.master, angle),
-            };
-            let slave = d.slave.map(|s| ServoGoal {
-                id: s.id,
-                angle: d.servo_angle(&s, angle),
-            });
+            let master = ServoGoal { id: d.master.id, angle: d.servo_angle(&d.master, angle) };
+            let slave = d.slave.map(|s| ServoGoal { id: s.id, angle: d.servo_angle(&s, angle) });
             std::iter::once(master).chain(slave)
         })
     }
@@ -281,12 +267,8 @@ impl ModelFile {
         ] {
             positive(source, &format!("segments.{name}"), value)?;
         }
-        self.health
-            .validate()
-            .map_err(|(f, m)| err(format!("health.{f}"), m))?;
-        self.gait
-            .validate()
-            .map_err(|(f, m)| err(format!("gait.{f}"), m))?;
+        self.health.validate().map_err(|(f, m)| err(format!("health.{f}"), m))?;
+        self.gait.validate().map_err(|(f, m)| err(format!("gait.{f}"), m))?;
 
         let mut limits = [JointLimit::default(); Joint::COUNT];
         let mut present = [false; Joint::COUNT];
@@ -304,19 +286,13 @@ impl ModelFile {
             finite(source, &field("min"), j.min)?;
             finite(source, &field("max"), j.max)?;
             if j.min >= j.max {
-                return Err(err(
-                    field("max"),
-                    format!("must be greater than min ({} >= {})", j.min, j.max),
-                ));
+                return Err(err(field("max"), format!("must be greater than min ({} >= {})", j.min, j.max)));
             }
             positive(source, &field("ratio"), j.ratio)?;
             if j.servos.is_empty() || j.servos.len() > 2 {
                 return Err(err(
                     field("servos"),
-                    format!(
-                        "needs one servo or a master–slave pair (two), got {}",
-                        j.servos.len()
-                    ),
+                    format!("needs one servo or a master–slave pair (two), got {}", j.servos.len()),
                 ));
             }
             let mut bindings = Vec::with_capacity(2);
@@ -325,30 +301,15 @@ impl ModelFile {
                 let id = u8::try_from(servo.id)
                     .ok()
                     .filter(|id| *id <= 252)
-                    .ok_or_else(|| {
-                        err(
-                            sfield("id"),
-                            format!("must be a Dynamixel id in 0..=252, got {}", servo.id),
-                        )
-                    })?;
+                    .ok_or_else(|| err(sfield("id"), format!("must be a Dynamixel id in 0..=252, got {}", servo.id)))?;
                 if let Some(other) = servo_owner.insert(id, name.clone()) {
-                    return Err(err(
-                        sfield("id"),
-                        format!("servo id {id} is already used by joint {other}"),
-                    ));
+                    return Err(err(sfield("id"), format!("servo id {id} is already used by joint {other}")));
                 }
                 if servo.sign != 1 && servo.sign != -1 {
-                    return Err(err(
-                        sfield("sign"),
-                        format!("must be 1 or -1, got {}", servo.sign),
-                    ));
+                    return Err(err(sfield("sign"), format!("must be 1 or -1, got {}", servo.sign)));
                 }
                 finite(source, &sfield("offset"), servo.offset)?;
-                let binding = ServoBinding {
-                    id,
-                    sign: servo.sign as f64,
-                    offset: servo.offset,
-                };
+                let binding = ServoBinding { id, sign: servo.sign as f64, offset: servo.offset };
                 for limit in [j.min, j.max] {
                     let angle = binding.offset + binding.sign * j.ratio * limit;
                     if angle.abs() > self.servo_range + 1e-12 {
@@ -364,17 +325,9 @@ impl ModelFile {
                 }
                 bindings.push(binding);
             }
-            limits[joint.index()] = JointLimit {
-                min: j.min,
-                max: j.max,
-            };
+            limits[joint.index()] = JointLimit { min: j.min, max: j.max };
             present[joint.index()] = true;
-            drives.push(JointDrive {
-                joint,
-                ratio: j.ratio,
-                master: bindings[0],
-                slave: bindings.get(1).copied(),
-            });
+            drives.push(JointDrive { joint, ratio: j.ratio, master: bindings[0], slave: bindings.get(1).copied() });
         }
         for joint in Joint::ALL {
             if joint != Joint::TrunkRoll && !present[joint.index()] {
@@ -389,11 +342,7 @@ impl ModelFile {
             name: self.name,
             height: self.height,
             servo_range: self.servo_range,
-            geometry: BodyGeometry {
-                segments: s,
-                limits,
-                present,
-            },
+            geometry: BodyGeometry { segments: s, limits, present },
             health: self.health,
             gait: self.gait,
             drives,
@@ -405,11 +354,7 @@ fn finite(source: &str, field: &str, value: f64) -> Result<(), ModelError> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(ModelError::field(
-            source,
-            field,
-            format!("must be a finite number, got {value}"),
-        ))
+        Err(ModelError::field(source, field, format!("must be a finite number, got {value}")))
     }
 }
 
@@ -418,11 +363,7 @@ fn positive(source: &str, field: &str, value: f64) -> Result<(), ModelError> {
     if value > 0.0 {
         Ok(())
     } else {
-        Err(ModelError::field(
-            source,
-            field,
-            format!("must be greater than 0, got {value}"),
-        ))
+        Err(ModelError::field(source, field, format!("must be greater than 0, got {value}")))
     }
 }
 
@@ -431,12 +372,7 @@ fn positive(source: &str, field: &str, value: f64) -> Result<(), ModelError> {
 fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> ModelError {
     let message = e.message().trim().to_string();
     let Some(span) = e.span() else {
-        return ModelError {
-            source: source.to_string(),
-            field: "(document)".into(),
-            location: None,
-            message,
-        };
+        return ModelError { source: source.to_string(), field: "(document)".into(), location: None, message };
     };
     let start = span.start.min(text.len());
     let before = &text[..start];
@@ -452,17 +388,9 @@ fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> ModelError {
         .find(|l| l.starts_with('['))
         .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
     let key = if line_text.starts_with('[') {
-        Some(
-            line_text
-                .trim_matches(|c| c == '[' || c == ']')
-                .trim()
-                .to_string(),
-        )
+        Some(line_text.trim_matches(|c| c == '[' || c == ']').trim().to_string())
     } else {
-        line_text
-            .split_once('=')
-            .map(|(k, _)| k.trim().to_string())
-            .filter(|k| !k.is_empty())
+        line_text.split_once('=').map(|(k, _)| k.trim().to_string()).filter(|k| !k.is_empty())
     };
     let field = match (table, key) {
         (_, Some(k)) if line_text.starts_with('[') => k,
@@ -472,20 +400,12 @@ fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> ModelError {
         (None, None) => "(document)".into(),
     };
     // serde reports a missing key at its table: name the key itself.
-    let field = match message
-        .strip_prefix("missing field `")
-        .and_then(|rest| rest.split('`').next())
-    {
+    let field = match message.strip_prefix("missing field `").and_then(|rest| rest.split('`').next()) {
         Some(missing) if field == "(document)" => missing.to_string(),
         Some(missing) => format!("{field}.{missing}"),
         None => field,
     };
-    ModelError {
-        source: source.to_string(),
-        field,
-        location: Some((line, column)),
-        message,
-    }
+    ModelError { source: source.to_string(), field, location: Some((line, column)), message }
 }
 
 #[cfg(test)]
@@ -501,14 +421,8 @@ mod tests {
         let teen = RobotKind::TeenSize.model();
         assert_eq!(teen.drives.len(), 21);
         assert_eq!(teen.servo_count(), 33);
-        assert!(
-            teen.drive(Joint::LeftKnee)
-                .is_some_and(|d| d.slave.is_some())
-        );
-        assert!(
-            teen.drive(Joint::LeftHipYaw)
-                .is_some_and(|d| d.slave.is_none())
-        );
+        assert!(teen.drive(Joint::LeftKnee).is_some_and(|d| d.slave.is_some()));
+        assert!(teen.drive(Joint::LeftHipYaw).is_some_and(|d| d.slave.is_none()));
     }
 
     #[test]
@@ -522,11 +436,7 @@ mod tests {
         let goals: Vec<ServoGoal> = teen.servo_goals(&joints).collect();
         assert_eq!(goals.len(), 33);
         for d in &teen.drives {
-            let master = goals
-                .iter()
-                .find(|g| g.id == d.master.id)
-                .map(|g| g.angle)
-                .unwrap_or(f64::NAN);
+            let master = goals.iter().find(|g| g.id == d.master.id).map(|g| g.angle).unwrap_or(f64::NAN);
             assert!((d.joint_angle(master) - joints[d.joint]).abs() < 1e-12);
             assert!(master.abs() <= teen.servo_range);
         }

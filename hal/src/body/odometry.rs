@@ -15,21 +15,13 @@ use super::gait::wrap_angle;
 /// `a ∘ b`: the pose `b`, given in the frame of `a`, expressed in `a`'s parent frame.
 pub fn compose(a: Pose2, b: Pose2) -> Pose2 {
     let (s, c) = a.theta.sin_cos();
-    Pose2 {
-        x: a.x + c * b.x - s * b.y,
-        y: a.y + s * b.x + c * b.y,
-        theta: wrap_angle(a.theta + b.theta),
-    }
+    Pose2 { x: a.x + c * b.x - s * b.y, y: a.y + s * b.x + c * b.y, theta: wrap_angle(a.theta + b.theta) }
 }
 
 /// The inverse pose: `compose(p, inverse(p))` is the identity.
 pub fn inverse(p: Pose2) -> Pose2 {
     let (s, c) = p.theta.sin_cos();
-    Pose2 {
-        x: -(c * p.x + s * p.y),
-        y: s * p.x - c * p.y,
-        theta: wrap_angle(-p.theta),
-    }
+    Pose2 { x: -(c * p.x + s * p.y), y: s * p.x - c * p.y, theta: wrap_angle(-p.theta) }
 }
 
 /// The trunk's increment while the support foot moved from `foot_prev` to `foot_cur` (both in

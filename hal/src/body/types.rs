@@ -48,12 +48,7 @@ pub struct LegPose {
 impl LegPose {
     /// The same pose for the leg on the other side.
     pub fn mirrored(self) -> LegPose {
-        LegPose {
-            roll: -self.roll,
-            yaw: -self.yaw,
-            foot_roll: -self.foot_roll,
-            ..self
-        }
+        LegPose { roll: -self.roll, yaw: -self.yaw, foot_roll: -self.foot_roll, ..self }
     }
 }
 
@@ -80,10 +75,7 @@ pub struct ArmPose {
 impl ArmPose {
     /// The same pose for the arm on the other side.
     pub fn mirrored(self) -> ArmPose {
-        ArmPose {
-            roll: -self.roll,
-            ..self
-        }
+        ArmPose { roll: -self.roll, ..self }
     }
 }
 
@@ -107,11 +99,7 @@ pub struct TrunkJoints {
 impl TrunkJoints {
     /// The mirrored trunk posture.
     pub fn mirrored(self) -> TrunkJoints {
-        TrunkJoints {
-            yaw: -self.yaw,
-            roll: -self.roll,
-            ..self
-        }
+        TrunkJoints { yaw: -self.yaw, roll: -self.roll, ..self }
     }
 }
 
@@ -169,10 +157,9 @@ impl BodyJoints {
     /// The joint angles in the canonical [`Joint`] order (for the servo mapping and logs).
     pub fn to_vector(&self) -> JointVector {
         let mut v = JointVector::default();
-        for (side, leg, arm) in [
-            (Side::Left, self.left_leg, self.left_arm),
-            (Side::Right, self.right_leg, self.right_arm),
-        ] {
+        for (side, leg, arm) in
+            [(Side::Left, self.left_leg, self.left_arm), (Side::Right, self.right_leg, self.right_arm)]
+        {
             let l = if side == Side::Left { 0 } else { 6 };
             let a = if side == Side::Left { 12 } else { 15 };
             v.0[l] = leg.hip_yaw;
@@ -201,21 +188,13 @@ impl BodyJoints {
             ankle_pitch: v.0[l + 4],
             ankle_roll: v.0[l + 5],
         };
-        let arm = |a: usize| ArmJoints {
-            shoulder_pitch: v.0[a],
-            shoulder_roll: v.0[a + 1],
-            elbow: v.0[a + 2],
-        };
+        let arm = |a: usize| ArmJoints { shoulder_pitch: v.0[a], shoulder_roll: v.0[a + 1], elbow: v.0[a + 2] };
         BodyJoints {
             left_leg: leg(0),
             right_leg: leg(6),
             left_arm: arm(12),
             right_arm: arm(15),
-            trunk: TrunkJoints {
-                yaw: v[Joint::TrunkYaw],
-                pitch: v[Joint::TrunkPitch],
-                roll: v[Joint::TrunkRoll],
-            },
+            trunk: TrunkJoints { yaw: v[Joint::TrunkYaw], pitch: v[Joint::TrunkPitch], roll: v[Joint::TrunkRoll] },
         }
     }
 }
@@ -252,14 +231,7 @@ mod tests {
         assert_eq!(body.right_arm.elbow, v[Joint::RightElbow]);
 
         let pose = BodyPose {
-            left_leg: LegPose {
-                roll: 0.1,
-                pitch: 0.2,
-                yaw: 0.3,
-                foot_roll: 0.4,
-                foot_pitch: 0.5,
-                extension: 0.6,
-            },
+            left_leg: LegPose { roll: 0.1, pitch: 0.2, yaw: 0.3, foot_roll: 0.4, foot_pitch: 0.5, extension: 0.6 },
             ..BodyPose::default()
         };
         let m = pose.mirrored();

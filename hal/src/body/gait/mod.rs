@@ -96,10 +96,7 @@ impl GaitEngine {
     /// # Panics
     /// If `dt` is not a positive finite number.
     pub fn with_model(model: &RobotModel, params: GaitParams, dt: f64) -> Self {
-        assert!(
-            dt.is_finite() && dt > 0.0,
-            "GaitEngine: base period must be positive, got {dt}"
-        );
+        assert!(dt.is_finite() && dt > 0.0, "GaitEngine: base period must be positive, got {dt}");
         let kinematics = Kinematics::from_geometry(model.geometry);
         let s = model.geometry.segments;
         let mut engine = GaitEngine {
@@ -118,10 +115,7 @@ impl GaitEngine {
             faults: 0,
         };
         let standing = engine.standing_pose();
-        engine.feet = [
-            engine.foot(&standing, Side::Left),
-            engine.foot(&standing, Side::Right),
-        ];
+        engine.feet = [engine.foot(&standing, Side::Left), engine.foot(&standing, Side::Right)];
         engine
     }
 
@@ -132,15 +126,7 @@ impl GaitEngine {
 
     /// The pose the gait stands in (what motions should start from and end in).
     pub fn standing_pose(&self) -> BodyPose {
-        pattern(
-            &self.params,
-            self.stance_distance,
-            START_PHASE,
-            Vec3::zeros(),
-            0.0,
-            Vec2::zeros(),
-            0.0,
-        )
+        pattern(&self.params, self.stance_distance, START_PHASE, Vec3::zeros(), 0.0, Vec2::zeros(), 0.0)
     }
 
     /// One step: gait target (vx m/s, vy m/s, vθ rad/s), gaze (trunk twist, rad) and the trunk's
@@ -155,10 +141,7 @@ impl GaitEngine {
         let gyro = Vec2::new(self.finite(gyro.x), self.finite(gyro.y));
         let gaze = self.finite(gaze).clamp(-p.max_twist, p.max_twist);
 
-        let norm = (target.x / p.max_vx)
-            .abs()
-            .max((target.y / p.max_vy).abs())
-            .max((target.z / p.max_vtheta).abs());
+        let norm = (target.x / p.max_vx).abs().max((target.y / p.max_vy).abs()).max((target.z / p.max_vtheta).abs());
         let wants_walk = norm > p.start_threshold;
         if wants_walk {
             self.walking = true;
@@ -187,15 +170,7 @@ impl GaitEngine {
         self.gyro += (gyro - self.gyro) * (self.dt / (p.gyro_time_constant + self.dt));
 
         let velocity = self.velocity * self.activity;
-        let pose = pattern(
-            &p,
-            self.stance_distance,
-            self.phase,
-            velocity,
-            self.activity,
-            self.gyro,
-            self.twist,
-        );
+        let pose = pattern(&p, self.stance_distance, self.phase, velocity, self.activity, self.gyro, self.twist);
         let joints = self.kinematics.body_to_joints(&pose);
 
         let support = support_side(self.phase);
@@ -220,11 +195,7 @@ impl GaitEngine {
     /// The planar pose of one ankle in the trunk frame.
     fn foot(&self, pose: &BodyPose, side: Side) -> Pose2 {
         let (x, y, theta) = self.kinematics.ankle_below_hip(pose.leg(side));
-        Pose2 {
-            x,
-            y: y + side.outward() * self.hip_half_width,
-            theta,
-        }
+        Pose2 { x, y: y + side.outward() * self.hip_half_width, theta }
     }
 
     fn finite(&mut self, x: f64) -> f64 {

@@ -172,10 +172,7 @@ impl GaitParams {
         if !(self.swing_duty > 0.0 && self.swing_duty < 0.5) {
             return Err((
                 "swing_duty",
-                format!(
-                    "must lie in (0, 0.5) so that one foot always supports the robot, got {}",
-                    self.swing_duty
-                ),
+                format!("must lie in (0, 0.5) so that one foot always supports the robot, got {}", self.swing_duty),
             ));
         }
         let extension = self.stand_extension + self.lift + self.load;
@@ -186,16 +183,10 @@ impl GaitParams {
             ));
         }
         if !(0.0..1.0).contains(&self.arm_extension) {
-            return Err((
-                "arm_extension",
-                format!("must lie in [0, 1), got {}", self.arm_extension),
-            ));
+            return Err(("arm_extension", format!("must lie in [0, 1), got {}", self.arm_extension)));
         }
         if self.start_threshold >= 1.0 {
-            return Err((
-                "start_threshold",
-                format!("must be below 1, got {}", self.start_threshold),
-            ));
+            return Err(("start_threshold", format!("must be below 1, got {}", self.start_threshold)));
         }
         Ok(())
     }

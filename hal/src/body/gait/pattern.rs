@@ -37,22 +37,14 @@ pub fn swing(psi: f64, duty: f64) -> f64 {
     if psi.abs() < half {
         (psi / (2.0 * duty)).sin()
     } else {
-        let since_touchdown = if psi >= half {
-            psi - half
-        } else {
-            psi + 2.0 * PI - half
-        };
+        let since_touchdown = if psi >= half { psi - half } else { psi + 2.0 * PI - half };
         1.0 - 2.0 * since_touchdown / (2.0 * PI * (1.0 - duty))
     }
 }
 
 /// Raised-cosine bump of half-width π·duty centred at ψ = 0, in [0, 1].
 fn bump(psi: f64, duty: f64) -> f64 {
-    if psi.abs() < PI * duty {
-        0.5 * (1.0 + (psi / duty).cos())
-    } else {
-        0.0
-    }
+    if psi.abs() < PI * duty { 0.5 * (1.0 + (psi / duty).cos()) } else { 0.0 }
 }
 
 /// Swing amplitudes (roll, pitch, yaw) for a velocity, given the standing hip–ankle distance.
@@ -64,11 +56,7 @@ pub fn amplitudes(params: &GaitParams, stance_distance: f64, velocity: Vec3) -> 
 
 /// Which foot carries the robot at phase φ (the one farther from its swing).
 pub fn support_side(phase: f64) -> Side {
-    if (-PI / 2.0..PI / 2.0).contains(&phase) {
-        Side::Right
-    } else {
-        Side::Left
-    }
+    if (-PI / 2.0..PI / 2.0).contains(&phase) { Side::Right } else { Side::Left }
 }
 
 /// The whole-body interface pose at phase φ for an (already limited) velocity, stepping activity
@@ -122,11 +110,7 @@ pub fn pattern(
         right_leg,
         left_arm: arm(Side::Left, right_swing),
         right_arm: arm(Side::Right, left_swing),
-        trunk: TrunkJoints {
-            yaw: twist,
-            pitch: 0.0,
-            roll: 0.0,
-        },
+        trunk: TrunkJoints { yaw: twist, pitch: 0.0, roll: 0.0 },
     }
 }
 
@@ -163,10 +147,7 @@ mod tests {
         for x in [-10.0, -PI, 0.0, PI, 3.0 * PI, 7.5] {
             let y = wrap_angle(x);
             assert!((-PI..PI).contains(&y));
-            assert!(
-                ((x - y) / (2.0 * PI)).fract().abs() < 1e-9
-                    || ((x - y) / (2.0 * PI)).fract().abs() > 1.0 - 1e-9
-            );
+            assert!(((x - y) / (2.0 * PI)).fract().abs() < 1e-9 || ((x - y) / (2.0 * PI)).fract().abs() > 1.0 - 1e-9);
         }
     }
 }

@@ -35,15 +35,12 @@ impl GetupMotion {
 
     /// Get-up sequences for any model.
     pub fn with_model(model: &RobotModel, dt: f64) -> Self {
-        GetupMotion {
-            player: Player::new(model, dt, lying_pose),
-        }
+        GetupMotion { player: Player::new(model, dt, lying_pose) }
     }
 
     /// One step: `trigger` starts the sequence for `posture` (Prone or Supine).
     pub fn step(&mut self, trigger: bool, posture: Posture) -> MotionOutput {
-        self.player
-            .step(trigger, |stand| getup_sequence(stand, posture))
+        self.player.step(trigger, |stand| getup_sequence(stand, posture))
     }
 
     /// The keyframe sequence for a posture, if there is one (for inspection and tests).

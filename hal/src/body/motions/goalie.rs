@@ -50,15 +50,12 @@ impl GoalieMotions {
 
     /// Goalie motions for any model.
     pub fn with_model(model: &RobotModel, dt: f64) -> Self {
-        GoalieMotions {
-            player: Player::new(model, dt, |stand| *stand),
-        }
+        GoalieMotions { player: Player::new(model, dt, |stand| *stand) }
     }
 
     /// One step: `trigger` starts `motion`.
     pub fn step(&mut self, trigger: bool, motion: GoalieMotion) -> MotionOutput {
-        self.player
-            .step(trigger, |stand| goalie_sequence(stand, motion))
+        self.player.step(trigger, |stand| goalie_sequence(stand, motion))
     }
 
     /// The keyframe sequence of a motion (for inspection and tests).
@@ -81,18 +78,9 @@ fn goalie_sequence(stand: &BodyPose, motion: GoalieMotion) -> Option<Sequence> {
             bend.left_leg.roll = 0.2;
             bend.right_leg.roll = -0.2;
             bend.trunk.pitch = 0.8;
-            bend.left_arm = crate::body::types::ArmPose {
-                roll: 1.3,
-                pitch: -0.5,
-                extension: 0.0,
-            };
+            bend.left_arm = crate::body::types::ArmPose { roll: 1.3, pitch: -0.5, extension: 0.0 };
             bend.right_arm = bend.left_arm.mirrored();
-            Some(
-                Sequence::new(*stand, 1.0)
-                    .then(bend, 0.4, 1.0)
-                    .then(bend, BEND_HOLD_S, 1.0)
-                    .then(*stand, 0.6, 1.0),
-            )
+            Some(Sequence::new(*stand, 1.0).then(bend, 0.4, 1.0).then(bend, BEND_HOLD_S, 1.0).then(*stand, 0.6, 1.0))
         }
     }
 }
@@ -111,8 +99,5 @@ fn dive_left(stand: &BodyPose) -> Sequence {
     fall.right_arm.roll = -1.5;
     fall.left_arm.pitch = -0.3;
     fall.right_arm.pitch = -0.3;
-    Sequence::new(*stand, 1.0)
-        .then(push, 0.3, 1.0)
-        .then(fall, 0.35, 0.3)
-        .then(fall, 0.5, 0.3)
+    Sequence::new(*stand, 1.0).then(push, 0.3, 1.0).then(fall, 0.35, 0.3).then(fall, 0.5, 0.3)
 }

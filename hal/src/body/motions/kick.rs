@@ -37,17 +37,13 @@ impl KickMotion {
 
     /// A kick for any model.
     pub fn with_model(model: &RobotModel, dt: f64) -> Self {
-        KickMotion {
-            player: Player::new(model, dt, |stand| *stand),
-        }
+        KickMotion { player: Player::new(model, dt, |stand| *stand) }
     }
 
     /// One step. `trigger` starts a kick with `leg`, `strength` in [0, 1] and `yaw` (rad, positive
     /// turns the kick to the left); the parameters are latched when the kick starts.
     pub fn step(&mut self, trigger: bool, leg: Side, strength: f64, yaw: f64) -> MotionOutput {
-        self.player.step(trigger, |stand| {
-            Some(kick_sequence(stand, leg, strength, yaw))
-        })
+        self.player.step(trigger, |stand| Some(kick_sequence(stand, leg, strength, yaw)))
     }
 
     /// The full keyframe sequence of a kick (for inspection and tests).

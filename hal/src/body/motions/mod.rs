@@ -72,26 +72,14 @@ pub struct Sequence {
 impl Sequence {
     /// An empty sequence at `start`.
     pub fn new(start: BodyPose, stiffness: f64) -> Self {
-        Sequence {
-            start,
-            start_stiffness: stiffness,
-            frames: [Keyframe::default(); MAX_KEYFRAMES],
-            len: 0,
-        }
+        Sequence { start, start_stiffness: stiffness, frames: [Keyframe::default(); MAX_KEYFRAMES], len: 0 }
     }
 
     /// Appends a keyframe (sequences are built from constants; more than [`MAX_KEYFRAMES`] is a
     /// programming error caught by the tests of every motion).
     pub fn then(mut self, pose: BodyPose, duration: f64, stiffness: f64) -> Self {
-        assert!(
-            self.len < MAX_KEYFRAMES,
-            "motion sequence longer than MAX_KEYFRAMES"
-        );
-        self.frames[self.len] = Keyframe {
-            pose,
-            duration: duration.max(1e-3),
-            stiffness,
-        };
+        assert!(self.len < MAX_KEYFRAMES, "motion sequence longer than MAX_KEYFRAMES");
+        self.frames[self.len] = Keyframe { pose, duration: duration.max(1e-3), stiffness };
         self.len += 1;
         self
     }
@@ -118,10 +106,7 @@ impl Sequence {
         for k in self.frames() {
             if t < t0 + k.duration {
                 let s = 0.5 * (1.0 - (PI * (t - t0) / k.duration).cos());
-                return (
-                    blend_body(&from.0, &k.pose, s),
-                    from.1 + (k.stiffness - from.1) * s,
-                );
+                return (blend_body(&from.0, &k.pose, s), from.1 + (k.stiffness - from.1) * s);
             }
             t0 += k.duration;
             from = (k.pose, k.stiffness);
@@ -185,10 +170,7 @@ impl Player {
     /// # Panics
     /// If `dt` is not a positive finite number (a program constant, not a runtime input).
     pub fn new(model: &RobotModel, dt: f64, initial: impl FnOnce(&BodyPose) -> BodyPose) -> Self {
-        assert!(
-            dt.is_finite() && dt > 0.0,
-            "motion: base period must be positive, got {dt}"
-        );
+        assert!(dt.is_finite() && dt > 0.0, "motion: base period must be positive, got {dt}");
         let stand = GaitEngine::with_model(model, model.gait, dt).standing_pose();
         let idle = initial(&stand);
         Player {
@@ -214,11 +196,7 @@ impl Player {
 
     /// One step. `build` makes the sequence when a trigger starts the motion (None: cannot start,
     /// e.g. a get-up while upright).
-    pub fn step(
-        &mut self,
-        trigger: bool,
-        build: impl FnOnce(&BodyPose) -> Option<Sequence>,
-    ) -> MotionOutput {
+    pub fn step(&mut self, trigger: bool, build: impl FnOnce(&BodyPose) -> Option<Sequence>) -> MotionOutput {
         match self.state {
             State::Idle if trigger => {
                 if let Some(sequence) = build(&self.stand) {

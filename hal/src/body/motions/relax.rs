@@ -54,15 +54,11 @@ impl RelaxMotion {
 
     /// Relaxing for any model.
     pub fn with_model(model: &RobotModel, dt: f64) -> Self {
-        RelaxMotion {
-            player: Player::new(model, dt, |stand| *stand),
-        }
+        RelaxMotion { player: Player::new(model, dt, |stand| *stand) }
     }
 
     /// One step; `falling` is the attitude estimator's `fallen` flag.
     pub fn step(&mut self, falling: bool) -> MotionOutput {
-        self.player.step(falling, |stand| {
-            Some(Sequence::new(*stand, 1.0).then(lying_pose(stand), RELAX_TIME_S, 0.0))
-        })
+        self.player.step(falling, |stand| Some(Sequence::new(*stand, 1.0).then(lying_pose(stand), RELAX_TIME_S, 0.0)))
     }
 }
