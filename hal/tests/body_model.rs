@@ -106,3 +106,41 @@ fn syntax_error_has_a_location() {
     let e = load("name = \"x\"\nheight = \n").expect_err("bad toml");
     assert!(e.location.is_some_and(|(line, _)| line == 2), "{e}");
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig {
+        cases: 500,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x6e62_6822),
+        failure_persistence: None,
+        ..proptest::prelude::ProptestConfig::default()
+    })]
+
+    /// Arbitrary text, and the shipped file with a stretch replaced by arbitrary text, never
+    /// panic: they load or give an error naming a field.
+    #[test]
+    fn garbage_never_panics(junk in "\\PC{0,80}", at in 0usize..3000, len in 0usize..40) {
+        let _ = load(&junk);
+        let text = kid_text();
+        let mut start = at.min(text.len());
+        while !text.is_char_boundary(start) { start -= 1; }
+        let mut end = (start + len).min(text.len());
+        while !text.is_char_boundary(end) { end -= 1; }
+        let mangled = format!("{}{}{}", &text[..start], junk, &text[end..]);
+        if let Err(e) = load(&mangled) {
+            proptest::prop_assert!(!e.field.is_empty());
+            proptest::prop_assert!(!e.to_string().is_empty());
+        }
+    }
+}
+
+#[test]
+fn shipped_limits_are_mirror_symmetric() {
+    for robot in [RobotKind::KidSize, RobotKind::TeenSize] {
+        let g = robot.model().geometry;
+        for joint in Joint::ALL.into_iter().filter(|j| j.side() == Some(nbh_hal::body::Side::Left)) {
+            let (l, r) = (g.limit(joint), g.limit(joint.mirrored()));
+            let expected = if joint.mirror_negates() { (-l.max, -l.min) } else { (l.min, l.max) };
+            assert_eq!((r.min, r.max), expected, "{robot:?} {joint:?}");
+        }
+    }
+}

@@ -374,7 +374,10 @@ fn toml_error(text: &str, source: &str, e: &toml::de::Error) -> ModelError {
     let Some(span) = e.span() else {
         return ModelError { source: source.to_string(), field: "(document)".into(), location: None, message };
     };
-    let start = span.start.min(text.len());
+    let mut start = span.start.min(text.len());
+    while !text.is_char_boundary(start) {
+        start -= 1;
+    }
     let before = &text[..start];
     let line = before.matches('\n').count() + 1;
     let line_start = before.rfind('\n').map_or(0, |i| i + 1);
