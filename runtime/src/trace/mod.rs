@@ -1,0 +1,89 @@
+//! Traces: what every tick's layers did, recorded into a preallocated buffer and exported.
+//!
+//! Guarantees: the schema is `&'static` (codegen emits it as consts); [`TraceRecorder`] allocates
+//! only in `new`, and `row` is O(columns) with no allocation; a full buffer overwrites the oldest
+//! row and counts it as dropped. Exports ([`write_mcap`], [`write_csv`]) are pure functions of the
+//! recorded rows: the same rows give byte-identical files. [`read_trace`] reads either format back
+//! into a [`Trace`], which exports and plots like the recorder ([`TraceTable`]).
+
+mod csv;
+mod error;
+mod mcap;
+mod recorder;
+mod schema;
+mod table;
+
+pub use csv::{read_csv, write_csv};
+pub use error::TraceError;
+pub use mcap::{read_mcap, write_mcap};
+pub use recorder::TraceRecorder;
+pub use schema::{Column, ColumnKind, LayerSchema, TraceSchema};
+pub use table::{Trace, TraceColumn, TraceLayer, TraceTable};
+
+use std::path::Path;
+
+/// Reads a trace file written by [`write_mcap`] or [`write_csv`], telling them apart by the MCAP
+/// magic bytes. Errors name the file.
+pub fn read_trace(path: &Path) -> Result<Trace, TraceError> {
+    let bytes = std::fs::read(path).map_err(|e| {
+        TraceError::new(
+            "",
+            format!("cannot read the trace file: {e}"),
+            "check the path and that the file is readable",
+        )
+        .in_file(path)
+    })?;
+    let result = if bytes.starts_with(mcap::MAGIC) {
+        read_mcap(&bytes)
+    } else {
+        match std::str::from_utf8(&bytes) {
+            Ok(text) => read_csv(text),
+            Err(e) => Err(TraceError::new(
+                format!("byte {}", e.valid_up_to()),
+                "neither an MCAP file (no MCAP magic) nor UTF-8 CSV text",
+                "pass a trace written by nbh (`.mcap` or `.csv`)",
+            )),
+        }
+    };
+    result.map_err(|e| e.in_file(path))
+}
+
+/// Formats a value the way both exporters do: shortest text that reads back to the same f64.
+fn format_value(out: &mut String, v: f64) {
+    use std::fmt::Write;
+    // `{:?}` is the shortest round-trip form (`0.5`, `1e-7`); infallible on a String.
+    let _ = write!(out, "{v:?}");
+}
+
+/// One layer's row at a tick: its index within the layer and its values.
+type RowRef<'a> = Option<(usize, &'a [f64])>;
+
+/// Calls `f` for every base tick at which any layer has a row, ticks ascending, with each layer's
+/// row at that tick (or `None`). Layers' rows must be in ascending tick order (the recorder's
+/// are); a layer with two rows at one tick gives two calls.
+fn merged_ticks<T: TraceTable, E>(
+    table: &T,
+    mut f: impl FnMut(u64, &[RowRef<'_>]) -> Result<(), E>,
+) -> Result<(), E> {
+    let layers = table.layer_count();
+    let mut cursor = vec![0_usize; layers];
+    let mut rows: Vec<RowRef<'_>> = vec![None; layers];
+    loop {
+        let next = (0..layers)
+            .filter(|&l| cursor[l] < table.row_count(l))
+            .map(|l| table.row_at(l, cursor[l]).0)
+            .min();
+        let Some(tick) = next else { return Ok(()) };
+        for l in 0..layers {
+            rows[l] = None;
+            if cursor[l] < table.row_count(l) {
+                let (t, values) = table.row_at(l, cursor[l]);
+                if t == tick {
+                    rows[l] = Some((cursor[l], values));
+                    cursor[l] += 1;
+                }
+            }
+        }
+        f(tick, &rows)?;
+    }
+}
