@@ -87,6 +87,7 @@ pub struct DemoProgram {
     // soccer layer
     fallen: Any,
     gait: Vec3,
+    walk_request: f64,
     kick: bool,
     search_time: ActiveTimer,
     // skills layer
@@ -107,6 +108,7 @@ impl DemoProgram {
             faults: FaultCounter::new(),
             fallen: Any::new(false),
             gait: Vec3::zeros(),
+            walk_request: 0.0,
             kick: false,
             search_time: ActiveTimer::new(),
             walk_velocity: Vec3::zeros(),
@@ -145,13 +147,14 @@ impl DemoProgram {
                 prev,
                 0.4,
                 walk_a,
-                Vec3::new(inputs.ball_dist.min(0.3), 0.0, 0.0),
+                Vec3::new((inputs.ball_dist - 0.1).clamp(0.0, 0.3), 0.0, 0.0),
             );
         }
         if kick_a > 0.0 {
             next += Vec3::blend_term(prev, 1.0, kick_a, Vec3::zeros());
         }
         self.gait = next;
+        self.walk_request = search_a + walk_a;
         let mut kick = Discrete::new();
         kick.offer(kick_a, true);
         self.kick = kick.resolve_default(false);
@@ -174,9 +177,9 @@ impl DemoProgram {
     }
 
     fn act_skills(&mut self, outputs: &mut DemoOutputs, trace: Option<&mut TraceRecorder>) {
-        // mirror of the soccer layer's gait (sample-and-hold)
+        // mirrors of the soccer layer's actuators (sample-and-hold)
         let gait = self.gait;
-        let want_walk = clamp_activation(gait.norm() * 10.0);
+        let want_walk = clamp_activation(self.walk_request);
         let walk_a = inhibit(want_walk, &[]);
         let stand_a = inhibit(1.0, &[want_walk]);
         let prev = self.walk_velocity;

@@ -45,7 +45,15 @@ pub fn read_trace(path: &Path) -> Result<Trace, TraceError> {
             )),
         }
     };
-    result.map_err(|e| e.in_file(path))
+    let mut trace = result.map_err(|e| e.in_file(path))?;
+    if trace.program.is_empty() {
+        // CSV carries no program name: the file stem stands in for it.
+        trace.program = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+    }
+    Ok(trace)
 }
 
 /// Formats a value the way both exporters do: shortest text that reads back to the same f64.
