@@ -2,7 +2,7 @@
 
 use nbh_runtime::clock::VirtualClock;
 use nbh_runtime::demo::{DEMO_SCHEMA, DemoPlant, DemoProgram};
-use nbh_runtime::plot::{PlotOptions, activations_png, activations_svg};
+use nbh_runtime::plot::{PlotOptions, activations_png, activations_svg, write_plot};
 use nbh_runtime::trace::{Column, ColumnKind, LayerSchema, Trace, TraceRecorder, TraceSchema};
 
 fn demo(ticks: u64) -> TraceRecorder {
@@ -204,4 +204,34 @@ fn trace_without_activations_or_rows_still_plots() {
     assert_eq!(img.width, 300, "width is at least 300");
     let empty = demo(0);
     decode(&activations_png(&empty, &PlotOptions::default()));
+}
+
+#[test]
+fn write_plot_picks_the_format_by_extension() {
+    let dir = std::env::temp_dir().join(format!("nbh-runtime-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = demo(100);
+    let o = PlotOptions::default();
+    write_plot(&rec, &dir.join("a.SVG"), &o).unwrap();
+    write_plot(&rec, &dir.join("a.png"), &o).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(dir.join("a.SVG")).unwrap(),
+        activations_svg(&rec, &o)
+    );
+    assert_eq!(
+        std::fs::read(dir.join("a.png")).unwrap(),
+        activations_png(&rec, &o)
+    );
+    let e = write_plot(&rec, &dir.join("a.jpg"), &o)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("a.jpg: cannot tell the image format") && e.contains(".svg"),
+        "{e}"
+    );
+    let e = write_plot(&rec, &dir.join("missing/a.svg"), &o)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cannot write the plot"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

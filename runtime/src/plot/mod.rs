@@ -13,7 +13,9 @@ mod png;
 mod scene;
 mod svg;
 
-use crate::trace::{ColumnKind, TraceTable};
+use std::path::Path;
+
+use crate::trace::{ColumnKind, TraceError, TraceTable};
 use scene::{Anchor, Rgb, Scene, Shape, TextSize};
 
 /// What to draw and how big.
@@ -51,6 +53,39 @@ pub fn activations_svg(trace: &impl TraceTable, options: &PlotOptions) -> String
 /// The plot as a PNG image (8-bit indexed colour).
 pub fn activations_png(trace: &impl TraceTable, options: &PlotOptions) -> Vec<u8> {
     png::render(&layout(trace, options))
+}
+
+/// Writes the plot to `path` as SVG or PNG, chosen by its extension (`.svg`, `.png`), e.g. for
+/// `nbhc plot trace.mcap -o out.svg`.
+pub fn write_plot(
+    trace: &impl TraceTable,
+    path: &Path,
+    options: &PlotOptions,
+) -> Result<(), TraceError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let bytes = match ext.as_deref() {
+        Some("svg") => activations_svg(trace, options).into_bytes(),
+        Some("png") => activations_png(trace, options),
+        _ => {
+            return Err(TraceError::new(
+                "",
+                "cannot tell the image format from the file name",
+                "name the output `<name>.svg` or `<name>.png`",
+            )
+            .in_file(path));
+        }
+    };
+    std::fs::write(path, bytes).map_err(|e| {
+        TraceError::new(
+            "",
+            format!("cannot write the plot: {e}"),
+            "check the directory exists and is writable",
+        )
+        .in_file(path)
+    })
 }
 
 const PALETTE: [Rgb; 6] = [

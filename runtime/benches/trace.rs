@@ -1,0 +1,113 @@
+//! Cost of tracing: `cargo bench -p nbh-runtime --bench trace`.
+//!
+//! Criterion prints the median of: one recorder row (the per-row cost), a demo tick with the
+//! recorder off and on, and exporting. At the end the bench measures the overhead of recording
+//! itself (median of repeated runs, off and on interleaved) and prints it against the 20 % budget.
+
+use std::hint::black_box;
+use std::io::Cursor;
+use std::time::Instant;
+
+use criterion::{BatchSize, Criterion, Throughput};
+use nbh_runtime::clock::VirtualClock;
+use nbh_runtime::demo::{DEMO_SCHEMA, DemoPlant, DemoProgram};
+use nbh_runtime::trace::{TraceRecorder, write_csv, write_mcap};
+
+const TICKS: u64 = 1_000;
+
+fn recorder(c: &mut Criterion) {
+    let mut g = c.benchmark_group("recorder");
+    let mut rec = TraceRecorder::new(&DEMO_SCHEMA, 10_000).expect("demo schema is valid");
+    let mut tick = 0_u64;
+    g.bench_function("row_10_columns", |b| {
+        b.iter(|| {
+            tick += 2;
+            let row = rec.row(1, tick);
+            for (i, v) in row.iter_mut().enumerate() {
+                *v = black_box(i as f64);
+            }
+        })
+    });
+    g.finish();
+}
+
+fn run(ticks: u64, rec: Option<&mut TraceRecorder>) -> u64 {
+    let mut program = DemoProgram::new();
+    let mut plant = DemoPlant::new();
+    VirtualClock::new()
+        .run(&mut program, &mut plant, ticks, rec)
+        .ticks
+}
+
+fn ticks(c: &mut Criterion) {
+    let mut g = c.benchmark_group("tick");
+    g.throughput(Throughput::Elements(TICKS));
+    g.bench_function("demo_1000_ticks_trace_off", |b| {
+        b.iter(|| run(black_box(TICKS), None))
+    });
+    let mut rec = TraceRecorder::new(&DEMO_SCHEMA, 100_000).expect("demo schema is valid");
+    g.bench_function("demo_1000_ticks_trace_on", |b| {
+        b.iter(|| run(black_box(TICKS), Some(&mut rec)))
+    });
+    g.finish();
+}
+
+fn export(c: &mut Criterion) {
+    let mut rec = TraceRecorder::new(&DEMO_SCHEMA, TICKS).expect("demo schema is valid");
+    run(TICKS, Some(&mut rec));
+    let mut g = c.benchmark_group("export_1000_ticks");
+    g.bench_function("mcap", |b| {
+        b.iter_batched(
+            || Cursor::new(Vec::with_capacity(1 << 20)),
+            |mut out| write_mcap(&rec, &mut out).map(|()| out.into_inner().len()),
+            BatchSize::SmallInput,
+        )
+    });
+    g.bench_function("csv", |b| {
+        b.iter_batched(
+            || Vec::with_capacity(1 << 20),
+            |mut out| write_csv(&rec, &mut out).map(|()| out.len()),
+            BatchSize::SmallInput,
+        )
+    });
+    g.finish();
+}
+
+/// Median ns per tick with the recorder off and on, over interleaved runs so drift in the
+/// machine's speed hits both alike.
+fn overhead() {
+    const RUNS: usize = 61;
+    let mut rec = TraceRecorder::new(&DEMO_SCHEMA, TICKS).expect("demo schema is valid");
+    let (mut off, mut on) = (Vec::with_capacity(RUNS), Vec::with_capacity(RUNS));
+    for _ in 0..RUNS {
+        let t = Instant::now();
+        black_box(run(black_box(TICKS), None));
+        off.push(t.elapsed().as_nanos() as f64 / TICKS as f64);
+        rec.clear();
+        let t = Instant::now();
+        black_box(run(black_box(TICKS), Some(&mut rec)));
+        on.push(t.elapsed().as_nanos() as f64 / TICKS as f64);
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (off, on) = (median(&mut off), median(&mut on));
+    let pct = (on / off - 1.0) * 100.0;
+    println!(
+        "trace overhead (demo program, median of {RUNS} runs of {TICKS} ticks): off {off:.1} ns/tick, \
+         on {on:.1} ns/tick, +{pct:.1} % (budget 20 %)"
+    );
+}
+
+fn main() {
+    let mut c = Criterion::default().configure_from_args();
+    recorder(&mut c);
+    ticks(&mut c);
+    export(&mut c);
+    c.final_summary();
+    // `cargo test --benches` runs this binary in test mode: skip the timing loop there.
+    if !std::env::args().any(|a| a == "--test") {
+        overhead();
+    }
+}
