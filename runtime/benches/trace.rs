@@ -1,8 +1,10 @@
 //! Cost of tracing: `cargo bench -p nbh-runtime --bench trace`.
 //!
-//! Criterion prints the median of: one recorder row (the per-row cost), a demo tick with the
-//! recorder off and on, and exporting. At the end the bench measures the overhead of recording
-//! itself (median of repeated runs, off and on interleaved) and prints it against the 20 % budget.
+//! Criterion measures one recorder row (the per-row cost), 1000 demo ticks with the recorder off
+//! and on (a 100 000-tick ring, larger than the caches), and exporting; its medians are in
+//! `target/criterion/*/new/estimates.json`. At the end the bench measures the overhead of
+//! recording itself (medians of interleaved runs off and on) for a cache-resident and a large ring
+//! and prints them against the 20 % budget.
 
 use std::hint::black_box;
 use std::io::Cursor;
@@ -74,16 +76,20 @@ fn export(c: &mut Criterion) {
 }
 
 /// Median ns per tick with the recorder off and on, over interleaved runs so drift in the
-/// machine's speed hits both alike.
-fn overhead() {
+/// machine's speed hits both alike; once with a ring that stays in cache and once with one far
+/// larger than the caches (a long game), where every row is a write miss.
+fn overhead(ring_ticks: u64) {
     const RUNS: usize = 61;
-    let mut rec = TraceRecorder::new(&DEMO_SCHEMA, TICKS).expect("demo schema is valid");
+    let mut rec = TraceRecorder::new(&DEMO_SCHEMA, ring_ticks).expect("demo schema is valid");
     let (mut off, mut on) = (Vec::with_capacity(RUNS), Vec::with_capacity(RUNS));
+    // A first pass over the whole ring so the timed runs measure steady state.
+    for _ in 0..ring_ticks.div_ceil(TICKS) {
+        run(TICKS, Some(&mut rec));
+    }
     for _ in 0..RUNS {
         let t = Instant::now();
         black_box(run(black_box(TICKS), None));
         off.push(t.elapsed().as_nanos() as f64 / TICKS as f64);
-        rec.clear();
         let t = Instant::now();
         black_box(run(black_box(TICKS), Some(&mut rec)));
         on.push(t.elapsed().as_nanos() as f64 / TICKS as f64);
@@ -95,8 +101,9 @@ fn overhead() {
     let (off, on) = (median(&mut off), median(&mut on));
     let pct = (on / off - 1.0) * 100.0;
     println!(
-        "trace overhead (demo program, median of {RUNS} runs of {TICKS} ticks): off {off:.1} ns/tick, \
-         on {on:.1} ns/tick, +{pct:.1} % (budget 20 %)"
+        "trace overhead (demo program, ring of {ring_ticks} ticks, median of {RUNS} runs of {TICKS} \
+         ticks): off {off:.1} ns/tick, on {on:.1} ns/tick, +{:.1} ns = +{pct:.1} % (budget 20 %)",
+        on - off
     );
 }
 
@@ -108,6 +115,7 @@ fn main() {
     c.final_summary();
     // `cargo test --benches` runs this binary in test mode: skip the timing loop there.
     if !std::env::args().any(|a| a == "--test") {
-        overhead();
+        overhead(TICKS);
+        overhead(100_000);
     }
 }

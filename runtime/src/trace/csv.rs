@@ -2,7 +2,7 @@
 //!
 //! Format: a header `tick,t,<layer path>/<column>:<kind>,...`, then one line per base tick at
 //! which any layer has a row, ticks ascending; a layer that has no row at that tick leaves its
-//! cells empty. Values use the shortest text that reads back bit-exact (`NaN`, `inf` included).
+//! cells empty (so a layer without columns does not appear). Values use the shortest text that reads back bit-exact (`NaN`, `inf` included).
 //! CSV does not carry the program name, the layer periods or dropped counts: reading infers the
 //! base period from `t`/`tick` and a layer's period as the gcd of its ticks. MCAP keeps them all.
 //!

@@ -9,13 +9,15 @@
 mod csv;
 mod error;
 mod mcap;
+mod mcap_read;
 mod recorder;
 mod schema;
 mod table;
 
 pub use csv::{read_csv, write_csv};
 pub use error::TraceError;
-pub use mcap::{read_mcap, write_mcap};
+pub use mcap::write_mcap;
+pub use mcap_read::read_mcap;
 pub use recorder::TraceRecorder;
 pub use schema::{Column, ColumnKind, LayerSchema, TraceSchema};
 pub use table::{Trace, TraceColumn, TraceLayer, TraceTable};

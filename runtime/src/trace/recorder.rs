@@ -56,7 +56,9 @@ impl TraceRecorder {
                 LayerRing {
                     width,
                     capacity,
-                    ticks: vec![0; capacity],
+                    // Not 0: a zeroed allocation is mapped lazily and would take its page
+                    // faults during the first lap of ticks instead of here.
+                    ticks: vec![u64::MAX; capacity],
                     values: vec![f64::NAN; capacity * width],
                     len: 0,
                     next: 0,
