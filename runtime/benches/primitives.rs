@@ -1,9 +1,9 @@
 //! Cost of the per-step primitives generated code calls: `cargo bench -p nbh-runtime --bench
-//! primitives`. Criterion prints the median time of each.
+//! primitives`. Prints criterion's median of each at the end.
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::Criterion;
 use nbh_runtime::Vec3;
 use nbh_runtime::aggregate::{Any, Max, Mean};
 use nbh_runtime::arbitration::{Blend, Discrete, clamp_activation, inhibit};
@@ -86,5 +86,22 @@ fn state(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, arbitration, state);
-criterion_main!(benches);
+mod common;
+
+fn main() {
+    let mut c = Criterion::default().configure_from_args();
+    arbitration(&mut c);
+    state(&mut c);
+    c.final_summary();
+    common::print_medians(&[
+        "arbitration/clamp_activation",
+        "arbitration/inhibit_3",
+        "arbitration/blend_vec3_3_writers",
+        "arbitration/discrete_4_offers",
+        "state/mean_vec3_push2_take",
+        "state/max_any_push2_take",
+        "state/active_timer_hysteresis",
+        "state/prev_ring_k4_get_push",
+        "state/guard_finite_vec3",
+    ]);
+}

@@ -1,8 +1,8 @@
 //! Cost of tracing: `cargo bench -p nbh-runtime --bench trace`.
 //!
 //! Criterion measures one recorder row (the per-row cost), 1000 demo ticks with the recorder off
-//! and on (a 100 000-tick ring, larger than the caches), and exporting; its medians are in
-//! `target/criterion/*/new/estimates.json`. At the end the bench measures the overhead of
+//! and on (a 100 000-tick ring, larger than the caches), and exporting, and prints its medians.
+//! At the end the bench measures the overhead of
 //! recording itself (medians of interleaved runs off and on) for a cache-resident and a large ring
 //! and prints them against the 20 % budget.
 
@@ -14,6 +14,8 @@ use criterion::{BatchSize, Criterion, Throughput};
 use nbh_runtime::clock::VirtualClock;
 use nbh_runtime::demo::{DEMO_SCHEMA, DemoPlant, DemoProgram};
 use nbh_runtime::trace::{TraceRecorder, write_csv, write_mcap};
+
+mod common;
 
 const TICKS: u64 = 1_000;
 
@@ -115,6 +117,22 @@ fn main() {
     c.final_summary();
     // `cargo test --benches` runs this binary in test mode: skip the timing loop there.
     if !std::env::args().any(|a| a == "--test") {
+        common::print_medians(&[
+            "recorder/row_10_columns",
+            "tick/demo_1000_ticks_trace_off",
+            "tick/demo_1000_ticks_trace_on",
+            "export_1000_ticks/mcap",
+            "export_1000_ticks/csv",
+        ]);
+        if let (Some(off), Some(on)) = (
+            common::median_ns("tick/demo_1000_ticks_trace_off"),
+            common::median_ns("tick/demo_1000_ticks_trace_on"),
+        ) {
+            println!(
+                "criterion medians: trace on adds {:.1} % to a demo tick (budget 20 %)",
+                (on / off - 1.0) * 100.0
+            );
+        }
         overhead(TICKS);
         overhead(100_000);
     }

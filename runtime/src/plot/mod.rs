@@ -1,7 +1,7 @@
 //! Activation plots of a trace, like the paper's Fig. 5: one lane per behavior, time on x, the
 //! final activation α as a filled area and the desired activation â as a line, grouped by layer.
 //!
-//! Guarantees: layout is computed once into a [`scene`] of axis-aligned shapes and text, which
+//! Guarantees: layout is computed once into a scene of axis-aligned shapes and text, which
 //! both backends draw, so SVG and PNG show the same picture; output is deterministic (same trace
 //! and options, same bytes); no external program is needed. Higher layers (longer periods) are
 //! drawn on top. A desired activation is paired with the activation column `X` when it is named

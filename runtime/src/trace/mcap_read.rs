@@ -17,7 +17,7 @@ use super::table::{Trace, TraceColumn, TraceLayer};
 const HELP_READ: &str = "pass an MCAP trace written by nbh (`write_mcap`); if it was cut short, \
                          re-record it";
 
-/// Reads an MCAP trace written by [`write_mcap`].
+/// Reads an MCAP trace written by [`write_mcap`](super::write_mcap).
 ///
 /// This is a small reader of its own (the records nbh writes: schemas, channels, messages in
 /// uncompressed chunks), with every length checked, because a damaged file must give an error and
