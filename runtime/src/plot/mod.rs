@@ -23,9 +23,9 @@ use scene::{Anchor, Rgb, Scene, Shape, TextSize};
 pub struct PlotOptions {
     /// Title at the top; `None` uses `<program>: behavior activations`.
     pub title: Option<String>,
-    /// Image width in pixels (at least 300).
+    /// Image width in pixels (clamped to 300 ..= 16384).
     pub width: u32,
-    /// Height of one behavior lane in pixels (at least 12).
+    /// Height of one behavior lane in pixels (clamped to 12 ..= 400).
     pub lane_height: u32,
     /// Draw desired activations (â) as lines over the activation areas.
     pub show_desired: bool,
@@ -109,8 +109,9 @@ struct Lane {
 }
 
 fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
-    let width = options.width.max(300) as f32;
-    let lane_h = options.lane_height.max(12) as f32;
+    // Bounded so a mistyped option cannot ask for gigabytes of pixels.
+    let width = options.width.clamp(300, 16_384) as f32;
+    let lane_h = options.lane_height.clamp(12, 400) as f32;
     let base_us = trace.base_period_us() as f64;
 
     // Layers with activations, highest period first (stable: schema order among equals).
@@ -123,7 +124,12 @@ fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
     let (t0, t1) = options
         .time_range
         .unwrap_or_else(|| full_span(trace, base_us));
-    let t1 = if t1 > t0 { t1 } else { t0 + base_us / 1e6 };
+    // An empty or inverted range (or a trace claiming a 0 µs period) still gets a 1 s axis.
+    let (t0, t1) = if t0.is_finite() && t1 > t0 {
+        (t0, t1)
+    } else {
+        (0.0, 1.0)
+    };
 
     let longest = layers
         .iter()

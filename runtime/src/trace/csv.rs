@@ -153,7 +153,15 @@ pub fn read_csv(text: &str) -> Result<Trace, TraceError> {
         })?;
         let t = parse_value(row[1], &place(2))?;
         if base_period_us.is_none() && tick > 0 {
-            base_period_us = Some((t * 1e6 / tick as f64).round() as u64);
+            let us = (t * 1e6 / tick as f64).round();
+            if !(us >= 1.0 && us.is_finite()) {
+                return Err(TraceError::new(
+                    place(2),
+                    format!("t = {t} s at tick {tick} gives no positive base period"),
+                    "`t` is tick × base period in seconds: re-export the trace",
+                ));
+            }
+            base_period_us = Some(us as u64);
         }
         let mut col = 2;
         for layer in &mut layers {
@@ -226,6 +234,8 @@ mod tests {
         assert!(e.what.contains("1 of 2 cells"), "{e}");
         let e = read_csv("tick,t,a/x:sensor,b/y:sensor,a/z:sensor\n").unwrap_err();
         assert!(e.what.contains("not next to each other"), "{e}");
+        let e = read_csv("tick,t,a/x:sensor\n3,0.0,1\n").unwrap_err();
+        assert!(e.what.contains("no positive base period"), "{e}");
         let e = read_csv("tick,t,a/x:sensor\n-1,0.0,1\n").unwrap_err();
         assert!(e.what.contains("not a whole number"), "{e}");
     }
