@@ -164,6 +164,19 @@ fn plots_are_deterministic_and_follow_options() {
     };
     let img = decode(&activations_png(&rec, &small));
     assert_eq!(img.width, 500);
+    // Far-off and degenerate ranges still plot (and terminate).
+    for range in [
+        (1e20, 1e20 + 1.0),
+        (5.0, 5.0),
+        (f64::NAN, 1.0),
+        (-3.0, -1.0),
+    ] {
+        let o = PlotOptions {
+            time_range: Some(range),
+            ..PlotOptions::default()
+        };
+        assert!(activations_svg(&rec, &o).ends_with("</svg>\n"));
+    }
     let svg = activations_svg(&rec, &small);
     assert!(
         !svg.contains("fill=\"none\" stroke=\"#222222\""),

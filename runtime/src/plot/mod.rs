@@ -155,6 +155,8 @@ fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
     });
     let mut y = 44.0;
     let lanes_top = y;
+    // Drawn in this order: lane backgrounds, the time grid, then the lanes' contents.
+    let mut backgrounds = Vec::new();
     let mut lane_shapes = Vec::new();
     for (l, lanes) in &layers {
         let color = PALETTE[*l % PALETTE.len()];
@@ -171,7 +173,7 @@ fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
         y += 24.0;
         for lane in lanes {
             let (top, bottom) = (y + 2.0, y + lane_h - 2.0);
-            lane_shapes.push(Shape::Rect {
+            backgrounds.push(Shape::Rect {
                 x: left,
                 y: top,
                 w: right - left,
@@ -188,21 +190,21 @@ fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
             });
             let to_y = |v: f64| bottom - v.clamp(0.0, 1.0) as f32 * (bottom - top);
             let steps = |col: usize| step_points(trace, *l, col, base_us, (t0, t1), &x_of, &to_y);
-            if let Some((xs, ys)) = steps(lane.activation) {
+            if let Some((xs, ys, x_end)) = steps(lane.activation) {
                 lane_shapes.push(Shape::Steps {
                     xs,
                     ys,
-                    x_end: right,
+                    x_end,
                     base: bottom,
                     fill: Some(color.tint()),
                     stroke: Some(color),
                 });
             }
-            if let Some((xs, ys)) = lane.desired.and_then(steps) {
+            if let Some((xs, ys, x_end)) = lane.desired.and_then(steps) {
                 lane_shapes.push(Shape::Steps {
                     xs,
                     ys,
-                    x_end: right,
+                    x_end,
                     base: bottom,
                     fill: None,
                     stroke: Some(INK),
@@ -212,10 +214,15 @@ fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
         }
         y += 6.0;
     }
-    // Grid under the lanes' contents, axis below them.
+    scene.extend(backgrounds);
     let step = nice_step((t1 - t0) / 8.0);
-    let mut t = (t0 / step).ceil() * step;
-    while t <= t1 + step * 1e-9 {
+    let first = (t0 / step).ceil() * step;
+    // Counted, not `t += step`: at huge times adding a small step may not move `t` at all.
+    for i in 0..=64 {
+        let t = first + i as f64 * step;
+        if t > t1 + step * 1e-9 {
+            break;
+        }
         let x = x_of(t);
         scene.push(Shape::Line {
             x1: x,
@@ -239,7 +246,6 @@ fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
             text: trim_number(t),
             color: INK,
         });
-        t += step;
     }
     scene.extend(lane_shapes);
     scene.push(Shape::Line {
@@ -310,8 +316,9 @@ fn full_span(trace: &impl TraceTable, base_us: f64) -> (f64, f64) {
     span.unwrap_or((0.0, 1.0))
 }
 
-/// Sample-and-hold steps of one column in pixels: `xs[i]` is where value `ys[i]` starts. One
-/// point per pixel column at most (the largest value in it), equal neighbours merged.
+/// Sample-and-hold steps of one column in pixels: `xs[i]` is where value `ys[i]` starts, the
+/// last one holds to the returned end (the last row's end, or the range's). One point per pixel
+/// column at most (the largest value in it), equal neighbours merged.
 fn step_points(
     trace: &impl TraceTable,
     l: usize,
@@ -320,9 +327,10 @@ fn step_points(
     (t0, t1): (f64, f64),
     x_of: &impl Fn(f64) -> f32,
     y_of: &impl Fn(f64) -> f32,
-) -> Option<(Vec<f32>, Vec<f32>)> {
+) -> Option<(Vec<f32>, Vec<f32>, f32)> {
     let period = trace.layer_period_ticks(l) as f64 * base_us / 1e6;
     let mut points: Vec<(f32, f64)> = Vec::new();
+    let mut end = t0;
     for r in 0..trace.row_count(l) {
         let (tick, row) = trace.row_at(l, r);
         let t = tick as f64 * base_us / 1e6;
@@ -334,6 +342,7 @@ fn step_points(
         if next <= t0 || t >= t1 {
             continue;
         }
+        end = next.min(t1);
         let v = if row[col].is_nan() { 0.0 } else { row[col] };
         let x = x_of(t.max(t0)).floor();
         match points.last_mut() {
@@ -346,7 +355,8 @@ fn step_points(
         return None;
     }
     points.dedup_by(|b, a| a.1 == b.1);
-    Some(points.iter().map(|&(x, v)| (x, y_of(v))).unzip())
+    let (xs, ys) = points.iter().map(|&(x, v)| (x, y_of(v))).unzip();
+    Some((xs, ys, x_of(end)))
 }
 
 /// 1, 2 or 5 times a power of ten, at least `raw`.
