@@ -16,8 +16,6 @@ use crate::value::{Vec2, Vec3};
 pub trait Summable: Copy {
     /// The mean's type (`real` for `int`, else the value type).
     type Mean: Copy;
-    /// The neutral element of `+`.
-    fn zero() -> Self;
     /// `self + other` (integers saturate instead of overflowing).
     fn plus(self, other: Self) -> Self;
     /// The mean of `count ≥ 1` samples whose sum is `self`.
@@ -26,9 +24,6 @@ pub trait Summable: Copy {
 
 impl Summable for f64 {
     type Mean = f64;
-    fn zero() -> Self {
-        0.0
-    }
     fn plus(self, other: Self) -> Self {
         self + other
     }
@@ -39,9 +34,6 @@ impl Summable for f64 {
 
 impl Summable for i64 {
     type Mean = f64;
-    fn zero() -> Self {
-        0
-    }
     fn plus(self, other: Self) -> Self {
         self.saturating_add(other)
     }
@@ -52,9 +44,6 @@ impl Summable for i64 {
 
 impl Summable for Vec2 {
     type Mean = Vec2;
-    fn zero() -> Self {
-        Vec2::zeros()
-    }
     fn plus(self, other: Self) -> Self {
         self + other
     }
@@ -65,9 +54,6 @@ impl Summable for Vec2 {
 
 impl Summable for Vec3 {
     type Mean = Vec3;
-    fn zero() -> Self {
-        Vec3::zeros()
-    }
     fn plus(self, other: Self) -> Self {
         self + other
     }
@@ -102,276 +88,126 @@ impl Ordered for i64 {
     }
 }
 
-/// `mean(x)`: the arithmetic mean (of an `int`: a `real`).
+/// The samples pushed since the last take, folded into one value (`None`: no sample yet).
 #[derive(Clone, Copy, Debug)]
-pub struct Mean<T: Summable> {
-    sum: T,
-    count: u64,
-    last: T::Mean,
+struct Fold<T> {
+    acc: Option<T>,
 }
 
-impl<T: Summable> Mean<T> {
-    /// An accumulator whose result before the first sample is `init`.
-    pub fn new(init: T::Mean) -> Self {
-        Self {
-            sum: T::zero(),
-            count: 0,
-            last: init,
-        }
+impl<T: Copy> Fold<T> {
+    const fn new() -> Self {
+        Self { acc: None }
     }
-    /// Adds one sample of the lower layer.
+
     #[inline]
-    pub fn push(&mut self, v: T) {
-        self.sum = self.sum.plus(v);
-        self.count += 1;
-    }
-    /// The mean since the previous take (or the previous result if there was no sample); resets.
-    #[inline]
-    pub fn take(&mut self) -> T::Mean {
-        if self.count > 0 {
-            self.last = self.sum.mean(self.count);
-            self.sum = T::zero();
-            self.count = 0;
-        }
-        self.last
-    }
-}
-
-/// `sum(x)`.
-#[derive(Clone, Copy, Debug)]
-pub struct Sum<T: Summable> {
-    sum: T,
-    count: u64,
-    last: T,
-}
-
-impl<T: Summable> Sum<T> {
-    /// An accumulator whose result before the first sample is `init`.
-    pub fn new(init: T) -> Self {
-        Self {
-            sum: T::zero(),
-            count: 0,
-            last: init,
-        }
-    }
-    /// Adds one sample of the lower layer.
-    #[inline]
-    pub fn push(&mut self, v: T) {
-        self.sum = self.sum.plus(v);
-        self.count += 1;
-    }
-    /// The sum since the previous take (or the previous result if there was no sample); resets.
-    #[inline]
-    pub fn take(&mut self) -> T {
-        if self.count > 0 {
-            self.last = self.sum;
-            self.sum = T::zero();
-            self.count = 0;
-        }
-        self.last
-    }
-}
-
-/// Shared state of `min` and `max`: the best non-NaN sample, and whether any sample came.
-#[derive(Clone, Copy, Debug)]
-struct Extreme<T> {
-    best: Option<T>,
-    any: bool,
-    last: T,
-}
-
-impl<T: Ordered> Extreme<T> {
-    fn push(&mut self, v: T, pick: fn(T, T) -> T) {
-        self.any = true;
-        // `pick` makes NaN lose, so one NaN never replaces a real sample.
-        self.best = Some(match self.best {
+    fn push(&mut self, v: T, combine: impl FnOnce(T, T) -> T) {
+        self.acc = Some(match self.acc {
             None => v,
-            Some(b) => pick(b, v),
+            Some(a) => combine(a, v),
         });
     }
-    fn take(&mut self) -> T {
-        if self.any {
-            self.last = self.best.unwrap_or(self.last);
-            self.best = None;
-            self.any = false;
+
+    /// The folded value, if any sample came since the last drain; resets.
+    #[inline]
+    fn drain(&mut self) -> Option<T> {
+        self.acc.take()
+    }
+}
+
+/// Declares an accumulator over `Fold<$acc>` whose result is `$out`: `new(init)`, `push`, `take`.
+macro_rules! accumulator {
+    (
+        $(#[$doc:meta])*
+        $name:ident $(<$t:ident: $bound:path>)?, sample $sample:ty, fold $acc:ty, result $out:ty,
+        push |$a:ident, $v:ident| $combine:expr, start |$s:ident| $start:expr,
+        take |$x:ident| $finish:expr
+    ) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug)]
+        pub struct $name $(<$t: $bound>)? {
+            fold: Fold<$acc>,
+            last: $out,
         }
-        self.last
-    }
-}
 
-/// `min(x)` over `real` or `int`.
-#[derive(Clone, Copy, Debug)]
-pub struct Min<T: Ordered>(Extreme<T>);
+        impl $(<$t: $bound>)? $name $(<$t>)? {
+            /// An accumulator whose result before the first sample is `init`.
+            pub fn new(init: $out) -> Self {
+                Self { fold: Fold::new(), last: init }
+            }
 
-impl<T: Ordered> Min<T> {
-    /// An accumulator whose result before the first sample is `init`.
-    pub fn new(init: T) -> Self {
-        Self(Extreme {
-            best: None,
-            any: false,
-            last: init,
-        })
-    }
-    /// Adds one sample of the lower layer.
-    #[inline]
-    pub fn push(&mut self, v: T) {
-        self.0.push(v, T::lesser);
-    }
-    /// The minimum since the previous take (or the previous result); resets.
-    #[inline]
-    pub fn take(&mut self) -> T {
-        self.0.take()
-    }
-}
+            /// Adds one sample of the lower layer.
+            #[inline]
+            pub fn push(&mut self, $s: $sample) {
+                self.fold.push($start, |$a, $v| $combine);
+            }
 
-/// `max(x)` over `real` or `int`.
-#[derive(Clone, Copy, Debug)]
-pub struct Max<T: Ordered>(Extreme<T>);
-
-impl<T: Ordered> Max<T> {
-    /// An accumulator whose result before the first sample is `init`.
-    pub fn new(init: T) -> Self {
-        Self(Extreme {
-            best: None,
-            any: false,
-            last: init,
-        })
-    }
-    /// Adds one sample of the lower layer.
-    #[inline]
-    pub fn push(&mut self, v: T) {
-        self.0.push(v, T::greater);
-    }
-    /// The maximum since the previous take (or the previous result); resets.
-    #[inline]
-    pub fn take(&mut self) -> T {
-        self.0.take()
-    }
-}
-
-/// `first(x)`: the oldest sample since the previous take.
-#[derive(Clone, Copy, Debug)]
-pub struct First<T: Copy> {
-    first: Option<T>,
-    last: T,
-}
-
-impl<T: Copy> First<T> {
-    /// An accumulator whose result before the first sample is `init`.
-    pub fn new(init: T) -> Self {
-        Self {
-            first: None,
-            last: init,
+            /// The result over the samples since the previous take (or the previous result if
+            /// there was none); resets.
+            #[inline]
+            pub fn take(&mut self) -> $out {
+                if let Some($x) = self.fold.drain() {
+                    self.last = $finish;
+                }
+                self.last
+            }
         }
-    }
-    /// Adds one sample of the lower layer.
-    #[inline]
-    pub fn push(&mut self, v: T) {
-        if self.first.is_none() {
-            self.first = Some(v);
-        }
-    }
-    /// The first sample since the previous take (or the previous result); resets.
-    #[inline]
-    pub fn take(&mut self) -> T {
-        if let Some(v) = self.first.take() {
-            self.last = v;
-        }
-        self.last
-    }
+    };
 }
 
-/// `last(x)`: the newest sample since the previous take.
-#[derive(Clone, Copy, Debug)]
-pub struct Last<T: Copy> {
-    last: T,
+accumulator! {
+    /// `mean(x)`: the arithmetic mean (of an `int`: a `real`).
+    Mean<T: Summable>, sample T, fold (T, u64), result T::Mean,
+    push |a, v| (a.0.plus(v.0), a.1 + 1), start |v| (v, 1),
+    take |x| x.0.mean(x.1)
 }
 
-impl<T: Copy> Last<T> {
-    /// An accumulator whose result before the first sample is `init`.
-    pub fn new(init: T) -> Self {
-        Self { last: init }
-    }
-    /// Adds one sample of the lower layer.
-    #[inline]
-    pub fn push(&mut self, v: T) {
-        self.last = v;
-    }
-    /// The newest sample (with no new sample this is the previous result, as for all others).
-    #[inline]
-    pub fn take(&mut self) -> T {
-        self.last
-    }
+accumulator! {
+    /// `sum(x)`.
+    Sum<T: Summable>, sample T, fold T, result T,
+    push |a, v| a.plus(v), start |v| v,
+    take |x| x
 }
 
-/// `any(x)` over `bool`.
-#[derive(Clone, Copy, Debug)]
-pub struct Any {
-    acc: bool,
-    count: u64,
-    last: bool,
+accumulator! {
+    /// `min(x)` over `real` or `int`; NaN samples lose (NaN only if every sample was NaN).
+    Min<T: Ordered>, sample T, fold T, result T,
+    push |a, v| a.lesser(v), start |v| v,
+    take |x| x
 }
 
-impl Any {
-    /// An accumulator whose result before the first sample is `init`.
-    pub fn new(init: bool) -> Self {
-        Self {
-            acc: false,
-            count: 0,
-            last: init,
-        }
-    }
-    /// Adds one sample of the lower layer.
-    #[inline]
-    pub fn push(&mut self, v: bool) {
-        self.acc |= v;
-        self.count += 1;
-    }
-    /// Whether any sample since the previous take was true (or the previous result); resets.
-    #[inline]
-    pub fn take(&mut self) -> bool {
-        if self.count > 0 {
-            self.last = self.acc;
-            self.acc = false;
-            self.count = 0;
-        }
-        self.last
-    }
+accumulator! {
+    /// `max(x)` over `real` or `int`; NaN samples lose (NaN only if every sample was NaN).
+    Max<T: Ordered>, sample T, fold T, result T,
+    push |a, v| a.greater(v), start |v| v,
+    take |x| x
 }
 
-/// `all(x)` over `bool`.
-#[derive(Clone, Copy, Debug)]
-pub struct All {
-    acc: bool,
-    count: u64,
-    last: bool,
+accumulator! {
+    /// `first(x)`: the oldest sample since the previous take.
+    First<T: Copy>, sample T, fold T, result T,
+    push |a, _v| a, start |v| v,
+    take |x| x
 }
 
-impl All {
-    /// An accumulator whose result before the first sample is `init`.
-    pub fn new(init: bool) -> Self {
-        Self {
-            acc: true,
-            count: 0,
-            last: init,
-        }
-    }
-    /// Adds one sample of the lower layer.
-    #[inline]
-    pub fn push(&mut self, v: bool) {
-        self.acc &= v;
-        self.count += 1;
-    }
-    /// Whether every sample since the previous take was true (or the previous result); resets.
-    #[inline]
-    pub fn take(&mut self) -> bool {
-        if self.count > 0 {
-            self.last = self.acc;
-            self.acc = true;
-            self.count = 0;
-        }
-        self.last
-    }
+accumulator! {
+    /// `last(x)`: the newest sample since the previous take.
+    Last<T: Copy>, sample T, fold T, result T,
+    push |_a, v| v, start |v| v,
+    take |x| x
+}
+
+accumulator! {
+    /// `any(x)` over `bool`.
+    Any, sample bool, fold bool, result bool,
+    push |a, v| a || v, start |v| v,
+    take |x| x
+}
+
+accumulator! {
+    /// `all(x)` over `bool`.
+    All, sample bool, fold bool, result bool,
+    push |a, v| a && v, start |v| v,
+    take |x| x
 }
 
 #[cfg(test)]
