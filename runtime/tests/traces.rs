@@ -96,10 +96,17 @@ fn mcap_messages_are_json_with_logical_time() {
         ]
     );
     let text = String::from_utf8_lossy(&bytes);
+    // Columns in order, dotted names nested (`desired.X` under "desired", `walk.x` under "walk").
+    let first_soccer = r#"{"tick":0,"t":0.0,"SearchBall":1.0,"WalkToBall":0.0,"KickBall":0.0,"desired":{"SearchBall":1.0,"WalkToBall":0.0,"KickBall":0.0},"gait":{"x":0.0,"theta":0.2},"kick":0.0,"fallen":0.0}"#;
+    assert!(text.contains(first_soccer), "message layout");
     assert!(
-        text.contains(r#"{"tick":0,"t":0.0,"SearchBall":1.0,"WalkToBall":0.0,"KickBall":0.0"#),
+        text.contains(r#""walk":{"x":0.0,"y":0.0,"theta":0.2}}"#),
         "message layout"
     );
+    // The schema nests the same way.
+    assert!(text.contains(
+        r#""desired":{"properties":{"KickBall":{"description":"desired","type":["number","null"]}"#
+    ));
 }
 
 static ODD: TraceSchema = TraceSchema {

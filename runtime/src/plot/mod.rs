@@ -5,7 +5,7 @@
 //! both backends draw, so SVG and PNG show the same picture; output is deterministic (same trace
 //! and options, same bytes); no external program is needed. Higher layers (longer periods) are
 //! drawn on top. A desired activation is paired with the activation column `X` when it is named
-//! `X.desired`. Rows are drawn as sample-and-hold steps (a layer's value holds until its next
+//! `desired.X`. Rows are drawn as sample-and-hold steps (a layer's value holds until its next
 //! step); within one pixel column the largest activation is shown so short bursts stay visible.
 
 mod font;
@@ -286,7 +286,7 @@ fn lanes_of(trace: &impl TraceTable, l: usize, show_desired: bool) -> Vec<Lane> 
         .enumerate()
         .filter(|(_, (_, kind))| *kind == ColumnKind::Activation)
         .map(|(i, (name, _))| {
-            let wanted = format!("{name}.desired");
+            let wanted = format!("desired.{name}");
             let desired = columns
                 .iter()
                 .position(|(n, k)| *k == ColumnKind::DesiredActivation && *n == wanted)

@@ -1,9 +1,9 @@
 //! MCAP export and import of traces, for Foxglove, Lichtblick and PlotJuggler.
 //!
-//! Reading is in `mcap_read`. Layout: one channel per layer, topic `/behavior/<layer path>`, message encoding `json`, each
-//! with its own `jsonschema` schema. One message per layer step:
-//! `{"tick": n, "t": seconds, "<column>": value, ...}` in column order, log and publish time in ns
-//! of logical time; non-finite values are written as `null` (JSON has no NaN) and read back as
+//! Reading is in `mcap_read`. Layout: one channel per layer, topic `/behavior/<layer path>`,
+//! message encoding `json`, each with its own `jsonschema` schema. One message per layer step:
+//! `{"tick": n, "t": seconds, "<column>": value, ...}` in column order, dotted names nested
+//! (`"gait": {"x": .., "y": ..}`, see `json_tree`), log and publish time in ns of logical time; non-finite values are written as `null` (JSON has no NaN) and read back as
 //! NaN. Channel metadata (`nbh.*`) keeps the program, periods, column kinds and dropped counts so
 //! the file reads back completely. No compression (the crate's codecs need C), chunked and indexed.
 //!
@@ -18,7 +18,7 @@ use serde_json::{Map, Value, json};
 
 use super::error::TraceError;
 use super::table::TraceTable;
-use super::{format_value, merged_ticks};
+use super::{format_value, json_tree, merged_ticks};
 use crate::clock::Tick;
 
 /// The first bytes of every MCAP file.
@@ -36,11 +36,19 @@ pub fn write_mcap<W: Write + Seek>(table: &impl TraceTable, out: W) -> Result<()
         .profile("");
     let mut writer = options.create(out).map_err(werr)?;
     let mut channels = Vec::with_capacity(table.layer_count());
-    // Per layer: the JSON key prefix of each column, escaped once.
-    let mut keys: Vec<Vec<String>> = Vec::with_capacity(table.layer_count());
+    // Per layer: the nested JSON members of its columns.
+    let mut trees = Vec::with_capacity(table.layer_count());
     for l in 0..table.layer_count() {
         let path = table.layer_path(l);
-        let schema = layer_json_schema(table, l);
+        let tree = json_tree::build((0..table.column_count(l)).map(|c| table.column(l, c).0))
+            .map_err(|what| {
+                TraceError::new(
+                    format!("layer {path}"),
+                    what,
+                    "rename the column: the trace's schema comes from the compiler",
+                )
+            })?;
+        let schema = layer_json_schema(table, l, &tree);
         let schema_id = writer
             .add_schema(&format!("nbh/{path}"), "jsonschema", schema.as_bytes())
             .map_err(werr)?;
@@ -53,11 +61,7 @@ pub fn write_mcap<W: Write + Seek>(table: &impl TraceTable, out: W) -> Result<()
             )
             .map_err(werr)?;
         channels.push(channel);
-        keys.push(
-            (0..table.column_count(l))
-                .map(|c| format!(",{}:", Value::String(table.column(l, c).0.to_owned())))
-                .collect(),
-        );
+        trees.push(tree);
     }
     let mut message = String::new();
     merged_ticks(table, |tick, rows| {
@@ -67,14 +71,7 @@ pub fn write_mcap<W: Write + Seek>(table: &impl TraceTable, out: W) -> Result<()
             message.clear();
             message.push_str(&format!("{{\"tick\":{tick},\"t\":"));
             format_value(&mut message, time.seconds());
-            for (key, &v) in keys[l].iter().zip(values.iter()) {
-                message.push_str(key);
-                if v.is_finite() {
-                    format_value(&mut message, v)
-                } else {
-                    message.push_str("null")
-                }
-            }
+            json_tree::write_members(&trees[l], values, &mut message);
             message.push('}');
             let header = MessageHeader {
                 channel_id: channels[l],
@@ -94,7 +91,7 @@ pub fn write_mcap<W: Write + Seek>(table: &impl TraceTable, out: W) -> Result<()
 }
 
 /// A JSON Schema (draft 2020-12) of one layer's messages.
-fn layer_json_schema(table: &impl TraceTable, l: usize) -> String {
+fn layer_json_schema(table: &impl TraceTable, l: usize, tree: &[json_tree::Member]) -> String {
     let mut properties = Map::new();
     properties.insert(
         "tick".into(),
@@ -104,13 +101,10 @@ fn layer_json_schema(table: &impl TraceTable, l: usize) -> String {
         "t".into(),
         json!({"type": "number", "description": "logical time, s"}),
     );
-    for c in 0..table.column_count(l) {
-        let (name, kind) = table.column(l, c);
-        properties.insert(
-            name.to_owned(),
-            json!({"type": ["number", "null"], "description": kind.as_str()}),
-        );
-    }
+    let kinds: Vec<_> = (0..table.column_count(l))
+        .map(|c| table.column(l, c).1)
+        .collect();
+    properties.extend(json_tree::schema_properties(tree, &kinds));
     json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "title": format!("nbh layer {}", table.layer_path(l)),

@@ -81,7 +81,7 @@ pub fn read_mcap(bytes: &[u8]) -> Result<Trace, TraceError> {
         })?;
         layer.ticks.push(tick);
         for col in &layer.columns {
-            let v = match object.get(&col.name) {
+            let v = match super::json_tree::lookup(&object, &col.name) {
                 Some(Value::Null) => f64::NAN,
                 Some(v) => v.as_f64().ok_or_else(|| {
                     TraceError::new(

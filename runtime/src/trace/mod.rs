@@ -8,6 +8,7 @@
 
 mod csv;
 mod error;
+mod json_tree;
 mod mcap;
 mod mcap_read;
 mod recorder;

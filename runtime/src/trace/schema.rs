@@ -1,7 +1,8 @@
 //! The static description of what a program records: layers and their columns.
 //!
 //! Guarantees: [`TraceSchema::validate`] accepts only schemas every exporter can write and read
-//! back unambiguously (names non-empty and free of separators, unique within a layer, periods ≥ 1).
+//! back unambiguously (names non-empty and free of separators, unique within a layer, no dotted
+//! name also a prefix of another, so messages can nest them; periods ≥ 1).
 
 use super::error::TraceError;
 
@@ -141,7 +142,7 @@ impl TraceSchema {
                         HELP,
                     ));
                 }
-                if matches!(col.name, "tick" | "t")
+                if matches!(col.name.split('.').next(), Some("tick" | "t"))
                     || layer.columns[..j].iter().any(|c| c.name == col.name)
                 {
                     return Err(TraceError::new(
@@ -151,6 +152,8 @@ impl TraceSchema {
                     ));
                 }
             }
+            let names = layer.columns.iter().map(|c| c.name);
+            super::json_tree::build(names).map_err(|what| TraceError::new(place, what, HELP))?;
         }
         Ok(())
     }
@@ -206,6 +209,25 @@ mod tests {
             }],
         };
         assert!(DUP.validate().unwrap_err().what.contains("appears twice"));
+        static PREFIX: TraceSchema = TraceSchema {
+            program: "p",
+            base_period_us: 12_000,
+            layers: &[LayerSchema {
+                path: "a",
+                period_ticks: 1,
+                columns: &[
+                    Column {
+                        name: "gait",
+                        kind: ColumnKind::Actuator,
+                    },
+                    Column {
+                        name: "gait.x",
+                        kind: ColumnKind::Actuator,
+                    },
+                ],
+            }],
+        };
+        assert!(PREFIX.validate().unwrap_err().what.contains("collides"));
         static ZERO: TraceSchema = TraceSchema {
             program: "p",
             base_period_us: 12_000,
