@@ -13,12 +13,8 @@ use nbh_runtime::timers::{ActiveTimer, Hysteresis};
 
 fn arbitration(c: &mut Criterion) {
     let mut g = c.benchmark_group("arbitration");
-    g.bench_function("clamp_activation", |b| {
-        b.iter(|| clamp_activation(black_box(1.3)))
-    });
-    g.bench_function("inhibit_3", |b| {
-        b.iter(|| inhibit(black_box(0.9), black_box(&[0.2, 0.5, 0.1])))
-    });
+    g.bench_function("clamp_activation", |b| b.iter(|| clamp_activation(black_box(1.3))));
+    g.bench_function("inhibit_3", |b| b.iter(|| inhibit(black_box(0.9), black_box(&[0.2, 0.5, 0.1]))));
     g.bench_function("blend_vec3_3_writers", |b| {
         let prev = Vec3::new(0.1, 0.0, 0.2);
         b.iter(|| {
@@ -75,13 +71,7 @@ fn state(c: &mut Criterion) {
     });
     g.bench_function("guard_finite_vec3", |b| {
         let mut f = FaultCounter::new();
-        b.iter(|| {
-            guard_finite(
-                Vec3::zeros(),
-                black_box(Vec3::new(0.1, f64::NAN, 0.0)),
-                &mut f,
-            )
-        })
+        b.iter(|| guard_finite(Vec3::zeros(), black_box(Vec3::new(0.1, f64::NAN, 0.0)), &mut f))
     });
     g.finish();
 }

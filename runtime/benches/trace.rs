@@ -38,21 +38,15 @@ fn recorder(c: &mut Criterion) {
 fn run(ticks: u64, rec: Option<&mut TraceRecorder>) -> u64 {
     let mut program = DemoProgram::new();
     let mut plant = DemoPlant::new();
-    VirtualClock::new()
-        .run(&mut program, &mut plant, ticks, rec)
-        .ticks
+    VirtualClock::new().run(&mut program, &mut plant, ticks, rec).ticks
 }
 
 fn ticks(c: &mut Criterion) {
     let mut g = c.benchmark_group("tick");
     g.throughput(Throughput::Elements(TICKS));
-    g.bench_function("demo_1000_ticks_trace_off", |b| {
-        b.iter(|| run(black_box(TICKS), None))
-    });
+    g.bench_function("demo_1000_ticks_trace_off", |b| b.iter(|| run(black_box(TICKS), None)));
     let mut rec = TraceRecorder::new(&DEMO_SCHEMA, 100_000).expect("demo schema is valid");
-    g.bench_function("demo_1000_ticks_trace_on", |b| {
-        b.iter(|| run(black_box(TICKS), Some(&mut rec)))
-    });
+    g.bench_function("demo_1000_ticks_trace_on", |b| b.iter(|| run(black_box(TICKS), Some(&mut rec))));
     g.finish();
 }
 
@@ -124,14 +118,10 @@ fn main() {
             "export_1000_ticks/mcap",
             "export_1000_ticks/csv",
         ]);
-        if let (Some(off), Some(on)) = (
-            common::median_ns("tick/demo_1000_ticks_trace_off"),
-            common::median_ns("tick/demo_1000_ticks_trace_on"),
-        ) {
-            println!(
-                "criterion medians: trace on adds {:.1} % to a demo tick (budget 20 %)",
-                (on / off - 1.0) * 100.0
-            );
+        if let (Some(off), Some(on)) =
+            (common::median_ns("tick/demo_1000_ticks_trace_off"), common::median_ns("tick/demo_1000_ticks_trace_on"))
+        {
+            println!("criterion medians: trace on adds {:.1} % to a demo tick (budget 20 %)", (on / off - 1.0) * 100.0);
         }
         overhead(TICKS);
         overhead(100_000);

@@ -35,16 +35,8 @@ fn main() -> ExitCode {
     };
     let mut driver = WallClockDriver::<DemoProgram, _>::new(SystemClock, &rt);
     let status = driver.realtime();
-    println!(
-        "SCHED_FIFO: {}, memory locked: {}",
-        status.sched_fifo, status.memory_locked
-    );
-    let report = driver.run(
-        &mut DemoProgram::new(),
-        &mut DemoPlant::new(),
-        ticks,
-        Some(&mut rec),
-    );
+    println!("SCHED_FIFO: {}, memory locked: {}", status.sched_fifo, status.memory_locked);
+    let report = driver.run(&mut DemoProgram::new(), &mut DemoPlant::new(), ticks, Some(&mut rec));
     println!("{} ticks at 12 ms, {} faults", report.ticks, report.faults);
     println!("{}", driver.report());
     ExitCode::SUCCESS

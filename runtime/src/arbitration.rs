@@ -21,9 +21,7 @@ pub fn clamp_activation(x: f64) -> f64 {
 /// expanded to their transitive edges by the compiler.
 #[inline]
 pub fn inhibit(desired: f64, inhibitors: &[f64]) -> f64 {
-    inhibitors
-        .iter()
-        .fold(desired, |alpha, &k| alpha.min((desired - k).max(0.0)))
+    inhibitors.iter().fold(desired, |alpha, &k| alpha.min((desired - k).max(0.0)))
 }
 
 /// A continuous actuator value that can be blended (`real`, `vec2`, `vec3`).
@@ -166,8 +164,7 @@ mod tests {
     fn blend_several_writers_and_gains() {
         // prev = 1, writers (τ, α, g): (0.5, 1, 3) → 1.0; (0.25, 0.4, -1) → -0.2
         let prev = 1.0;
-        let next =
-            prev + f64::blend_term(prev, 0.5, 1.0, 3.0) + f64::blend_term(prev, 0.25, 0.4, -1.0);
+        let next = prev + f64::blend_term(prev, 0.5, 1.0, 3.0) + f64::blend_term(prev, 0.25, 0.4, -1.0);
         assert!((next - 1.8).abs() < 1e-15);
         // α = 0 contributes nothing.
         assert_eq!(f64::blend_term(prev, 1.0, 0.0, 100.0), 0.0);
@@ -181,10 +178,7 @@ mod tests {
             + Vec3::blend_term(prev, 1.0, 0.5, Vec3::new(0.0, 3.0, -1.0));
         assert_eq!(next, Vec3::new(1.0, 2.0, 0.0));
         let p2 = Vec2::new(2.0, 2.0);
-        assert_eq!(
-            p2 + Vec2::blend_term(p2, 1.0, 1.0, Vec2::new(0.0, 4.0)),
-            Vec2::new(0.0, 4.0)
-        );
+        assert_eq!(p2 + Vec2::blend_term(p2, 1.0, 1.0, Vec2::new(0.0, 4.0)), Vec2::new(0.0, 4.0));
     }
 
     #[test]

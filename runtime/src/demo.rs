@@ -121,11 +121,7 @@ impl DemoProgram {
         let near = ramp(0.6 - inputs.ball_dist, 0.0, 0.4);
         let want_search = clamp_activation(1.0 - ramp(inputs.ball_conf, 0.2, 0.5));
         let want_walk = clamp_activation(ramp(inputs.ball_conf, 0.2, 0.5) * (1.0 - near * 0.5));
-        let want_kick = clamp_activation(if fallen {
-            0.0
-        } else {
-            near * ramp(inputs.ball_conf, 0.5, 0.8)
-        });
+        let want_kick = clamp_activation(if fallen { 0.0 } else { near * ramp(inputs.ball_conf, 0.5, 0.8) });
         // priority KickBall > WalkToBall > SearchBall, expanded to transitive edges.
         let kick_a = inhibit(want_kick, &[]);
         let walk_a = inhibit(want_walk, &[want_kick]);
@@ -135,20 +131,11 @@ impl DemoProgram {
         let prev = self.gait;
         let mut next = prev;
         if search_a > 0.0 {
-            let turn = if (searching * 0.5).fract() < 0.5 {
-                0.5
-            } else {
-                -0.5
-            };
+            let turn = if (searching * 0.5).fract() < 0.5 { 0.5 } else { -0.5 };
             next += Vec3::blend_term(prev, 0.4, search_a, Vec3::new(0.0, 0.0, turn));
         }
         if walk_a > 0.0 {
-            next += Vec3::blend_term(
-                prev,
-                0.4,
-                walk_a,
-                Vec3::new((inputs.ball_dist - 0.1).clamp(0.0, 0.3), 0.0, 0.0),
-            );
+            next += Vec3::blend_term(prev, 0.4, walk_a, Vec3::new((inputs.ball_dist - 0.1).clamp(0.0, 0.3), 0.0, 0.0));
         }
         if kick_a > 0.0 {
             next += Vec3::blend_term(prev, 1.0, kick_a, Vec3::zeros());
@@ -207,12 +194,7 @@ impl Program for DemoProgram {
     type Outputs = DemoOutputs;
     const SCHEMA: &'static TraceSchema = &DEMO_SCHEMA;
 
-    fn step(
-        &mut self,
-        inputs: &DemoInputs,
-        outputs: &mut DemoOutputs,
-        mut trace: Option<&mut TraceRecorder>,
-    ) {
+    fn step(&mut self, inputs: &DemoInputs, outputs: &mut DemoOutputs, mut trace: Option<&mut TraceRecorder>) {
         let now = Tick::new(self.tick, DEMO_SCHEMA.base_period_us);
         let soccer_due = now.is_due(2);
         // sense, bottom-up: skills every tick feeds the soccer layer's aggregate
@@ -250,12 +232,7 @@ pub struct DemoPlant {
 impl DemoPlant {
     /// The scripted world with a working distance sensor.
     pub fn new() -> Self {
-        Self {
-            nan_ticks: 0..0,
-            last: DemoOutputs::default(),
-            kicks: 0,
-            dist: 2.0,
-        }
+        Self { nan_ticks: 0..0, last: DemoOutputs::default(), kicks: 0, dist: 2.0 }
     }
 }
 
@@ -263,11 +240,7 @@ impl Plant<DemoProgram> for DemoPlant {
     fn sense(&mut self, tick: Tick, inputs: &mut DemoInputs) {
         let t = tick.seconds();
         inputs.ball_conf = if t < 1.0 { 0.0 } else { ramp(t, 1.0, 1.5) };
-        inputs.ball_dist = if self.nan_ticks.contains(&tick.index) {
-            f64::NAN
-        } else {
-            self.dist
-        };
+        inputs.ball_dist = if self.nan_ticks.contains(&tick.index) { f64::NAN } else { self.dist };
         inputs.tilt = 0.0;
     }
 

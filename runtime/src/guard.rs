@@ -78,15 +78,9 @@ mod tests {
         let v = Vec3::new(0.1, 0.2, 0.3);
         assert_eq!(guard_finite(v, Vec3::new(0.0, f64::NAN, 0.0), &mut f), v);
         let p = Vec2::new(1.0, 1.0);
-        assert_eq!(
-            guard_finite(p, Vec2::new(f64::NEG_INFINITY, 0.0), &mut f),
-            p
-        );
+        assert_eq!(guard_finite(p, Vec2::new(f64::NEG_INFINITY, 0.0), &mut f), p);
         let pose = Pose2::new(1.0, 2.0, 3.0);
-        assert_eq!(
-            guard_finite(pose, Pose2::new(0.0, 0.0, f64::NAN), &mut f),
-            pose
-        );
+        assert_eq!(guard_finite(pose, Pose2::new(0.0, 0.0, f64::NAN), &mut f), pose);
         assert_eq!(f.count(), 5);
     }
 }

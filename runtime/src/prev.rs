@@ -15,10 +15,7 @@ impl<T: Copy, const K: usize> PrevRing<T, K> {
     /// A ring whose every past value is `init`.
     pub const fn new(init: T) -> Self {
         const { assert!(K >= 1, "PrevRing needs K >= 1") };
-        Self {
-            values: [init; K],
-            next: 0,
-        }
+        Self { values: [init; K], next: 0 }
     }
 
     /// The value `k` layer steps ago, `1 ≤ k ≤ K` (`init` before there were `k` steps).

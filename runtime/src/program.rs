@@ -18,12 +18,7 @@ pub trait Program {
 
     /// Runs one base tick: every layer due at `self.tick()`, sense up then act down. When `trace`
     /// is `Some`, each due layer writes one row into it.
-    fn step(
-        &mut self,
-        inputs: &Self::Inputs,
-        outputs: &mut Self::Outputs,
-        trace: Option<&mut TraceRecorder>,
-    );
+    fn step(&mut self, inputs: &Self::Inputs, outputs: &mut Self::Outputs, trace: Option<&mut TraceRecorder>);
 
     /// Number of base ticks done (the index of the next tick).
     fn tick(&self) -> u64;

@@ -16,9 +16,7 @@ pub struct ActiveTimer {
 impl ActiveTimer {
     /// A timer of an inactive behavior.
     pub const fn new() -> Self {
-        Self {
-            run: StepRun::new(),
-        }
+        Self { run: StepRun::new() }
     }
 
     /// Advances one layer step with this step's activation; returns the seconds active.
@@ -45,9 +43,7 @@ pub struct SinceTimer {
 impl SinceTimer {
     /// A timer whose condition has not held yet.
     pub const fn new() -> Self {
-        Self {
-            run: StepRun::new(),
-        }
+        Self { run: StepRun::new() }
     }
 
     /// Advances one layer step with this step's condition; returns the seconds it has held.
@@ -76,11 +72,7 @@ impl StepRun {
 
     #[inline]
     fn update(&mut self, holds: bool, dt: f64) -> f64 {
-        self.steps = if holds {
-            self.steps.saturating_add(1)
-        } else {
-            0
-        };
+        self.steps = if holds { self.steps.saturating_add(1) } else { 0 };
         self.seconds(dt)
     }
 

@@ -31,11 +31,7 @@ impl Pose2 {
     }
 
     pub fn from_position(position: Vec2, theta: f64) -> Self {
-        Self {
-            x: position.x,
-            y: position.y,
-            theta,
-        }
+        Self { x: position.x, y: position.y, theta }
     }
 
     pub fn position(&self) -> Vec2 {

@@ -55,8 +55,7 @@ fn primitives_do_not_allocate() {
     let (mut min, mut max) = (Min::<f64>::new(0.0), Max::<i64>::new(0));
     let (mut first, mut last) = (First::new(Vec2::zeros()), Last::new(0_i64));
     let (mut any, mut all) = (Any::new(false), All::new(true));
-    let (mut active, mut since, mut hyst) =
-        (ActiveTimer::new(), SinceTimer::new(), Hysteresis::new());
+    let (mut active, mut since, mut hyst) = (ActiveTimer::new(), SinceTimer::new(), Hysteresis::new());
     let mut ring = PrevRing::<Vec3, 4>::new(Vec3::zeros());
     let mut faults = FaultCounter::new();
     let mut acc = 0.0;
@@ -85,10 +84,7 @@ fn primitives_do_not_allocate() {
             acc += active.update(a, 0.012) + since.update(hyst.update(x, 0.3, 0.6), 0.012);
             if i % 4 == 3 {
                 acc += mean.take().x + mean_i.take() + sum.take() + min.take() + max.take() as f64;
-                acc += first.take().y
-                    + last.take() as f64
-                    + any.take() as u8 as f64
-                    + all.take() as u8 as f64;
+                acc += first.take().y + last.take() as f64 + any.take() as u8 as f64 + all.take() as u8 as f64;
             }
         }
     });

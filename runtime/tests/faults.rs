@@ -13,11 +13,7 @@ fn nan_sensor_is_held_back_from_the_gait_and_counted() {
     // 1.6 s in: the robot is walking to the ball.
     driver.run(&mut program, &mut plant, 134, None);
     let before = *driver.outputs();
-    assert!(
-        before.walk.x > 0.05,
-        "walking before the fault: {:?}",
-        before.walk
-    );
+    assert!(before.walk.x > 0.05, "walking before the fault: {:?}", before.walk);
     assert_eq!(program.faults(), 0);
 
     // From now on the distance reading is NaN: the soccer layer's gait becomes NaN, and the
@@ -36,13 +32,7 @@ fn clean_run_counts_no_faults_and_kicks() {
     let mut program = DemoProgram::new();
     let mut plant = DemoPlant::new();
     let report = VirtualClock::new().run(&mut program, &mut plant, 2_000, None);
-    assert_eq!(
-        report,
-        nbh_runtime::clock::RunReport {
-            ticks: 2_000,
-            faults: 0
-        }
-    );
+    assert_eq!(report, nbh_runtime::clock::RunReport { ticks: 2_000, faults: 0 });
     assert_eq!(program.tick(), 2_000);
     assert!(plant.kicks >= 1, "the scripted world ends in a kick");
 }

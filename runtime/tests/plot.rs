@@ -7,12 +7,7 @@ use nbh_runtime::trace::{Column, ColumnKind, LayerSchema, Trace, TraceRecorder, 
 
 fn demo(ticks: u64) -> TraceRecorder {
     let mut rec = TraceRecorder::new(&DEMO_SCHEMA, ticks).unwrap();
-    VirtualClock::new().run(
-        &mut DemoProgram::new(),
-        &mut DemoPlant::new(),
-        ticks,
-        Some(&mut rec),
-    );
+    VirtualClock::new().run(&mut DemoProgram::new(), &mut DemoPlant::new(), ticks, Some(&mut rec));
     rec
 }
 
@@ -35,11 +30,7 @@ fn crc32(bytes: &[u8]) -> u32 {
     for &b in bytes {
         crc ^= b as u32;
         for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ 0xedb8_8320
-            } else {
-                crc >> 1
-            };
+            crc = if crc & 1 != 0 { (crc >> 1) ^ 0xedb8_8320 } else { crc >> 1 };
         }
     }
     !crc
@@ -76,12 +67,7 @@ fn decode(png: &[u8]) -> Image {
         pixels.extend_from_slice(&row[1..]);
     }
     assert!(pixels.iter().all(|&p| (p as usize) < palette.len()));
-    Image {
-        width,
-        height,
-        palette,
-        pixels,
-    }
+    Image { width, height, palette, pixels }
 }
 
 // Layout of the demo plot at the default options (see plot::layout): the soccer layer (24 ms)
@@ -114,13 +100,7 @@ fn png_shows_which_behavior_is_active_when() {
 #[test]
 fn svg_has_title_layers_lanes_and_axis() {
     let rec = demo(834);
-    let svg = activations_svg(
-        &rec,
-        &PlotOptions {
-            title: Some("Fig. 5 <demo>".into()),
-            ..PlotOptions::default()
-        },
-    );
+    let svg = activations_svg(&rec, &PlotOptions { title: Some("Fig. 5 <demo>".into()), ..PlotOptions::default() });
     assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1200\""));
     assert!(svg.trim_end().ends_with("</svg>"));
     for text in [
@@ -151,54 +131,25 @@ fn plots_are_deterministic_and_follow_options() {
     assert_eq!(activations_svg(&rec, &o), activations_svg(&rec, &o));
     assert_eq!(activations_png(&rec, &o), activations_png(&rec, &o));
     // A read-back copy plots the same.
-    assert_eq!(
-        activations_svg(&Trace::from_table(&rec), &o),
-        activations_svg(&rec, &o)
-    );
-    let small = PlotOptions {
-        width: 500,
-        lane_height: 40,
-        show_desired: false,
-        time_range: Some((1.0, 2.0)),
-        title: None,
-    };
+    assert_eq!(activations_svg(&Trace::from_table(&rec), &o), activations_svg(&rec, &o));
+    let small =
+        PlotOptions { width: 500, lane_height: 40, show_desired: false, time_range: Some((1.0, 2.0)), title: None };
     let img = decode(&activations_png(&rec, &small));
     assert_eq!(img.width, 500);
     // Far-off and degenerate ranges still plot (and terminate).
-    for range in [
-        (1e20, 1e20 + 1.0),
-        (5.0, 5.0),
-        (f64::NAN, 1.0),
-        (-3.0, -1.0),
-    ] {
-        let o = PlotOptions {
-            time_range: Some(range),
-            ..PlotOptions::default()
-        };
+    for range in [(1e20, 1e20 + 1.0), (5.0, 5.0), (f64::NAN, 1.0), (-3.0, -1.0)] {
+        let o = PlotOptions { time_range: Some(range), ..PlotOptions::default() };
         assert!(activations_svg(&rec, &o).ends_with("</svg>\n"));
     }
     let svg = activations_svg(&rec, &small);
-    assert!(
-        !svg.contains("fill=\"none\" stroke=\"#222222\""),
-        "no desired lines"
-    );
-    assert!(
-        svg.contains(">1.2</text>") && !svg.contains(">2.2</text>"),
-        "axis follows the time range"
-    );
+    assert!(!svg.contains("fill=\"none\" stroke=\"#222222\""), "no desired lines");
+    assert!(svg.contains(">1.2</text>") && !svg.contains(">2.2</text>"), "axis follows the time range");
 }
 
 static NO_ACTIVATIONS: TraceSchema = TraceSchema {
     program: "sensors",
     base_period_us: 12_000,
-    layers: &[LayerSchema {
-        path: "x",
-        period_ticks: 1,
-        columns: &[Column {
-            name: "v",
-            kind: ColumnKind::Sensor,
-        }],
-    }],
+    layers: &[LayerSchema { path: "x", period_ticks: 1, columns: &[Column { name: "v", kind: ColumnKind::Sensor }] }],
 };
 
 #[test]
@@ -206,14 +157,7 @@ fn trace_without_activations_or_rows_still_plots() {
     let rec = TraceRecorder::new(&NO_ACTIVATIONS, 10).unwrap();
     let svg = activations_svg(&rec, &PlotOptions::default());
     assert!(svg.contains("no activation columns in this trace"));
-    let img = decode(&activations_png(
-        &rec,
-        &PlotOptions {
-            width: 10,
-            lane_height: 0,
-            ..PlotOptions::default()
-        },
-    ));
+    let img = decode(&activations_png(&rec, &PlotOptions { width: 10, lane_height: 0, ..PlotOptions::default() }));
     assert_eq!(img.width, 300, "width is at least 300");
     let empty = demo(0);
     decode(&activations_png(&empty, &PlotOptions::default()));
@@ -227,24 +171,11 @@ fn write_plot_picks_the_format_by_extension() {
     let o = PlotOptions::default();
     write_plot(&rec, &dir.join("a.SVG"), &o).unwrap();
     write_plot(&rec, &dir.join("a.png"), &o).unwrap();
-    assert_eq!(
-        std::fs::read_to_string(dir.join("a.SVG")).unwrap(),
-        activations_svg(&rec, &o)
-    );
-    assert_eq!(
-        std::fs::read(dir.join("a.png")).unwrap(),
-        activations_png(&rec, &o)
-    );
-    let e = write_plot(&rec, &dir.join("a.jpg"), &o)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("a.jpg: cannot tell the image format") && e.contains(".svg"),
-        "{e}"
-    );
-    let e = write_plot(&rec, &dir.join("missing/a.svg"), &o)
-        .unwrap_err()
-        .to_string();
+    assert_eq!(std::fs::read_to_string(dir.join("a.SVG")).unwrap(), activations_svg(&rec, &o));
+    assert_eq!(std::fs::read(dir.join("a.png")).unwrap(), activations_png(&rec, &o));
+    let e = write_plot(&rec, &dir.join("a.jpg"), &o).unwrap_err().to_string();
+    assert!(e.contains("a.jpg: cannot tell the image format") && e.contains(".svg"), "{e}");
+    let e = write_plot(&rec, &dir.join("missing/a.svg"), &o).unwrap_err().to_string();
     assert!(e.contains("cannot write the plot"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -40,8 +40,7 @@ fn two_layers_over_five_ticks() {
         let search = inhibit(search_d, &[kick_d, walk_d]);
         // continuous actuator gait: Walk (τ 0.5, g 1.0) and Search (τ 1.0, g -1.0) both write
         let prev = gait;
-        gait =
-            prev + f64::blend_term(prev, 0.5, walk, 1.0) + f64::blend_term(prev, 1.0, search, -1.0);
+        gait = prev + f64::blend_term(prev, 0.5, walk, 1.0) + f64::blend_term(prev, 1.0, search, -1.0);
         // discrete actuator: Kick and Walk offer the same α on a tie, Kick is declared first
         let mut d = Discrete::new();
         d.offer(kick, "kick");
@@ -51,9 +50,7 @@ fn two_layers_over_five_ticks() {
         let t_high = high.update(mx > 0.5, 0.024);
         let m2 = prev_mean.get(2);
         prev_mean.push(m);
-        seen.push((
-            n, m, mx, kick, walk, search, gait, action, t_kick, t_high, m2,
-        ));
+        seen.push((n, m, mx, kick, walk, search, gait, action, t_kick, t_high, m2));
     }
     // tick 0: x = {0.2}: m 0.2, max 0.2; â = (kick 0, walk 0.25, search 0.8)
     //   walk = 0.25, search = min(0.8 - 0, max(0, 0.8 - 0.25)) = 0.55
@@ -74,12 +71,8 @@ fn two_layers_over_five_ticks() {
     assert_eq!(seen.len(), expect.len());
     for (got, want) in seen.iter().zip(expect) {
         assert_eq!((got.0, got.7), (want.0, want.7));
-        let g = [
-            got.1, got.2, got.3, got.4, got.5, got.6, got.8, got.9, got.10,
-        ];
-        let w = [
-            want.1, want.2, want.3, want.4, want.5, want.6, want.8, want.9, want.10,
-        ];
+        let g = [got.1, got.2, got.3, got.4, got.5, got.6, got.8, got.9, got.10];
+        let w = [want.1, want.2, want.3, want.4, want.5, want.6, want.8, want.9, want.10];
         for (a, b) in g.iter().zip(w) {
             assert!((a - b).abs() < EPS, "tick {}: {g:?} vs {w:?}", got.0);
         }

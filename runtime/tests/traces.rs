@@ -5,8 +5,8 @@ use std::io::Cursor;
 use nbh_runtime::clock::VirtualClock;
 use nbh_runtime::demo::{DEMO_SCHEMA, DemoPlant, DemoProgram};
 use nbh_runtime::trace::{
-    Column, ColumnKind, LayerSchema, Trace, TraceRecorder, TraceSchema, TraceTable, read_csv,
-    read_mcap, read_trace, write_csv, write_mcap,
+    Column, ColumnKind, LayerSchema, Trace, TraceRecorder, TraceSchema, TraceTable, read_csv, read_mcap, read_trace,
+    write_csv, write_mcap,
 };
 
 fn record(ticks: u64, capacity: u64) -> TraceRecorder {
@@ -99,14 +99,9 @@ fn mcap_messages_are_json_with_logical_time() {
     // Columns in order, dotted names nested (`desired.X` under "desired", `walk.x` under "walk").
     let first_soccer = r#"{"tick":0,"t":0.0,"SearchBall":1.0,"WalkToBall":0.0,"KickBall":0.0,"desired":{"SearchBall":1.0,"WalkToBall":0.0,"KickBall":0.0},"gait":{"x":0.0,"theta":0.2},"kick":0.0,"fallen":0.0}"#;
     assert!(text.contains(first_soccer), "message layout");
-    assert!(
-        text.contains(r#""walk":{"x":0.0,"y":0.0,"theta":0.2}}"#),
-        "message layout"
-    );
+    assert!(text.contains(r#""walk":{"x":0.0,"y":0.0,"theta":0.2}}"#), "message layout");
     // The schema nests the same way.
-    assert!(text.contains(
-        r#""desired":{"properties":{"KickBall":{"description":"desired","type":["number","null"]}"#
-    ));
+    assert!(text.contains(r#""desired":{"properties":{"KickBall":{"description":"desired","type":["number","null"]}"#));
 }
 
 static ODD: TraceSchema = TraceSchema {
@@ -115,16 +110,7 @@ static ODD: TraceSchema = TraceSchema {
     layers: &[LayerSchema {
         path: "a/b",
         period_ticks: 3,
-        columns: &[
-            Column {
-                name: "x",
-                kind: ColumnKind::Sensor,
-            },
-            Column {
-                name: "y\\z",
-                kind: ColumnKind::Target,
-            },
-        ],
+        columns: &[Column { name: "x", kind: ColumnKind::Sensor }, Column { name: "y\\z", kind: ColumnKind::Target }],
     }],
 };
 
@@ -139,10 +125,7 @@ fn non_finite_values_survive_as_documented() {
     let l = &back.layers[0];
     assert_eq!(l.ticks, [0, 3, 6]);
     assert!(l.values[0].is_nan() && l.values[2].is_nan() && l.values[5].is_nan());
-    assert_eq!(
-        (l.values[1], l.values[3], l.values[4]),
-        (1e-300, -0.1, 0.1 + 0.2)
-    );
+    assert_eq!((l.values[1], l.values[3], l.values[4]), (1e-300, -0.1, 0.1 + 0.2));
     // CSV keeps NaN and inf as they are, and infers the periods.
     let csv = String::from_utf8(csv_bytes(&rec)).unwrap();
     assert_eq!(
@@ -150,10 +133,7 @@ fn non_finite_values_survive_as_documented() {
         "tick,t,a/b/x:sensor,a/b/y\\z:target\n0,0.0,NaN,1e-300\n3,0.024,inf,-0.1\n6,0.048,0.30000000000000004,NaN\n"
     );
     let back = read_csv(&csv).unwrap();
-    assert_eq!(
-        (back.base_period_us, back.layers[0].period_ticks),
-        (8_000, 3)
-    );
+    assert_eq!((back.base_period_us, back.layers[0].period_ticks), (8_000, 3));
     assert_same_rows(&rec, &back);
 }
 
@@ -165,10 +145,7 @@ fn csv_round_trip_is_exact() {
     assert_same_rows(&rec, &back);
     assert_eq!(csv_bytes(&back), csv);
     let header = std::str::from_utf8(&csv).unwrap().lines().next().unwrap();
-    assert!(
-        header.starts_with("tick,t,player/body/skills/Walk:activation,"),
-        "{header}"
-    );
+    assert!(header.starts_with("tick,t,player/body/skills/Walk:activation,"), "{header}");
 }
 
 #[test]
@@ -182,19 +159,11 @@ fn read_trace_detects_format_and_names_the_file() {
     std::fs::write(&bad, "tick,t,x\n").unwrap();
     assert_same_rows(&rec, &read_trace(&m).unwrap());
     let from_csv = read_trace(&c).unwrap();
-    assert_eq!(
-        from_csv.program, "t",
-        "CSV has no program name: the file stem stands in"
-    );
+    assert_eq!(from_csv.program, "t", "CSV has no program name: the file stem stands in");
     assert_same_rows(&rec, &from_csv);
     let e = read_trace(&bad).unwrap_err().to_string();
-    assert!(
-        e.starts_with(&format!("{}: line 1, column 3", bad.display())),
-        "{e}"
-    );
-    let e = read_trace(&dir.join("missing.mcap"))
-        .unwrap_err()
-        .to_string();
+    assert!(e.starts_with(&format!("{}: line 1, column 3", bad.display())), "{e}");
+    let e = read_trace(&dir.join("missing.mcap")).unwrap_err().to_string();
     assert!(e.contains("cannot read the trace file"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -217,22 +186,11 @@ fn damaged_mcap_gives_errors_not_panics() {
     // A valid MCAP that is not an nbh trace says so.
     let mut out = Cursor::new(Vec::new());
     let mut w = mcap::Writer::new(&mut out).unwrap();
-    let ch = w
-        .add_channel(0, "/camera", "json", &Default::default())
-        .unwrap();
-    let header = mcap::records::MessageHeader {
-        channel_id: ch,
-        sequence: 0,
-        log_time: 0,
-        publish_time: 0,
-    };
+    let ch = w.add_channel(0, "/camera", "json", &Default::default()).unwrap();
+    let header = mcap::records::MessageHeader { channel_id: ch, sequence: 0, log_time: 0, publish_time: 0 };
     w.write_to_known_channel(&header, b"{}").unwrap();
     w.finish().unwrap();
     drop(w);
     let e = read_mcap(&out.into_inner()).unwrap_err();
-    assert!(
-        e.to_string()
-            .contains("channel /camera: topic is not `/behavior/<layer>`"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("channel /camera: topic is not `/behavior/<layer>`"), "{e}");
 }

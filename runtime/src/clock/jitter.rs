@@ -78,11 +78,7 @@ impl JitterStats {
         for (us, &n) in self.buckets.iter().enumerate() {
             seen += n as u64;
             if seen >= rank {
-                return if us == Self::RANGE_US {
-                    self.max_ns / 1000
-                } else {
-                    us as u64
-                };
+                return if us == Self::RANGE_US { self.max_ns / 1000 } else { us as u64 };
             }
         }
         self.max_ns / 1000
@@ -95,11 +91,7 @@ impl JitterStats {
             p50_us: self.quantile_us(0.50),
             p99_us: self.quantile_us(0.99),
             max_us: self.max_ns / 1000,
-            mean_us: if self.samples == 0 {
-                0.0
-            } else {
-                self.sum_ns as f64 / self.samples as f64 / 1000.0
-            },
+            mean_us: if self.samples == 0 { 0.0 } else { self.sum_ns as f64 / self.samples as f64 / 1000.0 },
             overruns: self.overruns,
             skipped_periods: self.skipped_periods,
             max_exec_us: self.max_exec_ns / 1000,

@@ -30,10 +30,7 @@ pub struct Tick {
 impl Tick {
     /// Tick `index` of a program with base period `base_period_us`.
     pub const fn new(index: u64, base_period_us: u64) -> Self {
-        Self {
-            index,
-            base_period_us,
-        }
+        Self { index, base_period_us }
     }
 
     /// Logical time of the tick's start in microseconds (exact).
@@ -82,10 +79,7 @@ impl<P: Program> Default for VirtualClock<P> {
 impl<P: Program> VirtualClock<P> {
     /// A driver with default (zero) inputs and outputs.
     pub fn new() -> Self {
-        Self {
-            inputs: P::Inputs::default(),
-            outputs: P::Outputs::default(),
-        }
+        Self { inputs: P::Inputs::default(), outputs: P::Outputs::default() }
     }
 
     /// Runs `ticks` ticks of `program` against `plant`, recording into `trace` if given.
@@ -97,18 +91,9 @@ impl<P: Program> VirtualClock<P> {
         mut trace: Option<&mut TraceRecorder>,
     ) -> RunReport {
         for _ in 0..ticks {
-            run_tick(
-                program,
-                plant,
-                &mut self.inputs,
-                &mut self.outputs,
-                trace.as_deref_mut(),
-            );
+            run_tick(program, plant, &mut self.inputs, &mut self.outputs, trace.as_deref_mut());
         }
-        RunReport {
-            ticks,
-            faults: program.faults(),
-        }
+        RunReport { ticks, faults: program.faults() }
     }
 
     /// The outputs of the last tick.

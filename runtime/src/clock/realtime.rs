@@ -17,20 +17,14 @@ pub struct RtOptions {
 impl Default for RtOptions {
     /// Priority 50 (a middle priority, as ros2_control and dora use) and locked memory.
     fn default() -> Self {
-        Self {
-            fifo_priority: Some(50),
-            lock_memory: true,
-        }
+        Self { fifo_priority: Some(50), lock_memory: true }
     }
 }
 
 impl RtOptions {
     /// No real-time setup at all (tests, CI, laptops).
     pub const fn none() -> Self {
-        Self {
-            fifo_priority: None,
-            lock_memory: false,
-        }
+        Self { fifo_priority: None, lock_memory: false }
     }
 }
 
@@ -49,9 +43,7 @@ pub struct RtStatus {
 pub fn enable_realtime(options: &RtOptions) -> RtStatus {
     let mut status = RtStatus::default();
     if let Some(priority) = options.fifo_priority {
-        let param = libc::sched_param {
-            sched_priority: priority,
-        };
+        let param = libc::sched_param { sched_priority: priority };
         // SAFETY: pid 0 is the calling thread; `param` is a valid sched_param.
         let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
         if rc == 0 {
@@ -104,10 +96,7 @@ mod tests {
     #[test]
     fn invalid_priority_warns_instead_of_failing() {
         // Priority 0 is invalid for SCHED_FIFO even for root, so this exercises the warning path.
-        let s = enable_realtime(&RtOptions {
-            fifo_priority: Some(0),
-            lock_memory: false,
-        });
+        let s = enable_realtime(&RtOptions { fifo_priority: Some(0), lock_memory: false });
         assert!(!s.sched_fifo);
         assert_eq!(s.warnings.len(), 1);
         assert!(s.warnings[0].contains("SCHED_FIFO"), "{}", s.warnings[0]);

@@ -20,15 +20,10 @@ pub struct SystemClock;
 
 impl MonotonicClock for SystemClock {
     fn now_ns(&mut self) -> u64 {
-        let mut ts = libc::timespec {
-            tv_sec: 0,
-            tv_nsec: 0,
-        };
+        let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
         // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
         unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-        (ts.tv_sec as u64)
-            .saturating_mul(1_000_000_000)
-            .saturating_add(ts.tv_nsec as u64)
+        (ts.tv_sec as u64).saturating_mul(1_000_000_000).saturating_add(ts.tv_nsec as u64)
     }
 
     fn sleep_until_ns(&mut self, deadline_ns: u64) {
@@ -39,14 +34,8 @@ impl MonotonicClock for SystemClock {
         loop {
             // SAFETY: `ts` is a valid timespec; the remaining-time pointer may be null with
             // TIMER_ABSTIME. An absolute sleep can simply be repeated after a signal.
-            let rc = unsafe {
-                libc::clock_nanosleep(
-                    libc::CLOCK_MONOTONIC,
-                    libc::TIMER_ABSTIME,
-                    &ts,
-                    std::ptr::null_mut(),
-                )
-            };
+            let rc =
+                unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut()) };
             if rc != libc::EINTR {
                 break;
             }
@@ -66,10 +55,7 @@ pub struct FakeClock {
 impl FakeClock {
     /// A clock at `start_ns` that wakes `wake_latency_ns` after each deadline.
     pub fn new(start_ns: u64, wake_latency_ns: u64) -> Self {
-        Self {
-            now: Rc::new(Cell::new(start_ns)),
-            wake_latency_ns,
-        }
+        Self { now: Rc::new(Cell::new(start_ns)), wake_latency_ns }
     }
 
     /// A shared handle on the current time, to advance it from a plant or program under test.
@@ -103,10 +89,7 @@ mod tests {
         assert!(c.now_ns() >= start + 2_000_000);
         let before = c.now_ns();
         c.sleep_until_ns(before.saturating_sub(1_000_000));
-        assert!(
-            c.now_ns() >= before,
-            "a past deadline returns at once, time stays monotonic"
-        );
+        assert!(c.now_ns() >= before, "a past deadline returns at once, time stays monotonic");
     }
 
     #[test]

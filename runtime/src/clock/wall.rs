@@ -88,13 +88,7 @@ impl<P: Program, C: MonotonicClock> WallClockDriver<P, C> {
             self.clock.sleep_until_ns(deadline);
             let woke = self.clock.now_ns();
             self.stats.record_latency(woke.saturating_sub(deadline));
-            run_tick(
-                program,
-                plant,
-                &mut self.inputs,
-                &mut self.outputs,
-                trace.as_deref_mut(),
-            );
+            run_tick(program, plant, &mut self.inputs, &mut self.outputs, trace.as_deref_mut());
             done += 1;
             let finished = self.clock.now_ns();
             self.stats.record_exec(finished.saturating_sub(woke));
@@ -106,10 +100,7 @@ impl<P: Program, C: MonotonicClock> WallClockDriver<P, C> {
                 self.stats.record_overrun(missed);
             }
         }
-        RunReport {
-            ticks: done,
-            faults: program.faults(),
-        }
+        RunReport { ticks: done, faults: program.faults() }
     }
 
     /// Jitter and overruns so far.

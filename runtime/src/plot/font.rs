@@ -36,7 +36,5 @@ const GLYPHS: [[u8; 5]; 95] = [
 /// The columns of `c`'s glyph.
 pub fn glyph(c: char) -> &'static [u8; 5] {
     let i = (c as u32).wrapping_sub(FIRST) as usize;
-    GLYPHS
-        .get(i)
-        .unwrap_or(&GLYPHS[('?' as u32 - FIRST) as usize])
+    GLYPHS.get(i).unwrap_or(&GLYPHS[('?' as u32 - FIRST) as usize])
 }

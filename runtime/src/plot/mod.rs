@@ -35,13 +35,7 @@ pub struct PlotOptions {
 
 impl Default for PlotOptions {
     fn default() -> Self {
-        Self {
-            title: None,
-            width: 1200,
-            lane_height: 26,
-            show_desired: true,
-            time_range: None,
-        }
+        Self { title: None, width: 1200, lane_height: 26, show_desired: true, time_range: None }
     }
 }
 
@@ -57,15 +51,8 @@ pub fn activations_png(trace: &impl TraceTable, options: &PlotOptions) -> Vec<u8
 
 /// Writes the plot to `path` as SVG or PNG, chosen by its extension (`.svg`, `.png`), e.g. for
 /// `nbhc plot trace.mcap -o out.svg`.
-pub fn write_plot(
-    trace: &impl TraceTable,
-    path: &Path,
-    options: &PlotOptions,
-) -> Result<(), TraceError> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
+pub fn write_plot(trace: &impl TraceTable, path: &Path, options: &PlotOptions) -> Result<(), TraceError> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let bytes = match ext.as_deref() {
         Some("svg") => activations_svg(trace, options).into_bytes(),
         Some("png") => activations_png(trace, options),
@@ -79,12 +66,8 @@ pub fn write_plot(
         }
     };
     std::fs::write(path, bytes).map_err(|e| {
-        TraceError::new(
-            "",
-            format!("cannot write the plot: {e}"),
-            "check the directory exists and is writable",
-        )
-        .in_file(path)
+        TraceError::new("", format!("cannot write the plot: {e}"), "check the directory exists and is writable")
+            .in_file(path)
     })
 }
 
@@ -121,38 +104,18 @@ fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
         .collect();
     layers.sort_by_key(|(l, _)| std::cmp::Reverse(trace.layer_period_ticks(*l)));
 
-    let (t0, t1) = options
-        .time_range
-        .unwrap_or_else(|| full_span(trace, base_us));
+    let (t0, t1) = options.time_range.unwrap_or_else(|| full_span(trace, base_us));
     // An empty or inverted range (or a trace claiming a 0 µs period) still gets a 1 s axis.
-    let (t0, t1) = if t0.is_finite() && t1 > t0 {
-        (t0, t1)
-    } else {
-        (0.0, 1.0)
-    };
+    let (t0, t1) = if t0.is_finite() && t1 > t0 { (t0, t1) } else { (0.0, 1.0) };
 
-    let longest = layers
-        .iter()
-        .flat_map(|(_, ls)| ls.iter().map(|l| l.name.len()))
-        .max()
-        .unwrap_or(4);
+    let longest = layers.iter().flat_map(|(_, ls)| ls.iter().map(|l| l.name.len())).max().unwrap_or(4);
     let left = (longest as f32 * TextSize::Normal.advance() + 24.0).clamp(90.0, width * 0.4);
     let right = width - 24.0;
     let x_of = |t: f64| left + ((t - t0) / (t1 - t0)) as f32 * (right - left);
 
     let mut scene = Scene::new(width, 0.0, WHITE);
-    let title = options
-        .title
-        .clone()
-        .unwrap_or_else(|| format!("{}: behavior activations", trace.program()));
-    scene.push(Shape::Text {
-        x: 12.0,
-        y: 26.0,
-        size: TextSize::Large,
-        anchor: Anchor::Start,
-        text: title,
-        color: INK,
-    });
+    let title = options.title.clone().unwrap_or_else(|| format!("{}: behavior activations", trace.program()));
+    scene.push(Shape::Text { x: 12.0, y: 26.0, size: TextSize::Large, anchor: Anchor::Start, text: title, color: INK });
     let mut y = 44.0;
     let lanes_top = y;
     // Drawn in this order: lane backgrounds, the time grid, then the lanes' contents.
@@ -173,13 +136,7 @@ fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
         y += 24.0;
         for lane in lanes {
             let (top, bottom) = (y + 2.0, y + lane_h - 2.0);
-            backgrounds.push(Shape::Rect {
-                x: left,
-                y: top,
-                w: right - left,
-                h: bottom - top,
-                color: LANE,
-            });
+            backgrounds.push(Shape::Rect { x: left, y: top, w: right - left, h: bottom - top, color: LANE });
             lane_shapes.push(Shape::Text {
                 x: left - 8.0,
                 y: y + lane_h / 2.0 + 5.0,
@@ -201,14 +158,7 @@ fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
                 });
             }
             if let Some((xs, ys, x_end)) = lane.desired.and_then(steps) {
-                lane_shapes.push(Shape::Steps {
-                    xs,
-                    ys,
-                    x_end,
-                    base: bottom,
-                    fill: None,
-                    stroke: Some(INK),
-                });
+                lane_shapes.push(Shape::Steps { xs, ys, x_end, base: bottom, fill: None, stroke: Some(INK) });
             }
             y += lane_h;
         }
@@ -224,20 +174,8 @@ fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
             break;
         }
         let x = x_of(t);
-        scene.push(Shape::Line {
-            x1: x,
-            y1: lanes_top,
-            x2: x,
-            y2: y,
-            color: GRID,
-        });
-        scene.push(Shape::Line {
-            x1: x,
-            y1: y,
-            x2: x,
-            y2: y + 5.0,
-            color: INK,
-        });
+        scene.push(Shape::Line { x1: x, y1: lanes_top, x2: x, y2: y, color: GRID });
+        scene.push(Shape::Line { x1: x, y1: y, x2: x, y2: y + 5.0, color: INK });
         scene.push(Shape::Text {
             x,
             y: y + 20.0,
@@ -248,13 +186,7 @@ fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
         });
     }
     scene.extend(lane_shapes);
-    scene.push(Shape::Line {
-        x1: left,
-        y1: y,
-        x2: right,
-        y2: y,
-        color: INK,
-    });
+    scene.push(Shape::Line { x1: left, y1: y, x2: right, y2: y, color: INK });
     scene.push(Shape::Text {
         x: (left + right) / 2.0,
         y: y + 40.0,
@@ -278,9 +210,7 @@ fn layout(trace: &impl TraceTable, options: &PlotOptions) -> Scene {
 }
 
 fn lanes_of(trace: &impl TraceTable, l: usize, show_desired: bool) -> Vec<Lane> {
-    let columns: Vec<(&str, ColumnKind)> = (0..trace.column_count(l))
-        .map(|c| trace.column(l, c))
-        .collect();
+    let columns: Vec<(&str, ColumnKind)> = (0..trace.column_count(l)).map(|c| trace.column(l, c)).collect();
     columns
         .iter()
         .enumerate()
@@ -291,11 +221,7 @@ fn lanes_of(trace: &impl TraceTable, l: usize, show_desired: bool) -> Vec<Lane> 
                 .iter()
                 .position(|(n, k)| *k == ColumnKind::DesiredActivation && *n == wanted)
                 .filter(|_| show_desired);
-            Lane {
-                name: (*name).to_owned(),
-                activation: i,
-                desired,
-            }
+            Lane { name: (*name).to_owned(), activation: i, desired }
         })
         .collect()
 }
@@ -309,8 +235,7 @@ fn full_span(trace: &impl TraceTable, base_us: f64) -> (f64, f64) {
             continue;
         }
         let first = trace.row_at(l, 0).0 as f64 * base_us / 1e6;
-        let last =
-            (trace.row_at(l, n - 1).0 + trace.layer_period_ticks(l) as u64) as f64 * base_us / 1e6;
+        let last = (trace.row_at(l, n - 1).0 + trace.layer_period_ticks(l) as u64) as f64 * base_us / 1e6;
         span = Some(span.map_or((first, last), |(a, b)| (a.min(first), b.max(last))));
     }
     span.unwrap_or((0.0, 1.0))
@@ -334,11 +259,8 @@ fn step_points(
     for r in 0..trace.row_count(l) {
         let (tick, row) = trace.row_at(l, r);
         let t = tick as f64 * base_us / 1e6;
-        let next = if r + 1 < trace.row_count(l) {
-            trace.row_at(l, r + 1).0 as f64 * base_us / 1e6
-        } else {
-            t + period
-        };
+        let next =
+            if r + 1 < trace.row_count(l) { trace.row_at(l, r + 1).0 as f64 * base_us / 1e6 } else { t + period };
         if next <= t0 || t >= t1 {
             continue;
         }
@@ -365,11 +287,7 @@ fn nice_step(raw: f64) -> f64 {
         return 1.0;
     }
     let mag = 10f64.powf(raw.log10().floor());
-    [1.0, 2.0, 5.0, 10.0]
-        .into_iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag)
+    [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10.0 * mag)
 }
 
 /// A number with at most 3 decimals and no trailing zeros (`0.5`, `12`, `0.024`).

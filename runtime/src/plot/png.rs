@@ -10,35 +10,14 @@ use super::scene::{Anchor, Rgb, Scene, Shape};
 
 /// The scene as a PNG file.
 pub fn render(scene: &Scene) -> Vec<u8> {
-    let mut canvas = Canvas::new(
-        scene.width as u32,
-        scene.height.ceil() as u32,
-        scene.background,
-    );
+    let mut canvas = Canvas::new(scene.width as u32, scene.height.ceil() as u32, scene.background);
     for shape in &scene.shapes {
         match shape {
             Shape::Rect { x, y, w, h, color } => canvas.fill(*x, *y, x + w, y + h, *color),
-            Shape::Line {
-                x1,
-                y1,
-                x2,
-                y2,
-                color,
-            } => canvas.fill(
-                x1.min(*x2),
-                y1.min(*y2),
-                x1.max(*x2) + 1.0,
-                y1.max(*y2) + 1.0,
-                *color,
-            ),
-            Shape::Steps {
-                xs,
-                ys,
-                x_end,
-                base,
-                fill,
-                stroke,
-            } => {
+            Shape::Line { x1, y1, x2, y2, color } => {
+                canvas.fill(x1.min(*x2), y1.min(*y2), x1.max(*x2) + 1.0, y1.max(*y2) + 1.0, *color)
+            }
+            Shape::Steps { xs, ys, x_end, base, fill, stroke } => {
                 for i in 0..xs.len() {
                     let x1 = xs.get(i + 1).copied().unwrap_or(*x_end);
                     if let Some(fill) = fill {
@@ -47,25 +26,12 @@ pub fn render(scene: &Scene) -> Vec<u8> {
                     if let Some(stroke) = stroke {
                         canvas.fill(xs[i], ys[i] - 1.0, x1, ys[i] + 1.0, *stroke);
                         if let Some(&y_next) = ys.get(i + 1) {
-                            canvas.fill(
-                                x1 - 1.0,
-                                ys[i].min(y_next) - 1.0,
-                                x1 + 1.0,
-                                ys[i].max(y_next) + 1.0,
-                                *stroke,
-                            );
+                            canvas.fill(x1 - 1.0, ys[i].min(y_next) - 1.0, x1 + 1.0, ys[i].max(y_next) + 1.0, *stroke);
                         }
                     }
                 }
             }
-            Shape::Text {
-                x,
-                y,
-                size,
-                anchor,
-                text,
-                color,
-            } => {
+            Shape::Text { x, y, size, anchor, text, color } => {
                 let scale = size.scale();
                 let width = text.chars().count() as f32 * size.advance();
                 let left = match anchor {
@@ -94,12 +60,7 @@ struct Canvas {
 impl Canvas {
     fn new(width: u32, height: u32, background: Rgb) -> Self {
         let (width, height) = (width.max(1), height.max(1));
-        Self {
-            width,
-            height,
-            pixels: vec![0; (width * height) as usize],
-            palette: vec![background],
-        }
+        Self { width, height, pixels: vec![0; (width * height) as usize], palette: vec![background] }
     }
 
     fn index(&mut self, color: Rgb) -> u8 {
@@ -114,11 +75,7 @@ impl Canvas {
             let d = |a: u8, b: u8| (a as i32 - b as i32).pow(2);
             d(c.0, color.0) + d(c.1, color.1) + d(c.2, color.2)
         };
-        self.palette
-            .iter()
-            .enumerate()
-            .min_by_key(|(_, c)| dist(c))
-            .map_or(0, |(i, _)| i as u8)
+        self.palette.iter().enumerate().min_by_key(|(_, c)| dist(c)).map_or(0, |(i, _)| i as u8)
     }
 
     /// Fills `[x0, x1) × [y0, y1)` (rounded to pixels, clipped).
@@ -163,11 +120,7 @@ impl Canvas {
         let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
         chunk(&mut png, b"IHDR", &ihdr);
         chunk(&mut png, b"PLTE", &plte);
-        chunk(
-            &mut png,
-            b"IDAT",
-            &miniz_oxide::deflate::compress_to_vec_zlib(&raw, 6),
-        );
+        chunk(&mut png, b"IDAT", &miniz_oxide::deflate::compress_to_vec_zlib(&raw, 6));
         chunk(&mut png, b"IEND", &[]);
         png
     }
@@ -188,11 +141,7 @@ fn crc32(bytes: &[u8]) -> u32 {
     for &b in bytes {
         crc ^= b as u32;
         for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ 0xedb8_8320
-            } else {
-                crc >> 1
-            };
+            crc = if crc & 1 != 0 { (crc >> 1) ^ 0xedb8_8320 } else { crc >> 1 };
         }
     }
     !crc

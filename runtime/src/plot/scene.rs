@@ -106,12 +106,7 @@ pub struct Scene {
 
 impl Scene {
     pub fn new(width: f32, height: f32, background: Rgb) -> Self {
-        Self {
-            width,
-            height,
-            background,
-            shapes: Vec::new(),
-        }
+        Self { width, height, background, shapes: Vec::new() }
     }
     pub fn push(&mut self, shape: Shape) {
         self.shapes.push(shape);

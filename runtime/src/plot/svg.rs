@@ -17,11 +17,7 @@ pub fn render(scene: &Scene) -> String {
         w = scene.width,
         h = scene.height
     );
-    let _ = writeln!(
-        out,
-        r#"<rect width="100%" height="100%" fill="{}"/>"#,
-        scene.background.hex()
-    );
+    let _ = writeln!(out, r#"<rect width="100%" height="100%" fill="{}"/>"#, scene.background.hex());
     for shape in &scene.shapes {
         match shape {
             Shape::Rect { x, y, w, h, color } => {
@@ -31,27 +27,14 @@ pub fn render(scene: &Scene) -> String {
                     color.hex()
                 );
             }
-            Shape::Line {
-                x1,
-                y1,
-                x2,
-                y2,
-                color,
-            } => {
+            Shape::Line { x1, y1, x2, y2, color } => {
                 let _ = writeln!(
                     out,
                     r#"<line x1="{x1:.1}" y1="{y1:.1}" x2="{x2:.1}" y2="{y2:.1}" stroke="{}" stroke-width="1"/>"#,
                     color.hex()
                 );
             }
-            Shape::Steps {
-                xs,
-                ys,
-                x_end,
-                base,
-                fill,
-                stroke,
-            } => {
+            Shape::Steps { xs, ys, x_end, base, fill, stroke } => {
                 let (Some(&x0), Some(&y0)) = (xs.first(), ys.first()) else {
                     continue;
                 };
@@ -62,28 +45,14 @@ pub fn render(scene: &Scene) -> String {
                 }
                 let _ = write!(d, " H{x_end:.1}");
                 if let Some(fill) = fill {
-                    let _ = writeln!(
-                        out,
-                        r#"<path d="{d} V{base:.1} H{x0:.1} Z" fill="{}"/>"#,
-                        fill.hex()
-                    );
+                    let _ = writeln!(out, r#"<path d="{d} V{base:.1} H{x0:.1} Z" fill="{}"/>"#, fill.hex());
                 }
                 if let Some(stroke) = stroke {
-                    let _ = writeln!(
-                        out,
-                        r#"<path d="{d}" fill="none" stroke="{}" stroke-width="1.5"/>"#,
-                        stroke.hex()
-                    );
+                    let _ =
+                        writeln!(out, r#"<path d="{d}" fill="none" stroke="{}" stroke-width="1.5"/>"#, stroke.hex());
                 }
             }
-            Shape::Text {
-                x,
-                y,
-                size,
-                anchor,
-                text,
-                color,
-            } => {
+            Shape::Text { x, y, size, anchor, text, color } => {
                 let anchor = match anchor {
                     Anchor::Start => "start",
                     Anchor::Middle => "middle",

@@ -20,22 +20,13 @@ use crate::clock::Tick;
 /// Writes `table` as CSV to `out`.
 pub fn write_csv(table: &impl TraceTable, mut out: impl Write) -> Result<(), TraceError> {
     let io = |e: std::io::Error| {
-        TraceError::new(
-            "",
-            format!("cannot write the CSV trace: {e}"),
-            "check the disk and the path",
-        )
+        TraceError::new("", format!("cannot write the CSV trace: {e}"), "check the disk and the path")
     };
     let mut line = String::from("tick,t");
     for l in 0..table.layer_count() {
         for c in 0..table.column_count(l) {
             let (name, kind) = table.column(l, c);
-            line.push_str(&format!(
-                ",{}/{}:{}",
-                table.layer_path(l),
-                name,
-                kind.as_str()
-            ));
+            line.push_str(&format!(",{}/{}:{}", table.layer_path(l), name, kind.as_str()));
         }
     }
     line.push('\n');
@@ -63,69 +54,41 @@ pub fn write_csv(table: &impl TraceTable, mut out: impl Write) -> Result<(), Tra
 /// Reads a CSV trace written by [`write_csv`].
 pub fn read_csv(text: &str) -> Result<Trace, TraceError> {
     let mut lines = text.lines().enumerate();
-    let (_, header) = lines.next().ok_or_else(|| {
-        TraceError::new(
-            "line 1",
-            "the CSV trace is empty",
-            "pass a trace written by `write_csv`",
-        )
-    })?;
+    let (_, header) = lines
+        .next()
+        .ok_or_else(|| TraceError::new("line 1", "the CSV trace is empty", "pass a trace written by `write_csv`"))?;
     let cells: Vec<&str> = header.trim_end_matches('\r').split(',').collect();
     if cells.len() < 2 || cells[0] != "tick" || cells[1] != "t" {
         return Err(TraceError::new(
             "line 1",
-            format!(
-                "the header starts with `{}`, not `tick,t`",
-                cells[..cells.len().min(2)].join(",")
-            ),
+            format!("the header starts with `{}`, not `tick,t`", cells[..cells.len().min(2)].join(",")),
             "pass a trace written by nbh's `write_csv`",
         ));
     }
     let mut layers: Vec<TraceLayer> = Vec::new();
     for (i, cell) in cells[2..].iter().enumerate() {
         let place = format!("line 1, column {}", i + 3);
-        let bad = |what: String| {
-            TraceError::new(
-                place.clone(),
-                what,
-                "header cells are `<layer path>/<column>:<kind>`",
-            )
-        };
-        let (path_col, kind) = cell
-            .rsplit_once(':')
-            .ok_or_else(|| bad(format!("`{cell}` has no `:<kind>`")))?;
+        let bad =
+            |what: String| TraceError::new(place.clone(), what, "header cells are `<layer path>/<column>:<kind>`");
+        let (path_col, kind) = cell.rsplit_once(':').ok_or_else(|| bad(format!("`{cell}` has no `:<kind>`")))?;
         let kind = ColumnKind::parse(kind).ok_or_else(|| {
-            bad(format!(
-                "unknown column kind `{kind}` (activation, desired, target, actuator, sensor)"
-            ))
+            bad(format!("unknown column kind `{kind}` (activation, desired, target, actuator, sensor)"))
         })?;
         let (path, name) = path_col
             .rsplit_once('/')
             .filter(|(p, n)| !p.is_empty() && !n.is_empty())
-            .ok_or_else(|| {
-                bad(format!(
-                    "`{cell}` has no `<layer path>/` before the column name"
-                ))
-            })?;
+            .ok_or_else(|| bad(format!("`{cell}` has no `<layer path>/` before the column name")))?;
         match layers.last_mut() {
             Some(last) if last.path == path => {}
             _ => {
                 if layers.iter().any(|l| l.path == path) {
-                    return Err(bad(format!(
-                        "the columns of layer `{path}` are not next to each other"
-                    )));
+                    return Err(bad(format!("the columns of layer `{path}` are not next to each other")));
                 }
-                layers.push(TraceLayer {
-                    path: path.to_owned(),
-                    ..TraceLayer::default()
-                });
+                layers.push(TraceLayer { path: path.to_owned(), ..TraceLayer::default() });
             }
         }
         if let Some(last) = layers.last_mut() {
-            last.columns.push(TraceColumn {
-                name: name.to_owned(),
-                kind,
-            });
+            last.columns.push(TraceColumn { name: name.to_owned(), kind });
         }
     }
 
@@ -145,11 +108,7 @@ pub fn read_csv(text: &str) -> Result<Trace, TraceError> {
             ));
         }
         let tick: u64 = row[0].parse().map_err(|_| {
-            TraceError::new(
-                place(1),
-                format!("tick `{}` is not a whole number", row[0]),
-                "ticks count from 0",
-            )
+            TraceError::new(place(1), format!("tick `{}` is not a whole number", row[0]), "ticks count from 0")
         })?;
         let t = parse_value(row[1], &place(2))?;
         if base_period_us.is_none() && tick > 0 {
@@ -175,11 +134,7 @@ pub fn read_csv(text: &str) -> Result<Trace, TraceError> {
             } else if filled != 0 {
                 return Err(TraceError::new(
                     place(col + 1),
-                    format!(
-                        "layer `{}` has {filled} of {} cells filled",
-                        layer.path,
-                        cells.len()
-                    ),
+                    format!("layer `{}` has {filled} of {} cells filled", layer.path, cells.len()),
                     "a layer's cells are all filled (it stepped) or all empty: re-export the trace",
                 ));
             }
@@ -191,20 +146,12 @@ pub fn read_csv(text: &str) -> Result<Trace, TraceError> {
         layer.period_ticks = u32::try_from(g).unwrap_or(u32::MAX).max(1);
     }
     // Without a tick > 0 the period cannot be seen; assume the paper's 12 ms servo cycle.
-    Ok(Trace {
-        program: String::new(),
-        base_period_us: base_period_us.unwrap_or(12_000),
-        layers,
-    })
+    Ok(Trace { program: String::new(), base_period_us: base_period_us.unwrap_or(12_000), layers })
 }
 
 fn parse_value(cell: &str, place: &str) -> Result<f64, TraceError> {
     cell.parse().map_err(|_| {
-        TraceError::new(
-            place,
-            format!("`{cell}` is not a number"),
-            "values are decimal numbers, `NaN` or `inf`",
-        )
+        TraceError::new(place, format!("`{cell}` is not a number"), "values are decimal numbers, `NaN` or `inf`")
     })
 }
 
@@ -242,9 +189,7 @@ mod tests {
 
     #[test]
     fn infers_periods() {
-        let t =
-            read_csv("tick,t,a/x:sensor,b/y:activation\n0,0.0,1,2\n1,0.024,3,\n2,0.048,4,5\r\n\n")
-                .unwrap();
+        let t = read_csv("tick,t,a/x:sensor,b/y:activation\n0,0.0,1,2\n1,0.024,3,\n2,0.048,4,5\r\n\n").unwrap();
         assert_eq!(t.base_period_us, 24_000);
         assert_eq!((t.layers[0].period_ticks, t.layers[1].period_ticks), (1, 2));
         assert_eq!(t.layers[1].ticks, [0, 2]);

@@ -22,12 +22,7 @@ pub struct TraceError {
 impl TraceError {
     /// An error at `place` (may be empty).
     pub fn new(place: impl Into<String>, what: impl Into<String>, help: impl Into<String>) -> Self {
-        Self {
-            file: None,
-            place: place.into(),
-            what: what.into(),
-            help: help.into(),
-        }
+        Self { file: None, place: place.into(), what: what.into(), help: help.into() }
     }
 
     /// The same error, located in `file`.
@@ -57,12 +52,8 @@ mod tests {
 
     #[test]
     fn display_says_where_what_and_help() {
-        let e = TraceError::new("line 3", "bad number `x`", "write a number")
-            .in_file(Path::new("t.csv"));
-        assert_eq!(
-            e.to_string(),
-            "t.csv: line 3: bad number `x`\n  help: write a number"
-        );
+        let e = TraceError::new("line 3", "bad number `x`", "write a number").in_file(Path::new("t.csv"));
+        assert_eq!(e.to_string(), "t.csv: line 3: bad number `x`\n  help: write a number");
         assert_eq!(TraceError::new("", "w", "h").to_string(), "w\n  help: h");
     }
 }

@@ -26,11 +26,7 @@ enum Node {
 
 impl Member {
     fn new(key: &str, node: Node) -> Self {
-        Self {
-            key: key.to_owned(),
-            json_key: Value::String(key.to_owned()).to_string(),
-            node,
-        }
+        Self { key: key.to_owned(), json_key: Value::String(key.to_owned()).to_string(), node }
     }
 }
 
@@ -47,21 +43,13 @@ pub(super) fn build<'a>(names: impl IntoIterator<Item = &'a str>) -> Result<Vec<
     Ok(root)
 }
 
-fn insert(
-    members: &mut Vec<Member>,
-    segments: &[&str],
-    column: usize,
-    name: &str,
-) -> Result<(), String> {
+fn insert(members: &mut Vec<Member>, segments: &[&str], column: usize, name: &str) -> Result<(), String> {
     let (first, rest) = match segments {
         [first, rest @ ..] => (*first, rest),
         [] => return Ok(()),
     };
-    let conflict = || {
-        format!(
-            "column name `{name}` collides with another column (one is a prefix of the other, or repeats it)"
-        )
-    };
+    let conflict =
+        || format!("column name `{name}` collides with another column (one is a prefix of the other, or repeats it)");
     match members.iter_mut().find(|m| m.key == first) {
         None if rest.is_empty() => members.push(Member::new(first, Node::Leaf(column))),
         None => {
@@ -69,10 +57,7 @@ fn insert(
             insert(&mut inner, rest, column, name)?;
             members.push(Member::new(first, Node::Object(inner)));
         }
-        Some(Member {
-            node: Node::Object(inner),
-            ..
-        }) if !rest.is_empty() => insert(inner, rest, column, name)?,
+        Some(Member { node: Node::Object(inner), .. }) if !rest.is_empty() => insert(inner, rest, column, name)?,
         Some(_) => return Err(conflict()),
     }
     Ok(())
@@ -145,10 +130,7 @@ mod tests {
         let mut out = String::from("{\"tick\":1");
         write_members(&tree, &[1.0, 0.5, f64::NAN, -0.25], &mut out);
         out.push('}');
-        assert_eq!(
-            out,
-            r#"{"tick":1,"kick":1.0,"gait":{"x":0.5,"theta":-0.25},"desired":{"kick":null}}"#
-        );
+        assert_eq!(out, r#"{"tick":1,"kick":1.0,"gait":{"x":0.5,"theta":-0.25},"desired":{"kick":null}}"#);
         let parsed: Map<String, Value> = serde_json::from_str(&out).unwrap();
         assert_eq!(lookup(&parsed, "gait.theta"), Some(&json!(-0.25)));
         assert_eq!(lookup(&parsed, "gait.y"), None);

@@ -28,37 +28,25 @@ const HELP_WRITE: &str = "check the disk and the path";
 
 /// Writes `table` as MCAP to `out`.
 pub fn write_mcap<W: Write + Seek>(table: &impl TraceTable, out: W) -> Result<(), TraceError> {
-    let werr = |e: mcap::McapError| {
-        TraceError::new("", format!("cannot write the MCAP trace: {e}"), HELP_WRITE)
-    };
-    let options = mcap::WriteOptions::new()
-        .library(concat!("nbh-runtime ", env!("CARGO_PKG_VERSION")))
-        .profile("");
+    let werr = |e: mcap::McapError| TraceError::new("", format!("cannot write the MCAP trace: {e}"), HELP_WRITE);
+    let options = mcap::WriteOptions::new().library(concat!("nbh-runtime ", env!("CARGO_PKG_VERSION"))).profile("");
     let mut writer = options.create(out).map_err(werr)?;
     let mut channels = Vec::with_capacity(table.layer_count());
     // Per layer: the nested JSON members of its columns.
     let mut trees = Vec::with_capacity(table.layer_count());
     for l in 0..table.layer_count() {
         let path = table.layer_path(l);
-        let tree = json_tree::build((0..table.column_count(l)).map(|c| table.column(l, c).0))
-            .map_err(|what| {
-                TraceError::new(
-                    format!("layer {path}"),
-                    what,
-                    "rename the column: the trace's schema comes from the compiler",
-                )
-            })?;
-        let schema = layer_json_schema(table, l, &tree);
-        let schema_id = writer
-            .add_schema(&format!("nbh/{path}"), "jsonschema", schema.as_bytes())
-            .map_err(werr)?;
-        let channel = writer
-            .add_channel(
-                schema_id,
-                &format!("/behavior/{path}"),
-                "json",
-                &channel_metadata(table, l),
+        let tree = json_tree::build((0..table.column_count(l)).map(|c| table.column(l, c).0)).map_err(|what| {
+            TraceError::new(
+                format!("layer {path}"),
+                what,
+                "rename the column: the trace's schema comes from the compiler",
             )
+        })?;
+        let schema = layer_json_schema(table, l, &tree);
+        let schema_id = writer.add_schema(&format!("nbh/{path}"), "jsonschema", schema.as_bytes()).map_err(werr)?;
+        let channel = writer
+            .add_channel(schema_id, &format!("/behavior/{path}"), "json", &channel_metadata(table, l))
             .map_err(werr)?;
         channels.push(channel);
         trees.push(tree);
@@ -80,9 +68,7 @@ pub fn write_mcap<W: Write + Seek>(table: &impl TraceTable, out: W) -> Result<()
                 log_time: time.nanos(),
                 publish_time: time.nanos(),
             };
-            writer
-                .write_to_known_channel(&header, message.as_bytes())
-                .map_err(werr)?;
+            writer.write_to_known_channel(&header, message.as_bytes()).map_err(werr)?;
         }
         Ok(())
     })?;
@@ -93,17 +79,9 @@ pub fn write_mcap<W: Write + Seek>(table: &impl TraceTable, out: W) -> Result<()
 /// A JSON Schema (draft 2020-12) of one layer's messages.
 fn layer_json_schema(table: &impl TraceTable, l: usize, tree: &[json_tree::Member]) -> String {
     let mut properties = Map::new();
-    properties.insert(
-        "tick".into(),
-        json!({"type": "integer", "description": "base tick"}),
-    );
-    properties.insert(
-        "t".into(),
-        json!({"type": "number", "description": "logical time, s"}),
-    );
-    let kinds: Vec<_> = (0..table.column_count(l))
-        .map(|c| table.column(l, c).1)
-        .collect();
+    properties.insert("tick".into(), json!({"type": "integer", "description": "base tick"}));
+    properties.insert("t".into(), json!({"type": "number", "description": "logical time, s"}));
+    let kinds: Vec<_> = (0..table.column_count(l)).map(|c| table.column(l, c).1).collect();
     properties.extend(json_tree::schema_properties(tree, &kinds));
     json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -124,15 +102,9 @@ fn channel_metadata(table: &impl TraceTable, l: usize) -> BTreeMap<String, Strin
         .collect();
     BTreeMap::from([
         ("nbh.program".into(), table.program().to_owned()),
-        (
-            "nbh.base_period_us".into(),
-            table.base_period_us().to_string(),
-        ),
+        ("nbh.base_period_us".into(), table.base_period_us().to_string()),
         ("nbh.layer".into(), l.to_string()),
-        (
-            "nbh.period_ticks".into(),
-            table.layer_period_ticks(l).to_string(),
-        ),
+        ("nbh.period_ticks".into(), table.layer_period_ticks(l).to_string()),
         ("nbh.columns".into(), Value::Array(columns).to_string()),
         ("nbh.dropped".into(), table.dropped_rows(l).to_string()),
     ])

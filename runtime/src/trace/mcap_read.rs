@@ -25,11 +25,7 @@ const HELP_READ: &str = "pass an MCAP trace written by nbh (`write_mcap`); if it
 pub fn read_mcap(bytes: &[u8]) -> Result<Trace, TraceError> {
     let mut records = RecordScan::default();
     let body = bytes.strip_prefix(MAGIC).ok_or_else(|| {
-        TraceError::new(
-            "byte 0",
-            "not a readable MCAP file: the MCAP magic bytes are missing",
-            HELP_READ,
-        )
+        TraceError::new("byte 0", "not a readable MCAP file: the MCAP magic bytes are missing", HELP_READ)
     })?;
     records.scan(body, MAGIC.len(), true)?;
     if !records.footer {
@@ -65,37 +61,21 @@ pub fn read_mcap(bytes: &[u8]) -> Result<Trace, TraceError> {
         let layer = &mut trace.layers[l];
         let place = format!("channel /behavior/{}, message {}", layer.path, counts[l]);
         counts[l] += 1;
-        let object: Map<String, Value> = serde_json::from_slice(data).map_err(|e| {
-            TraceError::new(
-                place.clone(),
-                format!("message is not a JSON object: {e}"),
-                HELP_READ,
-            )
-        })?;
-        let tick = object.get("tick").and_then(Value::as_u64).ok_or_else(|| {
-            TraceError::new(
-                place.clone(),
-                "message has no whole-number `tick`",
-                HELP_READ,
-            )
-        })?;
+        let object: Map<String, Value> = serde_json::from_slice(data)
+            .map_err(|e| TraceError::new(place.clone(), format!("message is not a JSON object: {e}"), HELP_READ))?;
+        let tick = object
+            .get("tick")
+            .and_then(Value::as_u64)
+            .ok_or_else(|| TraceError::new(place.clone(), "message has no whole-number `tick`", HELP_READ))?;
         layer.ticks.push(tick);
         for col in &layer.columns {
             let v = match super::json_tree::lookup(&object, &col.name) {
                 Some(Value::Null) => f64::NAN,
                 Some(v) => v.as_f64().ok_or_else(|| {
-                    TraceError::new(
-                        place.clone(),
-                        format!("`{}` is not a number: {v}", col.name),
-                        HELP_READ,
-                    )
+                    TraceError::new(place.clone(), format!("`{}` is not a number: {v}", col.name), HELP_READ)
                 })?,
                 None => {
-                    return Err(TraceError::new(
-                        place,
-                        format!("message has no column `{}`", col.name),
-                        HELP_READ,
-                    ));
+                    return Err(TraceError::new(place, format!("message has no column `{}`", col.name), HELP_READ));
                 }
             };
             layer.values.push(v);
@@ -134,11 +114,7 @@ impl<'a> RecordScan<'a> {
             let opcode = r.u8()?;
             let len = r.u64()?;
             let body = r.take(len)?;
-            let mut b = Reader {
-                data: body,
-                pos: 0,
-                base: at + 9,
-            };
+            let mut b = Reader { data: body, pos: 0, base: at + 9 };
             match opcode {
                 OP_FOOTER if top => {
                     self.footer = true;
@@ -150,20 +126,14 @@ impl<'a> RecordScan<'a> {
                     let topic = b.string()?.to_owned();
                     let _encoding = b.string()?;
                     let map_len = b.u32()?;
-                    let mut m = Reader {
-                        data: b.take(map_len as u64)?,
-                        pos: 0,
-                        base: b.offset(),
-                    };
+                    let mut m = Reader { data: b.take(map_len as u64)?, pos: 0, base: b.offset() };
                     let mut metadata = BTreeMap::new();
                     while m.pos < m.data.len() {
                         let key = m.string()?.to_owned();
                         metadata.insert(key, m.string()?.to_owned());
                     }
                     // The summary repeats channel records; the first one stands.
-                    self.channels
-                        .entry(id)
-                        .or_insert(ChannelRecord { topic, metadata });
+                    self.channels.entry(id).or_insert(ChannelRecord { topic, metadata });
                 }
                 OP_MESSAGE => {
                     let channel = b.u16()?;
@@ -176,9 +146,7 @@ impl<'a> RecordScan<'a> {
                     if !compression.is_empty() {
                         return Err(TraceError::new(
                             format!("byte {at}"),
-                            format!(
-                                "the chunk is compressed with `{compression}`, which nbh does not read"
-                            ),
+                            format!("the chunk is compressed with `{compression}`, which nbh does not read"),
                             "re-export the trace uncompressed (nbh writes uncompressed MCAP)",
                         ));
                     }
@@ -216,9 +184,7 @@ impl<'a> Reader<'a> {
             }
             _ => Err(TraceError::new(
                 format!("byte {}", self.offset()),
-                format!(
-                    "a record needs {len} more bytes but only {left} are left (truncated or damaged)"
-                ),
+                format!("a record needs {len} more bytes but only {left} are left (truncated or damaged)"),
                 HELP_READ,
             )),
         }
@@ -246,13 +212,8 @@ impl<'a> Reader<'a> {
     fn string(&mut self) -> Result<&'a str, TraceError> {
         let at = self.offset();
         let len = self.u32()?;
-        std::str::from_utf8(self.take(len as u64)?).map_err(|_| {
-            TraceError::new(
-                format!("byte {at}"),
-                "a string in the file is not UTF-8",
-                HELP_READ,
-            )
-        })
+        std::str::from_utf8(self.take(len as u64)?)
+            .map_err(|_| TraceError::new(format!("byte {at}"), "a string in the file is not UTF-8", HELP_READ))
     }
 }
 
@@ -260,38 +221,19 @@ impl<'a> Reader<'a> {
 fn read_channel(ch: &ChannelRecord, trace: &mut Trace) -> Result<TraceLayer, TraceError> {
     let place = format!("channel {}", ch.topic);
     let path = ch.topic.strip_prefix("/behavior/").ok_or_else(|| {
-        TraceError::new(
-            place.clone(),
-            "topic is not `/behavior/<layer>`: not an nbh trace layer",
-            HELP_READ,
-        )
+        TraceError::new(place.clone(), "topic is not `/behavior/<layer>`: not an nbh trace layer", HELP_READ)
     })?;
     trace.program = meta(ch, "nbh.program")?.to_owned();
     trace.base_period_us = meta_number(ch, "nbh.base_period_us")?;
     let columns_json = meta(ch, "nbh.columns")?;
-    let bad_columns = || {
-        TraceError::new(
-            place.clone(),
-            "metadata `nbh.columns` is not a list of {name, kind}",
-            HELP_READ,
-        )
-    };
+    let bad_columns =
+        || TraceError::new(place.clone(), "metadata `nbh.columns` is not a list of {name, kind}", HELP_READ);
     let list: Vec<Value> = serde_json::from_str(columns_json).map_err(|_| bad_columns())?;
     let mut columns = Vec::with_capacity(list.len());
     for c in &list {
-        let name = c
-            .get("name")
-            .and_then(Value::as_str)
-            .ok_or_else(bad_columns)?;
-        let kind = c
-            .get("kind")
-            .and_then(Value::as_str)
-            .and_then(ColumnKind::parse)
-            .ok_or_else(bad_columns)?;
-        columns.push(TraceColumn {
-            name: name.to_owned(),
-            kind,
-        });
+        let name = c.get("name").and_then(Value::as_str).ok_or_else(bad_columns)?;
+        let kind = c.get("kind").and_then(Value::as_str).and_then(ColumnKind::parse).ok_or_else(bad_columns)?;
+        columns.push(TraceColumn { name: name.to_owned(), kind });
     }
     Ok(TraceLayer {
         path: path.to_owned(),
@@ -305,11 +247,7 @@ fn read_channel(ch: &ChannelRecord, trace: &mut Trace) -> Result<TraceLayer, Tra
 
 fn meta<'c>(ch: &'c ChannelRecord, key: &str) -> Result<&'c str, TraceError> {
     ch.metadata.get(key).map(String::as_str).ok_or_else(|| {
-        TraceError::new(
-            format!("channel {}", ch.topic),
-            format!("metadata `{key}` is missing"),
-            HELP_READ,
-        )
+        TraceError::new(format!("channel {}", ch.topic), format!("metadata `{key}` is missing"), HELP_READ)
     })
 }
 

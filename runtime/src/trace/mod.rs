@@ -29,12 +29,8 @@ use std::path::Path;
 /// magic bytes. Errors name the file.
 pub fn read_trace(path: &Path) -> Result<Trace, TraceError> {
     let bytes = std::fs::read(path).map_err(|e| {
-        TraceError::new(
-            "",
-            format!("cannot read the trace file: {e}"),
-            "check the path and that the file is readable",
-        )
-        .in_file(path)
+        TraceError::new("", format!("cannot read the trace file: {e}"), "check the path and that the file is readable")
+            .in_file(path)
     })?;
     let result = if bytes.starts_with(mcap::MAGIC) {
         read_mcap(&bytes)
@@ -51,10 +47,7 @@ pub fn read_trace(path: &Path) -> Result<Trace, TraceError> {
     let mut trace = result.map_err(|e| e.in_file(path))?;
     if trace.program.is_empty() {
         // CSV carries no program name: the file stem stands in for it.
-        trace.program = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        trace.program = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     }
     Ok(trace)
 }
@@ -72,18 +65,12 @@ type RowRef<'a> = Option<(usize, &'a [f64])>;
 /// Calls `f` for every base tick at which any layer has a row, ticks ascending, with each layer's
 /// row at that tick (or `None`). Layers' rows must be in ascending tick order (the recorder's
 /// are); a layer with two rows at one tick gives two calls.
-fn merged_ticks<T: TraceTable, E>(
-    table: &T,
-    mut f: impl FnMut(u64, &[RowRef<'_>]) -> Result<(), E>,
-) -> Result<(), E> {
+fn merged_ticks<T: TraceTable, E>(table: &T, mut f: impl FnMut(u64, &[RowRef<'_>]) -> Result<(), E>) -> Result<(), E> {
     let layers = table.layer_count();
     let mut cursor = vec![0_usize; layers];
     let mut rows: Vec<RowRef<'_>> = vec![None; layers];
     loop {
-        let next = (0..layers)
-            .filter(|&l| cursor[l] < table.row_count(l))
-            .map(|l| table.row_at(l, cursor[l]).0)
-            .min();
+        let next = (0..layers).filter(|&l| cursor[l] < table.row_count(l)).map(|l| table.row_at(l, cursor[l]).0).min();
         let Some(tick) = next else { return Ok(()) };
         for l in 0..layers {
             rows[l] = None;

@@ -84,11 +84,7 @@ impl TraceRecorder {
         let ring = &mut self.layers[layer];
         let slot = ring.next;
         // A compare instead of `%`: a division would cost more than the rest of the row.
-        ring.next = if slot + 1 == ring.capacity {
-            0
-        } else {
-            slot + 1
-        };
+        ring.next = if slot + 1 == ring.capacity { 0 } else { slot + 1 };
         if ring.len == ring.capacity {
             ring.dropped += 1;
         } else {
@@ -159,10 +155,7 @@ impl TraceTable for TraceRecorder {
     fn row_at(&self, layer: usize, row: usize) -> (u64, &[f64]) {
         let ring = &self.layers[layer];
         let slot = ring.slot(row);
-        (
-            ring.ticks[slot],
-            &ring.values[slot * ring.width..(slot + 1) * ring.width],
-        )
+        (ring.ticks[slot], &ring.values[slot * ring.width..(slot + 1) * ring.width])
     }
     fn dropped_rows(&self, layer: usize) -> u64 {
         self.layers[layer].dropped
@@ -182,23 +175,14 @@ mod tests {
                 path: "body/skills",
                 period_ticks: 1,
                 columns: &[
-                    Column {
-                        name: "walk",
-                        kind: ColumnKind::Activation,
-                    },
-                    Column {
-                        name: "gait.x",
-                        kind: ColumnKind::Actuator,
-                    },
+                    Column { name: "walk", kind: ColumnKind::Activation },
+                    Column { name: "gait.x", kind: ColumnKind::Actuator },
                 ],
             },
             LayerSchema {
                 path: "body/soccer",
                 period_ticks: 2,
-                columns: &[Column {
-                    name: "kick",
-                    kind: ColumnKind::Activation,
-                }],
+                columns: &[Column { name: "kick", kind: ColumnKind::Activation }],
             },
         ],
     };

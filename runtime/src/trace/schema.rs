@@ -85,10 +85,7 @@ pub(crate) fn name_problem(name: &str, allow_slash: bool) -> Option<&'static str
     if name.is_empty() {
         return Some("is empty");
     }
-    if name
-        .chars()
-        .any(|c| c == ',' || c == ':' || c == '"' || c.is_control())
-    {
+    if name.chars().any(|c| c == ',' || c == ':' || c == '"' || c.is_control()) {
         return Some("contains `,`, `:`, `\"` or a control character");
     }
     if !allow_slash && name.contains('/') {
@@ -105,34 +102,18 @@ impl TraceSchema {
     pub fn validate(&self) -> Result<(), TraceError> {
         const HELP: &str = "this schema comes from the compiler: report it as a compiler bug";
         if let Some(p) = name_problem(self.program, true) {
-            return Err(TraceError::new(
-                "schema",
-                format!("program name `{}` {p}", self.program),
-                HELP,
-            ));
+            return Err(TraceError::new("schema", format!("program name `{}` {p}", self.program), HELP));
         }
         for (i, layer) in self.layers.iter().enumerate() {
             let place = format!("schema layer {i}");
             if let Some(p) = name_problem(layer.path, true) {
-                return Err(TraceError::new(
-                    place,
-                    format!("layer path `{}` {p}", layer.path),
-                    HELP,
-                ));
+                return Err(TraceError::new(place, format!("layer path `{}` {p}", layer.path), HELP));
             }
             if layer.period_ticks == 0 {
-                return Err(TraceError::new(
-                    place,
-                    format!("layer `{}` has period 0", layer.path),
-                    HELP,
-                ));
+                return Err(TraceError::new(place, format!("layer `{}` has period 0", layer.path), HELP));
             }
             if self.layers[..i].iter().any(|l| l.path == layer.path) {
-                return Err(TraceError::new(
-                    place,
-                    format!("layer `{}` appears twice", layer.path),
-                    HELP,
-                ));
+                return Err(TraceError::new(place, format!("layer `{}` appears twice", layer.path), HELP));
             }
             for (j, col) in layer.columns.iter().enumerate() {
                 if let Some(p) = name_problem(col.name, false) {
@@ -179,17 +160,11 @@ mod tests {
             layers: &[LayerSchema {
                 path: "a/b",
                 period_ticks: 1,
-                columns: &[Column {
-                    name: "x/y",
-                    kind: ColumnKind::Sensor,
-                }],
+                columns: &[Column { name: "x/y", kind: ColumnKind::Sensor }],
             }],
         };
         let e = BAD_COL.validate().unwrap_err();
-        assert!(
-            e.to_string().contains("column name `x/y` contains `/`"),
-            "{e}"
-        );
+        assert!(e.to_string().contains("column name `x/y` contains `/`"), "{e}");
         static DUP: TraceSchema = TraceSchema {
             program: "p",
             base_period_us: 12_000,
@@ -197,14 +172,8 @@ mod tests {
                 path: "a",
                 period_ticks: 1,
                 columns: &[
-                    Column {
-                        name: "x",
-                        kind: ColumnKind::Sensor,
-                    },
-                    Column {
-                        name: "x",
-                        kind: ColumnKind::Target,
-                    },
+                    Column { name: "x", kind: ColumnKind::Sensor },
+                    Column { name: "x", kind: ColumnKind::Target },
                 ],
             }],
         };
@@ -216,14 +185,8 @@ mod tests {
                 path: "a",
                 period_ticks: 1,
                 columns: &[
-                    Column {
-                        name: "gait",
-                        kind: ColumnKind::Actuator,
-                    },
-                    Column {
-                        name: "gait.x",
-                        kind: ColumnKind::Actuator,
-                    },
+                    Column { name: "gait", kind: ColumnKind::Actuator },
+                    Column { name: "gait.x", kind: ColumnKind::Actuator },
                 ],
             }],
         };
@@ -231,11 +194,7 @@ mod tests {
         static ZERO: TraceSchema = TraceSchema {
             program: "p",
             base_period_us: 12_000,
-            layers: &[LayerSchema {
-                path: "a",
-                period_ticks: 0,
-                columns: &[],
-            }],
+            layers: &[LayerSchema { path: "a", period_ticks: 0, columns: &[] }],
         };
         assert!(ZERO.validate().unwrap_err().what.contains("period 0"));
     }

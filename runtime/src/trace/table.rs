@@ -75,10 +75,7 @@ impl Trace {
                 let columns = (0..table.column_count(l))
                     .map(|c| {
                         let (name, kind) = table.column(l, c);
-                        TraceColumn {
-                            name: name.to_owned(),
-                            kind,
-                        }
+                        TraceColumn { name: name.to_owned(), kind }
                     })
                     .collect();
                 let mut ticks = Vec::with_capacity(table.row_count(l));
@@ -98,11 +95,7 @@ impl Trace {
                 }
             })
             .collect();
-        Trace {
-            program: table.program().to_owned(),
-            base_period_us: table.base_period_us(),
-            layers,
-        }
+        Trace { program: table.program().to_owned(), base_period_us: table.base_period_us(), layers }
     }
 }
 
