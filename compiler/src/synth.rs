@@ -34,6 +34,7 @@ pub fn program(behaviors: usize) -> String {
             "        sensor mode = if rising { Mode::Walk } else if level > 0.8 { Mode::Kick } else { Mode::Idle };\n",
         );
         s.push_str("        sensor out = level * 0.9 + 0.1 * trend;\n");
+        s.push_str("        sensor calm = since(!rising) > 1.5 && abs(trend) < 0.05;\n");
         s.push_str("        actuator speed: vec3 = [0.0, 0.0, 0.0] tau 0.5;\n");
         s.push_str("        actuator gaze: real = 0.0 tau 0.3;\n");
         s.push_str("        actuator command: Mode = Mode::Idle;\n");
@@ -41,9 +42,11 @@ pub fn program(behaviors: usize) -> String {
             let _ = writeln!(s, "        behavior B{b} {{");
             let _ = writeln!(s, "            let w = ramp(level, {}.0 / 10.0, {}.0 / 10.0);", b, b + 1);
             let _ =
-                writeln!(s, "            activation = w * (if rising {{ 1.0 }} else {{ 0.5 }}) + 0.1 * active(B{b});");
+                writeln!(s, "            activation = w * (if rising {{ 1.0 }} else {{ 0.5 }}) + 0.1 * active(B{b})");
+            s.push_str("                + (if calm { 0.05 } else { 0.0 });\n");
             let _ = writeln!(s, "            speed <- [w, {b}.0 * 0.01, sin(active_time)] tau 0.{};", b % 9 + 1);
-            let _ = writeln!(s, "            gaze <- clamp(trend * {b}.0 + 0.01 * out, -1.0, 1.0);");
+            s.push_str("            let d = trend * w + 0.01 * out;\n");
+            let _ = writeln!(s, "            gaze <- clamp(d * {b}.0, -1.0, 1.0);");
             if b % 3 == 0 {
                 s.push_str("            command <- mode;\n");
             }

@@ -11,7 +11,8 @@ mod items;
 mod prescan;
 
 use std::cell::RefCell;
-use std::sync::Once;
+use std::ops::Range;
+use std::sync::{Mutex, PoisonError};
 
 use pest::Parser as _;
 use pest::error::InputLocation;
@@ -25,20 +26,90 @@ use crate::span::{FileId, Span};
 #[grammar = "parse/nbh.pest"]
 struct NbhParser;
 
+/// Files larger than this are split at top-level items and parsed on several threads.
+const PARALLEL_BYTES: usize = 256 << 10;
+
+/// pest's "error detail" (the expected tokens of an error) is a process-wide flag that costs 2.5x
+/// parse time. It is on only while broken chunks are parsed again, and this lock keeps two
+/// compilations in one process from seeing each other's setting.
+static DETAIL_LOCK: Mutex<()> = Mutex::new(());
+
 /// Parses one file. Syntax errors go to the returned diagnostics; the AST holds what parsed.
 pub fn parse_file(file: FileId, text: &str) -> (ast::File, Vec<Diagnostic>) {
-    static DETAIL: Once = Once::new();
-    // Expected-token lists for error messages. Set once: the flag is process-wide.
-    if std::env::var_os("NBH_NO_DETAIL").is_none() {
-        DETAIL.call_once(|| pest::set_error_detail(true));
-    }
-
-    let pre = prescan::prescan(file, text);
+    let mut item_ends = Vec::new();
+    let pre = prescan::prescan(file, text, &mut item_ends);
     if !pre.is_empty() {
         return (ast::File::default(), pre);
     }
-    let cx = Cx { file, text, diags: RefCell::new(Vec::new()) };
-    let ast = match NbhParser::parse(Rule::file, text) {
+    let _guard = DETAIL_LOCK.lock().unwrap_or_else(PoisonError::into_inner);
+    pest::set_error_detail(false);
+    let groups = split(text.len(), &item_ends);
+    let parsed: Vec<Parsed> = if groups.len() == 1 {
+        vec![parse_group(file, text, 0..text.len())]
+    } else {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = groups.iter().map(|g| scope.spawn(|| parse_group(file, text, g.clone()))).collect();
+            // A panicking worker is a bug; re-raise it on this thread.
+            handles.into_iter().map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p))).collect()
+        })
+    };
+    let cx = Cx::new(file, text, 0);
+    let mut items = Vec::new();
+    let mut pending = Vec::new();
+    for p in parsed {
+        items.extend(p.file.items);
+        cx.diags.borrow_mut().extend(p.diags);
+        pending.extend(p.pending);
+    }
+    if !pending.is_empty() {
+        pest::set_error_detail(true);
+        for p in pending {
+            cx.reparse(p);
+        }
+        pest::set_error_detail(false);
+    }
+    (ast::File { items }, cx.diags.into_inner())
+}
+
+/// Contiguous byte ranges of whole top-level items, one per thread.
+fn split(len: usize, item_ends: &[usize]) -> Vec<Range<usize>> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(4);
+    if len < PARALLEL_BYTES || threads < 2 {
+        return vec![0..len];
+    }
+    let mut groups = Vec::new();
+    let mut start = 0;
+    for k in 1..threads {
+        let target = len * k / threads;
+        // The first item end at or after the target (item_ends is sorted).
+        let at = item_ends.partition_point(|&e| e < target);
+        if let Some(&end) = item_ends.get(at)
+            && end > start
+        {
+            groups.push(start..end);
+            start = end;
+        }
+    }
+    groups.push(start..len);
+    groups
+}
+
+struct Parsed {
+    file: ast::File,
+    diags: Vec<Diagnostic>,
+    pending: Vec<Pending>,
+}
+
+/// A chunk the recovering grammar skipped, to be parsed again with error detail.
+struct Pending {
+    range: Range<usize>,
+    strict: Rule,
+}
+
+fn parse_group(file: FileId, text: &str, range: Range<usize>) -> Parsed {
+    let cx = Cx::new(file, text, range.start);
+    let piece = &text[range];
+    let ast = match NbhParser::parse(Rule::file, piece) {
         Ok(mut pairs) => match pairs.next() {
             Some(file_pair) => cx.file(file_pair),
             None => ast::File::default(),
@@ -46,24 +117,31 @@ pub fn parse_file(file: FileId, text: &str) -> (ast::File, Vec<Diagnostic>) {
         Err(error) => {
             // The recovering grammar accepts any balanced input, so this means the parser gave up
             // (its stack or call budget ran out); report that instead of failing silently.
-            cx.pest_error(&error, 0);
+            cx.pest_error(&error, cx.base);
             ast::File::default()
         }
     };
-    (ast, cx.diags.into_inner())
+    Parsed { file: ast, diags: cx.diags.into_inner(), pending: cx.pending.into_inner() }
 }
 
-/// Parsing context: the file, its text and the diagnostics found so far.
+/// Parsing context: the file, its text, where the piece being parsed starts, and what was found.
 pub(crate) struct Cx<'t> {
     file: FileId,
     text: &'t str,
+    /// Offset of the parsed piece in `text`: pest's positions are relative to the piece.
+    base: usize,
     diags: RefCell<Vec<Diagnostic>>,
+    pending: RefCell<Vec<Pending>>,
 }
 
 impl<'t> Cx<'t> {
+    fn new(file: FileId, text: &'t str, base: usize) -> Self {
+        Self { file, text, base, diags: RefCell::new(Vec::new()), pending: RefCell::new(Vec::new()) }
+    }
+
     fn span(&self, pair: &Pair<'_, Rule>) -> Span {
         let s = pair.as_span();
-        Span::new(self.file, s.start(), s.end())
+        Span::new(self.file, self.base + s.start(), self.base + s.end())
     }
 
     fn report(&self, diagnostic: Diagnostic) {
@@ -74,26 +152,29 @@ impl<'t> Cx<'t> {
         ast::Ident { name: pair.as_str().to_string(), span: self.span(&pair) }
     }
 
-    /// A chunk the recovering grammar skipped: parse it again with the rule it should have
-    /// matched to learn exactly where it breaks and what was expected there.
+    /// A chunk the recovering grammar skipped: it is parsed again, after the whole file, with
+    /// the rule it should have matched, to learn exactly where it breaks and what was expected.
     fn recovered(&self, pair: Pair<'_, Rule>, strict: Rule) {
-        let start = pair.as_span().start();
+        let span = self.span(&pair);
         let chunk = pair.as_str();
         let first = chunk.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).next().unwrap_or("");
         if belongs_elsewhere(first, strict) {
-            return self.misplaced(pair);
+            return self.misplaced(span, chunk);
         }
-        match NbhParser::parse(strict, chunk) {
-            Err(error) => self.pest_error(&error, start),
-            // The chunk parses on its own but not in this position (e.g. a layer declaration
-            // at the top level).
-            Ok(_) => self.misplaced(pair),
+        self.pending.borrow_mut().push(Pending { range: span.range(), strict });
+    }
+
+    fn reparse(&self, p: Pending) {
+        let chunk = self.text.get(p.range.clone()).unwrap_or("");
+        match NbhParser::parse(p.strict, chunk) {
+            Err(error) => self.pest_error(&error, p.range.start),
+            // The chunk parses on its own but not in this position.
+            Ok(_) => self.misplaced(Span::new(self.file, p.range.start, p.range.end), chunk),
         }
     }
 
-    fn misplaced(&self, pair: Pair<'_, Rule>) {
-        let span = self.span(&pair);
-        let first = pair.as_str().split_whitespace().next().unwrap_or("");
+    fn misplaced(&self, span: Span, chunk: &str) {
+        let first = chunk.split_whitespace().next().unwrap_or("");
         let (what, help) = match first {
             "input" | "mirror" | "sensor" | "actuator" | "behavior" | "inhibit" | "priority" | "component" => (
                 format!("`{first}` declarations belong in a layer"),
@@ -107,7 +188,7 @@ impl<'t> Cx<'t> {
             }
             _ => ("this is not valid here".to_string(), "see docs/language.md for what each block may contain"),
         };
-        self.report(Diagnostic::error(Code::SyntaxError, format!("{what}"), span, "not allowed here").with_help(help));
+        self.report(Diagnostic::error(Code::SyntaxError, what, span, "not allowed here").with_help(help));
     }
 
     fn pest_error(&self, error: &pest::error::Error<Rule>, offset: usize) {

@@ -13,7 +13,9 @@ pub const MAX_DEPTH: usize = 32;
 /// Longest run of prefix operators (`- - !x`) accepted.
 pub const MAX_PREFIX_RUN: usize = 16;
 
-pub fn prescan(file: FileId, text: &str) -> Vec<Diagnostic> {
+/// Checks `text`; `item_ends` receives the offsets just after each `;` or `}` at nesting depth 0
+/// (where a top-level item can end), so the parser can split a large file between threads.
+pub fn prescan(file: FileId, text: &str, item_ends: &mut Vec<usize>) -> Vec<Diagnostic> {
     let bytes = text.as_bytes();
     let mut errors = Vec::new();
     let mut stack: Vec<(u8, usize)> = Vec::new();
@@ -91,7 +93,11 @@ pub fn prescan(file: FileId, text: &str) -> Vec<Diagnostic> {
                     _ => b'{',
                 };
                 match stack.pop() {
-                    Some((o, _)) if o == open => {}
+                    Some((o, _)) if o == open => {
+                        if stack.is_empty() && b == b'}' {
+                            item_ends.push(i + 1);
+                        }
+                    }
                     Some((o, at)) => {
                         errors.push(
                             Diagnostic::error(
@@ -119,6 +125,7 @@ pub fn prescan(file: FileId, text: &str) -> Vec<Diagnostic> {
                     }
                 }
             }
+            b';' if stack.is_empty() => item_ends.push(i + 1),
             _ => {}
         }
         if b == b'-' || b == b'!' {
