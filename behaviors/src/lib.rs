@@ -1,1 +1,4 @@
-//! placeholder
+//! The `.nbh` programs of nbh, compiled to Rust by `build.rs`: one module per directory of
+//! `programs/`, plus the code generator's test cases in [`codegen_cases`].
+
+include!(concat!(env!("OUT_DIR"), "/units.rs"));

@@ -91,6 +91,7 @@ codes! {
     NoProgram = "E0421", "no program to check instances of";
     EmptyLayerBelow = "E0422", "aggregate in a layer with nothing below";
     UnboundMirror = "E0423", "mirror without a source";
+    CodegenFailed = "E0424", "code generation failed";
     // W05xx: warnings
     ActuatorNeverWritten = "W0501", "actuator that no behavior writes";
     SensorNeverRead = "W0502", "sensor that nothing reads";

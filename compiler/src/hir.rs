@@ -76,6 +76,8 @@ pub struct Hir {
     pub ports: Vec<PortDef>,
     pub agents: Vec<AgentDef>,
     pub programs: Vec<ProgramDef>,
+    /// The value of each `const` item (`None` where it could not be computed: reported).
+    pub const_values: Vec<Option<crate::check::consts::Value>>,
 }
 
 impl Hir {

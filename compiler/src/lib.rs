@@ -7,15 +7,20 @@
 //!    `parse/nbh.pest`, Pratt parsing of expressions, recovery per statement);
 //! 3. [`resolve`]: one global namespace of items, type names → [`hir::Ty`];
 //! 4. [`check`]: names, types, rates, inhibition, master/slave, phases → [`hir::Hir`];
-//! 5. [`diagnostics`]: every problem as one [`diagnostics::Diagnostic`] type with stable codes,
+//! 5. [`lower`]: one program → the instance-level [`ir::Ir`] with its static schedule;
+//! 6. [`codegen`]: HIR and IR → Rust source (quote → syn → prettyplease);
+//! 7. [`diagnostics`]: every problem as one [`diagnostics::Diagnostic`] type with stable codes,
 //!    rendered for terminals or as JSON.
 //!
 //! The library has no CLI dependencies: `behaviors/build.rs` links it directly.
 
 pub mod check;
+pub mod codegen;
 pub mod diagnostics;
 pub mod hir;
+pub mod ir;
 pub mod loader;
+pub mod lower;
 pub mod parse;
 pub mod resolve;
 pub mod span;
@@ -63,6 +68,34 @@ pub fn check_files(roots: &[PathBuf], loader: &mut (dyn Loader + Send)) -> Resul
         }
         Ok(Checked { sources: loaded.sources, hir, diagnostics })
     })
+}
+
+/// Checks `roots` and, when there is no error, generates the Rust for all their programs.
+/// `Ok(None)` means the check reported errors (they are in `Checked::diagnostics`).
+pub fn build_files(
+    roots: &[PathBuf],
+    loader: &mut (dyn Loader + Send),
+) -> Result<(Checked, Option<String>), LoadError> {
+    let checked = check_files(roots, loader)?;
+    if checked.has_errors() {
+        return Ok((checked, None));
+    }
+    let names: Vec<String> = checked.sources.files().map(|(_, f)| f.name.clone()).collect();
+    let hir = &checked.hir;
+    let code = on_big_stack(|| codegen::generate(hir, &names));
+    match code {
+        Ok(code) => Ok((checked, Some(code))),
+        Err(e) => {
+            let mut checked = checked;
+            checked.diagnostics.push(Diagnostic::error(
+                diagnostics::Code::CodegenFailed,
+                format!("code generation failed: {e}"),
+                span::Span::default(),
+                "",
+            ));
+            Ok((checked, None))
+        }
+    }
 }
 
 /// Checks in-memory sources (`(name, text)` pairs); `use` resolves among them.

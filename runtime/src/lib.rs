@@ -8,6 +8,7 @@
 
 pub mod aggregate;
 pub mod arbitration;
+pub mod builtins;
 pub mod clock;
 pub mod demo;
 pub mod guard;

@@ -28,6 +28,17 @@ enum Command {
         #[command(flatten)]
         output: OutputArgs,
     },
+    /// Check .nbh files and generate Rust for their programs into a directory.
+    Build {
+        /// The files to compile (one program set; `use`d files come along).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Directory to write `<first file's stem>.rs` into (created if missing).
+        #[arg(short = 'o', long = "out-dir", value_name = "DIR")]
+        out_dir: PathBuf,
+        #[command(flatten)]
+        output: OutputArgs,
+    },
     /// Explain a diagnostic code, e.g. `nbhc explain E0401`.
     Explain {
         /// The code, like E0401 or W0501.
@@ -72,6 +83,7 @@ fn main() -> ExitCode {
     };
     match cli.command {
         Command::Check { files, output } => check(&files, &output),
+        Command::Build { files, out_dir, output } => build(&files, &out_dir, &output),
         Command::Explain { code } => explain(&code),
     }
 }
@@ -85,6 +97,37 @@ fn check(files: &[PathBuf], output: &OutputArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    report(&checked, output)
+}
+
+fn build(files: &[PathBuf], out_dir: &std::path::Path, output: &OutputArgs) -> ExitCode {
+    let (checked, code) = match nbh_compiler::build_files(files, &mut FsLoader) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            eprintln!("  = help: check the path; nbhc reads UTF-8 text files");
+            return ExitCode::from(2);
+        }
+    };
+    let status = report(&checked, output);
+    let Some(code) = code else { return status };
+    let stem = files.first().and_then(|f| f.file_stem()).map_or("program".into(), |s| s.to_string_lossy().into_owned());
+    let path = out_dir.join(format!("{stem}.rs"));
+    let written = std::fs::create_dir_all(out_dir).and_then(|_| std::fs::write(&path, code));
+    match written {
+        Ok(()) => {
+            eprintln!("wrote {}", path.display());
+            status
+        }
+        Err(e) => {
+            eprintln!("error: cannot write `{}`: {e}", path.display());
+            eprintln!("  = help: check that the output directory is writable");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn report(checked: &nbh_compiler::Checked, output: &OutputArgs) -> ExitCode {
     let ds = &checked.diagnostics;
     match output.message_format {
         MessageFormat::Json => {

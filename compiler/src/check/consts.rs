@@ -44,6 +44,12 @@ pub fn eval_real(e: &TExpr, env: &Env) -> Option<f64> {
 
 /// Evaluates `e`; `params` gives the agent's parameter values when they are known.
 pub fn eval(e: &TExpr, env: &Env, params: Option<&[Value]>) -> Option<Value> {
+    eval_with(e, env.const_values, params)
+}
+
+/// [`eval`] with the values of the `const` items given directly (after checking, they are in
+/// [`crate::hir::Hir::const_values`]).
+pub fn eval_with(e: &TExpr, consts: &[Option<Value>], params: Option<&[Value]>) -> Option<Value> {
     use Value::*;
     Some(match &e.kind {
         TExprKind::Int(v) => Int(*v),
@@ -51,9 +57,9 @@ pub fn eval(e: &TExpr, env: &Env, params: Option<&[Value]>) -> Option<Value> {
         TExprKind::Bool(v) => Bool(*v),
         TExprKind::Variant(_, i) => Enum(*i),
         TExprKind::Param(i) => params?.get(*i as usize)?.clone(),
-        TExprKind::Const(c) => env.const_values.get(c.index())?.clone()?,
-        TExprKind::ToReal(inner) => Real(eval(inner, env, params)?.as_real()?),
-        TExprKind::Unary(op, inner) => match (op, eval(inner, env, params)?) {
+        TExprKind::Const(c) => consts.get(c.index())?.clone()?,
+        TExprKind::ToReal(inner) => Real(eval_with(inner, consts, params)?.as_real()?),
+        TExprKind::Unary(op, inner) => match (op, eval_with(inner, consts, params)?) {
             (UnaryOp::Neg, Int(v)) => Int(v.checked_neg()?),
             (UnaryOp::Neg, Real(v)) => Real(-v),
             (UnaryOp::Neg, Vec2([x, y])) => Vec2([-x, -y]),
@@ -61,36 +67,38 @@ pub fn eval(e: &TExpr, env: &Env, params: Option<&[Value]>) -> Option<Value> {
             (UnaryOp::Not, Bool(v)) => Bool(!v),
             _ => return None,
         },
-        TExprKind::Binary(op, l, r) => binary(*op, eval(l, env, params)?, eval(r, env, params)?)?,
+        TExprKind::Binary(op, l, r) => binary(*op, eval_with(l, consts, params)?, eval_with(r, consts, params)?)?,
         TExprKind::Vector(items) => {
-            let v: Vec<f64> = items.iter().map(|i| eval(i, env, params)?.as_real()).collect::<Option<_>>()?;
+            let v: Vec<f64> = items.iter().map(|i| eval_with(i, consts, params)?.as_real()).collect::<Option<_>>()?;
             match v.as_slice() {
                 [x, y] => Vec2([*x, *y]),
                 [x, y, z] => Vec3([*x, *y, *z]),
                 _ => return None,
             }
         }
-        TExprKind::Struct(_, fields) => Struct(fields.iter().map(|f| eval(f, env, params)).collect::<Option<_>>()?),
-        TExprKind::Field(base, i) => match eval(base, env, params)? {
+        TExprKind::Struct(_, fields) => {
+            Struct(fields.iter().map(|f| eval_with(f, consts, params)).collect::<Option<_>>()?)
+        }
+        TExprKind::Field(base, i) => match eval_with(base, consts, params)? {
             Vec2(v) => Real(*v.get(*i as usize)?),
             Vec3(v) | Pose2(v) => Real(*v.get(*i as usize)?),
             Struct(f) => f.get(*i as usize)?.clone(),
             _ => return None,
         },
-        TExprKind::Position(base) => match eval(base, env, params)? {
+        TExprKind::Position(base) => match eval_with(base, consts, params)? {
             Vec3([x, y, _]) | Pose2([x, y, _]) => Vec2([x, y]),
             _ => return None,
         },
         TExprKind::If(branches, otherwise) => {
             for (c, v) in branches {
-                if eval(c, env, params)? == Bool(true) {
-                    return eval(v, env, params);
+                if eval_with(c, consts, params)? == Bool(true) {
+                    return eval_with(v, consts, params);
                 }
             }
-            eval(otherwise, env, params)?
+            eval_with(otherwise, consts, params)?
         }
         TExprKind::Builtin(b, args) => {
-            builtin(*b, &args.iter().map(|a| eval(a, env, params)).collect::<Option<Vec<_>>>()?)?
+            builtin(*b, &args.iter().map(|a| eval_with(a, consts, params)).collect::<Option<Vec<_>>>()?)?
         }
         _ => return None,
     })

@@ -342,6 +342,11 @@ pub fn check_layer<'a>(
         .enumerate()
         .map(|(i, b)| cx.check_behavior(BehaviorId(i as u32), b, &actuators))
         .collect();
+    // `prev(actuator)` is mostly read by behaviors, checked after the actuators.
+    let mut actuators = actuators;
+    for (a, depth) in actuators.iter_mut().zip(&cx.actuator_prev_depth) {
+        a.prev_depth = *depth;
+    }
     let inhibitions = crate::check::inhibition::check(cx.diags, layer, &edges, &cx.behavior_names, &behaviors);
     let (sensors, sensor_order) = crate::check::sensors::finish(&mut cx, layer);
     let used: Vec<(bool, Span)> = cx.sensors.iter().map(|s| (s.read, s.decl.name().span)).collect();

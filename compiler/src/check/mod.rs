@@ -74,6 +74,7 @@ pub fn check(files: &[ast::File], diags: &mut Diagnostics) -> Hir {
     let mut hir = hir;
     hir.agents = built.into_iter().zip(&g.agents).map(|(a, ast)| a.unwrap_or_else(|| empty_agent(ast))).collect();
     hir.programs = programs;
+    hir.const_values = const_values;
     hir
 }
 

@@ -1,0 +1,170 @@
+//! Semantics of generated code (semantics.md §1–7), with hand-computed expected values.
+//!
+//! The programs are `compiler/tests/codegen/*.nbh`, compiled by `nbh-behaviors`' build script.
+
+use nbh_behaviors::codegen_cases::{blending, inhibition, master_slave, rates, timers};
+use nbh_runtime::program::Program;
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-12
+}
+
+#[test]
+fn inhibition_full_partial_and_chains() {
+    let mut robot = inhibition::inhibition::Robot::new();
+    let mut out = inhibition::inhibition::Outputs::default();
+    // â = (A .6, B .9, C 1, D .8); A > B > C expands to A→B, A→C, B→C; and B→D.
+    let inputs = inhibition::inhibition::Inputs { desired: [0.6, 0.9, 1.0, 0.8] };
+    robot.step(&inputs, &mut out, None);
+    let l = &robot.arbiter__main;
+    assert!(close(l.alpha_A, 0.6));
+    assert!(close(l.alpha_B, 0.3), "partial inhibition: max(0, .9 - .6)");
+    assert!(close(l.alpha_C, 0.1), "chain: min(max(0, 1 - .6), max(0, 1 - .9))");
+    assert!(close(l.alpha_D, 0.0), "fully inhibited: .8 - .9 < 0");
+    // Blending from 0 with τ = 1: Σ α g = .6·1 + .3·2 + .1·3.
+    assert!(close(l.a_out, 1.5), "{}", l.a_out);
+    // A fully active silences the whole chain.
+    let inputs = inhibition::inhibition::Inputs { desired: [1.0, 1.0, 1.0, 0.0] };
+    robot.step(&inputs, &mut out, None);
+    let l = &robot.arbiter__main;
+    assert_eq!((l.alpha_A, l.alpha_B, l.alpha_C), (1.0, 0.0, 0.0));
+    // Desired activations are clamped to [0, 1] (and NaN counts as 0).
+    let inputs = inhibition::inhibition::Inputs { desired: [7.0, -3.0, f64::NAN, 0.25] };
+    robot.step(&inputs, &mut out, None);
+    let l = &robot.arbiter__main;
+    assert_eq!((l.desired_A, l.desired_B, l.desired_C, l.alpha_D), (1.0, 0.0, 0.0, 0.25));
+}
+
+#[test]
+fn blending_with_several_writers_and_gains() {
+    use blending::Mode;
+    let mut robot = blending::blending::Robot::new();
+    let mut out = blending::blending::Outputs::default();
+    let both = blending::blending::Inputs { level: [0.5, 1.0, 0.0] };
+    robot.step(&both, &mut out, None);
+    let l = &robot.blender__main;
+    // speed: 0 + τ .5·α .5·(1 − 0) + τ .25·α 1·(3 − 0) = .25 + .75
+    assert!(close(l.a_speed, 1.0), "{}", l.a_speed);
+    // target: [0,0] + 1·.5·[1,0] + .5·1·[0,2]
+    assert!(close(l.a_target.x, 0.5) && close(l.a_target.y, 1.0));
+    // Discrete: the strongest writer (Fast, α 1) wins.
+    assert_eq!(l.a_mode, Mode::Kick);
+    robot.step(&both, &mut out, None);
+    let l = &robot.blender__main;
+    // Both writers against the same previous value 1: 1 + .25·(1 − 1) + .25·(3 − 1)
+    assert!(close(l.a_speed, 1.5), "{}", l.a_speed);
+    // Nobody reaches α ≥ .5: default for `mode`, previous value for the `hold` actuator.
+    let weak = blending::blending::Inputs { level: [0.45, 0.4, 0.0] };
+    robot.step(&weak, &mut out, None);
+    let l = &robot.blender__main;
+    assert_eq!(l.a_mode, Mode::Idle);
+    assert_eq!(l.a_held, Mode::Kick);
+    // Ties go to the first writer in declaration order.
+    let tie = blending::blending::Inputs { level: [0.7, 0.7, 0.7] };
+    robot.step(&tie, &mut out, None);
+    let l = &robot.blender__main;
+    assert_eq!(l.a_mode, Mode::Walk);
+    assert_eq!(l.a_held, Mode::Walk);
+}
+
+fn rates_run(ticks: u64, command: impl Fn(u64) -> f64) -> (rates::rates::Robot, Vec<f64>) {
+    let mut robot = rates::rates::Robot::new();
+    let mut out = rates::rates::Outputs::default();
+    let mut sent = Vec::new();
+    for n in 0..ticks {
+        let inputs = rates::rates::Inputs { sample: n as f64, flag: n % 2 == 1, top_command: command(n) };
+        robot.step(&inputs, &mut out, None);
+        sent.push(out.command);
+    }
+    (robot, sent)
+}
+
+#[test]
+fn subsampling_at_f2_and_f3() {
+    // Leaf 12 ms (every tick), mid 24 ms (f = 2), top 72 ms (f = 3 of mid).
+    for ticks in 1..=13u64 {
+        let (robot, _) = rates_run(ticks, |_| 0.0);
+        assert_eq!(robot.top__mid__leaf__fast.s_steps as u64, ticks);
+        assert_eq!(robot.top__mid__mid.s_steps as u64, ticks.div_ceil(2));
+        assert_eq!(robot.top__top.s_steps as u64, ticks.div_ceil(6));
+        assert_eq!(robot.tick(), ticks);
+    }
+}
+
+#[test]
+fn every_aggregate_over_the_lower_layers_steps() {
+    // After ticks 0..=2 the mid layer stepped at 0 and 2; its window at tick 2 is ticks 1 and 2
+    // (samples 1 and 2; flag true at odd ticks).
+    let (robot, _) = rates_run(3, |_| 0.0);
+    let m = &robot.top__mid__mid;
+    assert_eq!((m.s_mean_x, m.s_min_x, m.s_max_x, m.s_sum_x, m.s_first_x, m.s_last_x), (1.5, 1.0, 2.0, 3.0, 1.0, 2.0));
+    assert!(m.s_any_f && !m.s_all_f);
+    assert_eq!(m.s_leaf_steps, 3);
+    // Top at tick 6 averages mid's means at ticks 2, 4, 6: 1.5, 3.5, 5.5.
+    let (robot, _) = rates_run(7, |_| 0.0);
+    assert!(close(robot.top__top.s_mean_of_means, 3.5), "{}", robot.top__top.s_mean_of_means);
+    assert_eq!(robot.top__top.s_mid_steps, 4);
+}
+
+#[test]
+fn mirrors_sample_and_hold_and_decisions_reach_the_joints_in_the_same_tick() {
+    // The command changes every tick, but the top layer only decides at ticks 0, 6, 12.
+    let (_, sent) = rates_run(13, |n| 100.0 + n as f64);
+    assert_eq!(sent[0], 100.0, "a top-layer decision reaches the physical output in the same tick");
+    assert!(sent[1..6].iter().all(|v| *v == 100.0), "held between top steps: {sent:?}");
+    assert_eq!(sent[6], 106.0);
+    assert_eq!(sent[12], 112.0);
+}
+
+#[test]
+fn non_finite_values_never_reach_a_physical_actuator() {
+    let (robot, sent) = rates_run(9, |n| if n >= 6 { f64::NAN } else { 5.0 });
+    assert!(sent.iter().all(|v| v.is_finite()), "{sent:?}");
+    assert_eq!(sent[8], 5.0, "the previous value is held");
+    // NaN decided at tick 6 reaches the leaf at ticks 6, 7 and 8.
+    assert_eq!(robot.faults(), 3);
+}
+
+#[test]
+fn masters_and_slaves_share_the_activation_of_the_same_tick() {
+    let mut robot = master_slave::p::Robot::new();
+    let mut out = master_slave::p::Outputs::default();
+    robot.step(&master_slave::p::Inputs::default(), &mut out, None);
+    assert_eq!(robot.body__trunk__skills.alpha_Walk, 1.0);
+    assert_eq!(robot.body__left__skills.alpha_Walk, 1.0, "slave in the first tick");
+    assert_eq!(robot.body__right__skills.alpha_Stand, 1.0);
+    // pitch: writers Walk (target .2·side) and Stand (0), both α 1, τ 1, from 0.
+    assert!(close(robot.body__left__skills.a_pitch, -0.2));
+    assert!(close(robot.body__right__skills.a_pitch, 0.2));
+}
+
+#[test]
+fn timers_hysteresis_and_prev() {
+    let mut robot = timers::timers::Robot::new();
+    let mut out = timers::timers::Outputs::default();
+    // The layer runs every 24 ms = every 2nd tick; feed steps at ticks 0, 2, 4, ...
+    let steps = [(true, 0.5), (true, 0.8), (true, 0.5), (false, 0.2), (true, 0.9)];
+    let mut seen = Vec::new();
+    for (on, x) in steps {
+        for _ in 0..2 {
+            robot.step(&timers::timers::Inputs { go: on, level: x }, &mut out, None);
+        }
+        let l = &robot.clock__main;
+        seen.push((l.s_on_for, l.s_high, l.a_t, l.a_last_t, l.s_back1, l.s_back3));
+    }
+    let dt = 0.024;
+    // since(on): 0 at the first step it holds, then whole steps of 24 ms; 0 when false.
+    assert_eq!(seen.iter().map(|s| s.0).collect::<Vec<_>>(), vec![0.0, dt, 2.0 * dt, 0.0, 0.0]);
+    // hysteresis(x, .3, .7): starts false, up above .7, holds in between, down below .3.
+    assert_eq!(seen.iter().map(|s| s.1).collect::<Vec<_>>(), vec![false, true, true, false, true]);
+    // active_time of Run (targets see the timer after this step's update).
+    assert_eq!(seen[0].2, 0.0);
+    assert!(close(seen[1].2, dt) && close(seen[2].2, 2.0 * dt));
+    // prev(t): t of the previous step.
+    assert!(close(seen[2].3, dt));
+    // Inactive at step 4: targets not evaluated, t holds; prev(x) and prev(x, 3) from init 0.
+    assert!(close(seen[3].2, 2.0 * dt));
+    assert_eq!((seen[0].4, seen[0].5), (0.0, 0.0));
+    assert_eq!((seen[3].4, seen[3].5), (0.5, 0.5));
+    assert_eq!((seen[4].4, seen[4].5), (0.2, 0.8));
+}
