@@ -92,6 +92,7 @@ codes! {
     EmptyLayerBelow = "E0422", "aggregate in a layer with nothing below";
     UnboundMirror = "E0423", "mirror without a source";
     CodegenFailed = "E0424", "code generation failed";
+    AgentWithoutLayers = "E0425", "agent without layers";
     // W05xx: warnings
     ActuatorNeverWritten = "W0501", "actuator that no behavior writes";
     SensorNeverRead = "W0502", "sensor that nothing reads";

@@ -60,6 +60,8 @@ fn every_code_has_a_ui_case() {
             }
         }
     }
-    let missing: Vec<&str> = Code::ALL.iter().map(|c| c.as_str()).filter(|c| !seen.contains(c)).collect();
+    // E0424 comes from code generation, which UI tests do not run (see tests/codegen.rs).
+    let missing: Vec<&str> =
+        Code::ALL.iter().map(|c| c.as_str()).filter(|c| !seen.contains(c) && *c != "E0424").collect();
     assert!(missing.is_empty(), "no UI case shows these codes: {missing:?}");
 }

@@ -117,6 +117,18 @@ pub fn pose2_from(position: Vec2, theta: f64) -> Pose2 {
     Pose2::new(position.x, position.y, theta)
 }
 
+/// The sign of a real: −1, 0 or 1 (0 for ±0, NaN stays NaN), unlike `f64::signum`.
+#[inline]
+pub fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        x
+    }
+}
+
 /// The sign of an int: −1, 0 or 1.
 #[inline]
 pub fn int_sign(x: i64) -> i64 {

@@ -182,6 +182,18 @@ pub fn check_agent(
             );
         }
     }
+    if agent.layers.is_empty() {
+        diags.push(
+            Diagnostic::error(
+                Code::AgentWithoutLayers,
+                format!("agent `{}` has no layer", agent.name.name),
+                agent.name.span,
+                "no `layer` in this agent",
+            )
+            .with_note("every agent has one or more layers; its parent reads its top layer")
+            .with_help("add `layer NAME period 12 ms { ... }`"),
+        );
+    }
     let mut names: BTreeMap<&str, Span> = BTreeMap::new();
     let mut parts = Vec::new();
     for part in &agent.parts {

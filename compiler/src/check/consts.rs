@@ -104,6 +104,17 @@ pub fn eval_with(e: &TExpr, consts: &[Option<Value>], params: Option<&[Value]>) 
     })
 }
 
+/// `sign` of a real: −1, 0 or 1 (0 for ±0; NaN stays NaN), unlike `f64::signum`.
+pub fn nbh_sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        x
+    }
+}
+
 fn binary(op: BinaryOp, l: Value, r: Value) -> Option<Value> {
     use BinaryOp::*;
     use Value::*;
@@ -166,7 +177,7 @@ fn builtin(b: Builtin, args: &[Value]) -> Option<Value> {
         },
         Builtin::Sign => match args.first()? {
             Int(v) => Int(v.signum()),
-            v => Real(v.as_real()?.signum()),
+            v => Real(nbh_sign(v.as_real()?)),
         },
         Builtin::Sqrt => Real(r(0)?.sqrt()),
         Builtin::Sin => Real(r(0)?.sin()),

@@ -683,6 +683,12 @@ impl LayerCx<'_> {
         }
         match self.env.g.lookup(n) {
             Some(Global::Fn(id)) => {
+                if self.place.is_constant() {
+                    for a in args {
+                        self.expr(a);
+                    }
+                    return self.not_constant(&format!("a call of the native function `{n}`"), span);
+                }
                 let def = self.env.hir.functions[id.index()].clone();
                 match self.call_args(n, &def.params, args, span) {
                     Some(args) => TExpr { kind: TExprKind::Call(id, args), ty: def.ret, span },

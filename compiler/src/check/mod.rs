@@ -150,6 +150,7 @@ fn globals(g: &Globals, hir: &mut Hir, diags: &mut Diagnostics) {
         }
         hir.structs[i].fields = fields;
     }
+    struct_cycles(g, hir, diags);
     for f in &g.fns {
         hir.functions.push(FnDef {
             name: f.name.name.clone(),
@@ -194,8 +195,8 @@ fn globals(g: &Globals, hir: &mut Hir, diags: &mut Diagnostics) {
         });
     }
     for p in &g.ports {
-        if let Some((0, span)) = p.size {
-            diags.push(
+        match p.size {
+            Some((0, span)) => diags.push(
                 Diagnostic::error(
                     Code::BadIndex,
                     format!("port array `{}` has size 0", p.name.name),
@@ -203,7 +204,17 @@ fn globals(g: &Globals, hir: &mut Hir, diags: &mut Diagnostics) {
                     "empty array",
                 )
                 .with_help("give the number of ports, e.g. `[24]`"),
-            );
+            ),
+            Some((size, span)) if size > MAX_PORT_ARRAY => diags.push(
+                Diagnostic::error(
+                    Code::BadIndex,
+                    format!("port array `{}` is too large: more than {MAX_PORT_ARRAY} elements", p.name.name),
+                    span,
+                    "too large",
+                )
+                .with_help("a robot has tens of servos; check the size"),
+            ),
+            _ => {}
         }
         hir.ports.push(PortDef {
             name: p.name.name.clone(),
@@ -215,6 +226,49 @@ fn globals(g: &Globals, hir: &mut Hir, diags: &mut Diagnostics) {
             ty: g.ty(&p.ty, diags),
             span: p.name.span,
         });
+    }
+}
+
+/// Largest port array accepted.
+pub const MAX_PORT_ARRAY: u32 = 65_536;
+
+/// Structs that contain each other (through any chain of fields) have no finite size.
+fn struct_cycles(g: &Globals, hir: &Hir, diags: &mut Diagnostics) {
+    let adjacency: Vec<Vec<usize>> = hir
+        .structs
+        .iter()
+        .map(|s| {
+            let mut v: Vec<usize> = s
+                .fields
+                .iter()
+                .filter_map(|(_, t)| if let Ty::Struct(id) = t { Some(id.index()) } else { None })
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        })
+        .collect();
+    for component in inhibition::strongly_connected(&adjacency) {
+        if component.len() < 2 {
+            continue;
+        }
+        let cycle = inhibition::shortest_cycle(&adjacency, &component, component[0]);
+        let path = cycle.iter().map(|&i| hir.structs[i].name.as_str()).collect::<Vec<_>>().join(" → ");
+        let first = g.structs[cycle[0]];
+        let field = first
+            .fields
+            .iter()
+            .find(|f| f.ty.name == hir.structs[cycle[1]].name)
+            .map_or(first.name.span, |f| f.ty.span);
+        diags.push(
+            Diagnostic::error(
+                Code::RecursiveAgent,
+                format!("structs contain each other: {path}"),
+                field,
+                "a field of a struct in the cycle",
+            )
+            .with_help("a value type cannot contain itself; break the cycle"),
+        );
     }
 }
 

@@ -166,6 +166,32 @@ fn instances(
                     .with_help(format!("use a multiple of {}", show(base))),
                 );
             }
+            // Gains that depend on parameters are only known per instance.
+            let taus = layer.actuators.iter().filter_map(|a| match &a.kind {
+                ActuatorKind::Continuous { tau } => Some(tau),
+                ActuatorKind::Discrete { .. } => None,
+            });
+            let target_taus = layer.behaviors.iter().flat_map(|b| b.targets.iter().filter_map(|t| t.tau.as_ref()));
+            for tau in taus.chain(target_taus) {
+                if consts::eval(tau, env, None).is_some() {
+                    continue; // constant: checked where it is written
+                }
+                if let Some(v) = consts::eval(tau, env, Some(&values)).and_then(|v| v.as_real())
+                    && !(v > 0.0 && v <= 1.0)
+                    && reported.insert((tau.span, Code::TauOutOfRange))
+                {
+                    diags.push(
+                        Diagnostic::error(
+                            Code::TauOutOfRange,
+                            format!("gain `tau` is {v} in instance `{path}`, outside (0, 1]"),
+                            tau.span,
+                            "out of range for this instance",
+                        )
+                        .with_label(part_span, "the instance's arguments")
+                        .with_help("pass a gain above 0 and at most 1"),
+                    );
+                }
+            }
             for sensor in &layer.sensors {
                 if let SensorKind::Input { port, index } = &sensor.kind {
                     let at = Binding {
@@ -217,7 +243,9 @@ fn bind(
             Some(Value::Int(v)) => {
                 let size = def.size.unwrap_or(0) as i64;
                 if !(0..size).contains(&v) {
-                    if reported.insert((e.span, Code::BadIndex)) {
+                    // A constant index was reported where it is written.
+                    let constant = consts::eval(e, env, None).is_some();
+                    if !constant && reported.insert((e.span, Code::BadIndex)) {
                         diags.push(
                             Diagnostic::error(
                                 Code::BadIndex,

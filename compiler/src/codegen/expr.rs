@@ -307,6 +307,7 @@ impl ExprGen<'_> {
             (Builtin::Clamp, [x, lo, hi]) => quote!(#rt::clamp(#x, #lo, #hi)),
             (Builtin::Abs, [x]) if ty0 == Ty::Int => quote!(#rt::int_abs(#x)),
             (Builtin::Sign, [x]) if ty0 == Ty::Int => quote!(#rt::int_sign(#x)),
+            (Builtin::Sign, [x]) => quote!(#rt::sign(#x)),
             (
                 Builtin::Abs
                 | Builtin::Sqrt
