@@ -1,0 +1,470 @@
+//! The emulated bus segment: N servos on one wire, as a pure state machine at logical time.
+//!
+//! Bytes go in with [`Chain::receive`] together with the time their last byte arrived; the
+//! chain answers with [`Reply`]s that say when each reply starts on the wire (after the
+//! servo's Return Delay Time, and for group reads after the previous servo's reply, as real
+//! firmware does). Nothing here sleeps or reads a clock: [`super::EmulatedLink`] drives it at
+//! logical time, [`super::serve`] in real time. Guarantees: any byte sequence is handled
+//! without panicking; the outcome depends only on the configuration, the seed and the
+//! traffic.
+
+use crate::dxl::control_table::{Model, Reg, register_of_baud};
+use crate::dxl::decoder::{DecodeEvent, Decoder};
+use crate::dxl::packet::{
+    BROADCAST_ID, Instruction, P1Error, P2ErrorCode, Protocol, bulk_read_entries,
+    bulk_write_entries, sync_write_entries,
+};
+use crate::dxl::transport::wire_nanos;
+use crate::dxl::{protocol1, protocol2};
+
+use super::faults::{FaultConfig, Rng, corrupt};
+use super::servo::{Physics, Servo};
+
+/// One servo of the chain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct ServoSpec {
+    pub id: u8,
+    pub model: Model,
+}
+
+/// Everything that defines an emulated chain.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ChainConfig {
+    pub protocol: Protocol,
+    /// Line rate the servos are configured for (bit/s).
+    pub baud: u32,
+    pub servos: Vec<ServoSpec>,
+    /// Initial Return Delay Time register (2 µs units); `None` = factory default (250).
+    pub return_delay: Option<u8>,
+    pub faults: FaultConfig,
+}
+
+impl ChainConfig {
+    /// `n` servos of `model` with IDs 1..=n at `baud`, no faults.
+    pub fn uniform(protocol: Protocol, model: Model, n: u8, baud: u32) -> ChainConfig {
+        ChainConfig {
+            protocol,
+            baud,
+            servos: (1..=n).map(|id| ServoSpec { id, model }).collect(),
+            return_delay: None,
+            faults: FaultConfig::default(),
+        }
+    }
+
+    /// Checks the configuration; the error says what to change.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.servos.is_empty() {
+            return Err("the chain has no servos: give at least one (--servos N)".into());
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for s in &self.servos {
+            if s.model.protocol() != self.protocol {
+                return Err(format!(
+                    "{} speaks Protocol {}, but the chain is Protocol {}: pick a matching --model or --protocol",
+                    s.model,
+                    s.model.protocol(),
+                    self.protocol
+                ));
+            }
+            if s.id > self.protocol.max_servo_id() {
+                return Err(format!(
+                    "servo ID {} is above {} (the highest on Protocol {})",
+                    s.id,
+                    self.protocol.max_servo_id(),
+                    self.protocol
+                ));
+            }
+            if !seen.insert(s.id) {
+                return Err(format!("servo ID {} appears twice", s.id));
+            }
+            if register_of_baud(s.model, self.baud).is_none() {
+                return Err(format!(
+                    "{} cannot run at {} baud: use e.g. 57600 or 1000000",
+                    s.model, self.baud
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A reply to put on the wire, starting at `start_ns` (logical chain time).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Reply {
+    pub start_ns: u64,
+    pub bytes: Vec<u8>,
+}
+
+/// Counters of what the chain saw and did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ChainStats {
+    pub instructions: u64,
+    pub replies: u64,
+    pub dropped_replies: u64,
+    pub corrupted_bytes: u64,
+    pub bad_packets: u64,
+}
+
+/// The chain.
+pub struct Chain {
+    protocol: Protocol,
+    baud: u32,
+    servos: Vec<Servo>,
+    decoder: Decoder,
+    faults: FaultConfig,
+    rng: Rng,
+    time_ns: u64,
+    stats: ChainStats,
+    scratch: Vec<u8>,
+}
+
+/// Physics sub-step: keeps the first-order response accurate over long idle gaps.
+const PHYSICS_STEP_NS: u64 = 2_000_000;
+
+impl Chain {
+    /// Builds the chain; the configuration must be valid ([`ChainConfig::validate`]).
+    pub fn new(config: &ChainConfig) -> Result<Chain, String> {
+        config.validate()?;
+        let physics = Physics::for_protocol(config.protocol);
+        let servos = config
+            .servos
+            .iter()
+            .map(|s| {
+                let baud_reg = register_of_baud(s.model, config.baud).unwrap_or(1);
+                let mut servo = Servo::new(s.model, s.id, baud_reg, physics);
+                if let Some(rdt) = config.return_delay {
+                    servo.set(Reg::ReturnDelayTime, u32::from(rdt));
+                }
+                servo.forced_errors = config.faults.error_bits.get(&s.id).copied().unwrap_or(0);
+                servo
+            })
+            .collect();
+        Ok(Chain {
+            protocol: config.protocol,
+            baud: config.baud,
+            servos,
+            decoder: Decoder::new(config.protocol),
+            faults: config.faults.clone(),
+            rng: Rng::new(config.faults.seed),
+            time_ns: 0,
+            stats: ChainStats::default(),
+            scratch: Vec::with_capacity(64),
+        })
+    }
+
+    pub fn protocol(&self) -> Protocol {
+        self.protocol
+    }
+
+    pub fn baud(&self) -> u32 {
+        self.baud
+    }
+
+    pub fn stats(&self) -> ChainStats {
+        self.stats
+    }
+
+    /// Logical time the physics has reached.
+    pub fn time_ns(&self) -> u64 {
+        self.time_ns
+    }
+
+    /// The servos in chain order.
+    pub fn servos(&self) -> &[Servo] {
+        &self.servos
+    }
+
+    /// The servo with `id`, for inspection or for changing its state in a test.
+    pub fn servo_mut(&mut self, id: u8) -> Option<&mut Servo> {
+        self.servos.iter_mut().find(|s| s.id() == id)
+    }
+
+    /// Makes a servo silent (or talkative again) at run time.
+    pub fn set_silent(&mut self, id: u8, silent: bool) {
+        self.faults.silent.retain(|&s| s != id);
+        if silent {
+            self.faults.silent.push(id);
+        }
+    }
+
+    /// Advances the physics of every servo to `t_ns` (never backwards).
+    pub fn advance_to(&mut self, t_ns: u64) {
+        while self.time_ns < t_ns {
+            let dt = (t_ns - self.time_ns).min(PHYSICS_STEP_NS);
+            for servo in &mut self.servos {
+                servo.step(dt as f64 * 1e-9);
+            }
+            self.time_ns += dt;
+        }
+    }
+
+    /// Corrupts bytes going out onto the wire according to the fault configuration.
+    pub fn corrupt_outgoing(&mut self, bytes: &mut [u8]) {
+        let hits = corrupt(bytes, self.faults.corrupt_byte_rate, &mut self.rng);
+        self.stats.corrupted_bytes += hits as u64;
+    }
+
+    /// Feeds bytes whose last byte arrived at `end_ns`; returns the replies they cause, in
+    /// wire order, each with its start time.
+    pub fn receive(&mut self, bytes: &[u8], end_ns: u64) -> Vec<Reply> {
+        self.advance_to(end_ns);
+        let mut incoming = bytes.to_vec();
+        let hits = corrupt(&mut incoming, self.faults.corrupt_byte_rate, &mut self.rng);
+        self.stats.corrupted_bytes += hits as u64;
+        self.decoder.push(&incoming);
+        let mut replies = Vec::new();
+        let mut wire_free = end_ns;
+        loop {
+            let (id, code, params) = match self.decoder.next_event() {
+                None => break,
+                Some(DecodeEvent::BadChecksum { .. }) => {
+                    // Real servos drop a packet whose checksum fails; so do we.
+                    self.stats.bad_packets += 1;
+                    continue;
+                }
+                Some(DecodeEvent::Frame(f)) => (f.id, f.code, f.params.to_vec()),
+            };
+            let frame = crate::dxl::packet::Frame {
+                id,
+                code,
+                params: &params,
+            };
+            match Instruction::parse(self.protocol, &frame) {
+                Ok(instruction) => {
+                    self.stats.instructions += 1;
+                    self.execute(id, &instruction, &mut wire_free, &mut replies);
+                }
+                Err(_) => {
+                    self.stats.bad_packets += 1;
+                    if let Some(index) = self.index_of(id) {
+                        let error = match self.protocol {
+                            Protocol::V1 => P1Error::INSTRUCTION,
+                            Protocol::V2 => P2ErrorCode::Instruction as u8,
+                        };
+                        self.reply(index, error, None, &mut wire_free, &mut replies);
+                    }
+                }
+            }
+        }
+        replies
+    }
+
+    fn index_of(&self, id: u8) -> Option<usize> {
+        self.servos
+            .iter()
+            .position(|s| s.id() == id && self.listens(s))
+    }
+
+    /// A servo whose baud register no longer matches the bus cannot hear it.
+    fn listens(&self, servo: &Servo) -> bool {
+        register_of_baud(servo.model(), self.baud) == Some(servo.get(Reg::BaudRate) as u8)
+    }
+
+    fn srl(&self, index: usize) -> u32 {
+        self.servos[index].get(Reg::StatusReturnLevel)
+    }
+
+    /// Queues a reply from servo `index` unless it is silent or the reply is dropped. `data`
+    /// is `Some((addr, len))` for read replies. Returns whether a reply went out.
+    fn reply(
+        &mut self,
+        index: usize,
+        instruction_error: u8,
+        data: Option<(u16, u16)>,
+        wire_free: &mut u64,
+        replies: &mut Vec<Reply>,
+    ) -> bool {
+        let servo = &self.servos[index];
+        let id = servo.id();
+        if self.faults.silent.contains(&id) {
+            return false;
+        }
+        self.scratch.clear();
+        let mut error = instruction_error;
+        if let Some((addr, len)) = data
+            && let Err(e) = servo.read(addr, len, &mut self.scratch)
+        {
+            self.scratch.clear();
+            error |= e.status_byte(self.protocol);
+        }
+        let error = servo.status_error(error);
+        let rdt_ns = u64::from(servo.get(Reg::ReturnDelayTime)) * 2_000;
+        let mut bytes = Vec::with_capacity(self.protocol.status_len(self.scratch.len()));
+        let encoded = match self.protocol {
+            Protocol::V1 => protocol1::encode_status(id, error, &self.scratch, &mut bytes),
+            Protocol::V2 => protocol2::encode_status(id, error, &self.scratch, &mut bytes),
+        };
+        if encoded.is_err() {
+            return false;
+        }
+        if self.rng.chance(self.faults.drop_reply_rate) {
+            self.stats.dropped_replies += 1;
+            return false;
+        }
+        self.corrupt_outgoing(&mut bytes);
+        let start_ns = *wire_free + rdt_ns;
+        *wire_free = start_ns + wire_nanos(bytes.len(), self.baud);
+        self.stats.replies += 1;
+        replies.push(Reply { start_ns, bytes });
+        true
+    }
+
+    /// Runs one instruction addressed to `id`.
+    fn execute(
+        &mut self,
+        id: u8,
+        instruction: &Instruction<'_>,
+        wire_free: &mut u64,
+        replies: &mut Vec<Reply>,
+    ) {
+        let p = self.protocol;
+        let broadcast = id == BROADCAST_ID;
+        let targets: Vec<usize> = if broadcast {
+            (0..self.servos.len())
+                .filter(|&i| self.listens(&self.servos[i]))
+                .collect()
+        } else {
+            self.index_of(id).into_iter().collect()
+        };
+        match *instruction {
+            Instruction::Ping => {
+                for &i in &targets {
+                    match p {
+                        // P2 answers a broadcast PING too, servo after servo.
+                        Protocol::V2 => self.ping_reply_v2(i, wire_free, replies),
+                        Protocol::V1 if !broadcast => {
+                            self.reply(i, 0, None, wire_free, replies);
+                        }
+                        Protocol::V1 => {}
+                    }
+                }
+            }
+            Instruction::Read { addr, len } => {
+                for &i in targets.iter().filter(|_| !broadcast) {
+                    if self.srl(i) >= 1 {
+                        self.reply(i, 0, Some((addr, len)), wire_free, replies);
+                    }
+                }
+            }
+            Instruction::Write { addr, data } | Instruction::RegWrite { addr, data } => {
+                let register = matches!(instruction, Instruction::RegWrite { .. });
+                for &i in &targets {
+                    // The level in force when the packet arrived decides the reply, also when
+                    // the packet changes the level itself.
+                    let level = self.srl(i);
+                    let servo = &mut self.servos[i];
+                    let result = if register {
+                        servo.reg_write(addr, data)
+                    } else {
+                        servo.write(addr, data)
+                    };
+                    let error = result.err().map(|e| e.status_byte(p)).unwrap_or(0);
+                    if !broadcast && level >= 2 {
+                        self.reply(i, error, None, wire_free, replies);
+                    }
+                }
+            }
+            Instruction::Action => {
+                for &i in &targets {
+                    self.servos[i].action();
+                    if !broadcast && self.srl(i) >= 2 {
+                        self.reply(i, 0, None, wire_free, replies);
+                    }
+                }
+            }
+            Instruction::FactoryReset { mode } => {
+                for &i in &targets {
+                    if !broadcast && self.srl(i) >= 2 {
+                        self.reply(i, 0, None, wire_free, replies);
+                    }
+                    self.servos[i].factory_reset(mode);
+                    self.servos[i].power_up();
+                }
+            }
+            Instruction::Reboot => {
+                for &i in &targets {
+                    if !broadcast && self.srl(i) >= 2 {
+                        self.reply(i, 0, None, wire_free, replies);
+                    }
+                    self.servos[i].power_up();
+                }
+            }
+            Instruction::Clear { .. } => {
+                for &i in &targets {
+                    if !broadcast && self.srl(i) >= 2 {
+                        self.reply(i, 0, None, wire_free, replies);
+                    }
+                }
+            }
+            Instruction::SyncWrite { addr, len, data } => {
+                for (sid, bytes) in sync_write_entries(len, data) {
+                    if let Some(i) = self.index_of(sid) {
+                        // SYNC_WRITE has no reply, so a refused write is silently ignored.
+                        let _ = self.servos[i].write(addr, bytes);
+                    }
+                }
+            }
+            Instruction::SyncRead { addr, len, ids } => {
+                let ids = ids.to_vec();
+                self.group_read(ids.iter().map(|&sid| (sid, addr, len)), wire_free, replies);
+            }
+            Instruction::BulkRead { params } => {
+                let entries: Vec<_> = bulk_read_entries(p, params)
+                    .map(|e| (e.id, e.addr, e.len))
+                    .collect();
+                self.group_read(entries.into_iter(), wire_free, replies);
+            }
+            Instruction::BulkWrite { params } => {
+                for (sid, addr, bytes) in bulk_write_entries(params) {
+                    if let Some(i) = self.index_of(sid) {
+                        let _ = self.servos[i].write(addr, bytes);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Group reads: each listed servo answers after the previous one's reply; a missing reply
+    /// (absent, silent or dropped servo) stops the servos after it, as they wait for it.
+    fn group_read(
+        &mut self,
+        entries: impl Iterator<Item = (u8, u16, u16)>,
+        wire_free: &mut u64,
+        replies: &mut Vec<Reply>,
+    ) {
+        for (sid, addr, len) in entries {
+            let Some(i) = self.index_of(sid) else { return };
+            if self.srl(i) < 1 || !self.reply(i, 0, Some((addr, len)), wire_free, replies) {
+                return;
+            }
+        }
+    }
+
+    fn ping_reply_v2(&mut self, index: usize, wire_free: &mut u64, replies: &mut Vec<Reply>) {
+        // PING is answered whatever the status return level. Model number at 0 (2 bytes) and
+        // firmware version at 6 are not contiguous: read them via a synthetic buffer.
+        let servo = &self.servos[index];
+        let model = servo.get(Reg::ModelNumber) as u16;
+        let firmware = servo.get(Reg::FirmwareVersion) as u8;
+        let id = servo.id();
+        if self.faults.silent.contains(&id) {
+            return;
+        }
+        let error = servo.status_error(0);
+        let rdt_ns = u64::from(servo.get(Reg::ReturnDelayTime)) * 2_000;
+        let [m0, m1] = model.to_le_bytes();
+        let mut bytes = Vec::with_capacity(14);
+        if protocol2::encode_status(id, error, &[m0, m1, firmware], &mut bytes).is_err() {
+            return;
+        }
+        if self.rng.chance(self.faults.drop_reply_rate) {
+            self.stats.dropped_replies += 1;
+            return;
+        }
+        self.corrupt_outgoing(&mut bytes);
+        let start_ns = *wire_free + rdt_ns;
+        *wire_free = start_ns + wire_nanos(bytes.len(), self.baud);
+        self.stats.replies += 1;
+        replies.push(Reply { start_ns, bytes });
+    }
+}
