@@ -12,7 +12,7 @@
 use std::fmt;
 use std::time::Duration;
 
-use super::client::{Client, ClientError};
+use super::client::{Client, ClientError, FLUSH_LEN};
 use super::config::{BusConfig, ReadPolicy};
 use super::control_table::Model;
 use super::decoder::DecodeEvent;
@@ -67,6 +67,8 @@ pub struct CycleReport {
     pub elapsed: Duration,
     pub servos_read: usize,
     pub read_failures: usize,
+    /// Servos not read because the period was used up (they are read first next cycle).
+    pub deferred: usize,
 }
 
 /// Why the bus master could not start or run.
@@ -147,6 +149,9 @@ pub(crate) struct Slot {
     pub(crate) health: ServoHealth,
     /// P2 alert bit seen: read Hardware Error Status this cycle.
     pub(crate) alert: bool,
+    /// The last read attempt got no reply at all: keep the servo out of group reads (it
+    /// would stop the servos after it) until it answers a single READ.
+    pub(crate) missing: bool,
 }
 
 /// How one expected reply of an exchange ended.
@@ -171,8 +176,20 @@ pub struct BusMaster<T: Transport> {
     plan: Vec<usize>,
     outcomes: Vec<Outcome>,
     ok: Vec<bool>,
+    /// Read (successfully or not) this cycle; planned but unattempted servos were deferred
+    /// because the period was used up.
+    attempted: Vec<bool>,
+    /// Where the next cycle's plan starts (the first servo deferred last time).
+    resume_at: usize,
+    /// End of this cycle's time budget on the transport clock.
+    budget_end: Duration,
+    /// Transactions in a row that received no byte at all.
+    silent_streak: u32,
+    flushed_this_cycle: bool,
+    flushes: u64,
     replies: u64,
     pub(crate) missing_at_start: Vec<u8>,
+    pub(crate) startup_problems: Vec<(u8, String)>,
 }
 
 impl<T: Transport> BusMaster<T> {
@@ -195,6 +212,7 @@ impl<T: Transport> BusMaster<T> {
                     last_ok_cycle: None,
                     health: ServoHealth::default(),
                     alert: false,
+                    missing: false,
                 });
             }
         }
@@ -221,8 +239,15 @@ impl<T: Transport> BusMaster<T> {
             plan: Vec::with_capacity(n),
             outcomes: Vec::with_capacity(n),
             ok: vec![false; n],
+            attempted: vec![false; n],
+            resume_at: 0,
+            budget_end: Duration::ZERO,
+            silent_streak: 0,
+            flushed_this_cycle: false,
+            flushes: 0,
             replies: 0,
             missing_at_start: Vec::new(),
+            startup_problems: Vec::new(),
         })
     }
 
@@ -250,6 +275,11 @@ impl<T: Transport> BusMaster<T> {
     /// Servos that did not answer at start-up (they start as lost).
     pub fn missing_at_start(&self) -> &[u8] {
         &self.missing_at_start
+    }
+
+    /// Why each servo in [`BusMaster::missing_at_start`] failed its start-up.
+    pub fn startup_problems(&self) -> &[(u8, String)] {
+        &self.startup_problems
     }
 
     /// Health of every servo, in configuration order.
@@ -282,19 +312,31 @@ impl<T: Transport> BusMaster<T> {
             self.client.stats.received,
             self.replies,
         );
+        self.budget_end = start + Duration::from_micros(u64::from(self.config.period_us));
         self.write_goals(goals)?;
         self.plan_reads();
         self.ok.iter_mut().for_each(|ok| *ok = false);
+        self.attempted.iter_mut().for_each(|a| *a = false);
+        self.flushed_this_cycle = false;
         self.read_states()?;
-        let mut failures = 0;
+        let (mut failures, mut read, mut deferred) = (0, 0, None);
         for k in 0..self.plan.len() {
             let i = self.plan[k];
+            if !self.attempted[i] {
+                deferred.get_or_insert(i);
+                continue;
+            }
+            read += 1;
             let ok = self.ok[i];
             failures += usize::from(!ok);
             if ok {
                 self.slots[i].last_ok_cycle = Some(self.cycle);
             }
             self.slots[i].health.end_cycle(ok, self.config.lost_after);
+        }
+        let deferred_count = self.plan.len() - read;
+        if let Some(first) = deferred {
+            self.resume_at = first;
         }
         let bytes_sent = self.client.stats.sent - sent0;
         let bytes_received = self.client.stats.received - received0;
@@ -307,8 +349,9 @@ impl<T: Transport> BusMaster<T> {
             bytes_received,
             lower_bound: Duration::from_nanos(lower),
             elapsed: self.client.transport.now().saturating_sub(start),
-            servos_read: self.plan.len(),
+            servos_read: read,
             read_failures: failures,
+            deferred: deferred_count,
         })
     }
 
@@ -355,7 +398,8 @@ impl<T: Transport> BusMaster<T> {
         let due = |i: usize, cycle: u64| (cycle + i as u64).is_multiple_of(every);
         match self.config.read_policy {
             ReadPolicy::All => {
-                for i in 0..n {
+                for step in 0..n {
+                    let i = (self.resume_at + step) % n;
                     if !self.slots[i].health.lost || due(i, self.cycle) {
                         self.plan.push(i);
                     }
@@ -383,13 +427,24 @@ impl<T: Transport> BusMaster<T> {
         }
     }
 
+    /// True if a transaction of `tx_len` bytes expecting `replies` replies of `data_len`
+    /// bytes still fits in this cycle's period, at its deadline.
+    fn fits(&self, tx_len: usize, replies: usize, data_len: usize) -> bool {
+        let reply_bytes = replies * self.config.protocol.status_len(data_len);
+        let worst = wire_time(tx_len + reply_bytes, self.client.transport.baud())
+            + self.client.return_delay * replies as u32
+            + self.client.margin;
+        self.client.transport.now() + worst <= self.budget_end
+    }
+
     fn read_states(&mut self) -> Result<(), BusError> {
-        // Group read for healthy servos whose firmware supports it (all of one layout).
+        // Group read for the servos whose firmware supports it (one layout), except those
+        // that recently did not answer at all.
         let mut group: Vec<usize> = Vec::new();
         let mut group_layout = None;
         for &i in &self.plan {
             let s = &self.slots[i];
-            if s.model.supports_group_read() && s.health.consecutive_failures == 0 {
+            if s.model.supports_group_read() && !s.missing && !s.health.lost {
                 let layout = Layout::of(s.model);
                 if group_layout.is_none_or(|l: Layout| {
                     l.read_addr == layout.read_addr && l.read_len == layout.read_len
@@ -399,58 +454,47 @@ impl<T: Transport> BusMaster<T> {
                 }
             }
         }
-        if group.len() < 2 {
-            group.clear();
-        }
-        if let Some(layout) = group_layout.filter(|_| !group.is_empty()) {
-            self.params.clear();
-            for &i in &group {
-                let id = self.slots[i].id;
-                if self.config.protocol == Protocol::V1 {
-                    push_bulk_read(
-                        Protocol::V1,
-                        &mut self.params,
-                        BulkReadEntry {
-                            id,
-                            addr: layout.read_addr,
-                            len: layout.read_len,
-                        },
-                    );
-                } else {
-                    self.params.push(id);
+        let mut singles_budget: Vec<(usize, u8)> = Vec::with_capacity(self.plan.len());
+        if let Some(layout) = group_layout.filter(|_| group.len() >= 2) {
+            let mut members = group.clone();
+            for attempt in 0..=self.config.retries {
+                if !self.group_read(&members, layout)? {
+                    break;
                 }
-            }
-            self.client.tx.clear();
-            let instruction = match self.config.protocol {
-                Protocol::V1 => Instruction::BulkRead {
-                    params: &self.params,
-                },
-                Protocol::V2 => Instruction::SyncRead {
-                    addr: layout.read_addr,
-                    len: layout.read_len,
-                    ids: &self.params,
-                },
-            };
-            instruction.encode(self.config.protocol, BROADCAST_ID, &mut self.client.tx)?;
-            self.exchange(&group, usize::from(layout.read_len))?;
-            // A group read stops at the first servo that does not answer: count a timeout
-            // for that one; the ones after it are re-read singly below.
-            if let Some(first) = self.outcomes.iter().position(|o| *o == Outcome::Missing) {
-                self.slots[group[first]].health.timeouts += 1;
+                // Blame the first servo that did not answer (the group stops there); the
+                // rest of the failed ones try again as a group, then singly.
+                // Total silence blames nobody: the request itself was lost.
+                let anyone = self.outcomes.iter().any(|o| *o != Outcome::Missing);
+                let first_missing = self
+                    .outcomes
+                    .iter()
+                    .position(|o| *o == Outcome::Missing)
+                    .filter(|_| anyone);
+                if let Some(k) = first_missing {
+                    self.slots[members[k]].health.timeouts += 1;
+                    self.slots[members[k]].missing = true;
+                }
+                let blamed = first_missing.map(|k| members[k]);
+                members.retain(|&i| !self.ok[i] && Some(i) != blamed);
+                if members.len() < 2 || attempt == self.config.retries {
+                    break;
+                }
             }
         }
         for k in 0..self.plan.len() {
             let i = self.plan[k];
-            let in_group = group.contains(&i);
-            if self.ok[i] {
-                continue;
+            if !self.ok[i] {
+                // Servos that already had a go in the group get the retries only.
+                let tries = if self.attempted[i] {
+                    self.config.retries
+                } else {
+                    1 + self.config.retries
+                };
+                singles_budget.push((i, tries));
             }
-            let attempts = if in_group {
-                self.config.retries
-            } else {
-                1 + self.config.retries
-            };
-            for _ in 0..attempts {
+        }
+        for (i, tries) in singles_budget {
+            for _ in 0..tries {
                 let layout = Layout::of(self.slots[i].model);
                 self.client.tx.clear();
                 Instruction::Read {
@@ -462,8 +506,15 @@ impl<T: Transport> BusMaster<T> {
                     self.slots[i].id,
                     &mut self.client.tx,
                 )?;
+                if !self.fits(self.client.tx.len(), 1, usize::from(layout.read_len)) {
+                    // Out of time: this servo and the rest wait for the next cycle.
+                    return self.read_alerts();
+                }
+                self.attempted[i] = true;
                 self.exchange(&[i], usize::from(layout.read_len))?;
-                if self.outcomes[0] == Outcome::Missing {
+                let missing = self.outcomes[0] == Outcome::Missing;
+                self.slots[i].missing = missing;
+                if missing {
                     self.slots[i].health.timeouts += 1;
                 }
                 if self.ok[i] {
@@ -471,10 +522,63 @@ impl<T: Transport> BusMaster<T> {
                 }
             }
         }
-        // X-series alert: fetch the Hardware Error Status of the servos that raised it.
+        self.read_alerts()
+    }
+
+    /// One BULK_READ (P1) / SYNC_READ (P2) of `members`; false if it did not fit the period.
+    fn group_read(&mut self, members: &[usize], layout: Layout) -> Result<bool, BusError> {
+        self.params.clear();
+        for &i in members {
+            let id = self.slots[i].id;
+            match self.config.protocol {
+                Protocol::V1 => push_bulk_read(
+                    Protocol::V1,
+                    &mut self.params,
+                    BulkReadEntry {
+                        id,
+                        addr: layout.read_addr,
+                        len: layout.read_len,
+                    },
+                ),
+                Protocol::V2 => self.params.push(id),
+            }
+        }
+        self.client.tx.clear();
+        let instruction = match self.config.protocol {
+            Protocol::V1 => Instruction::BulkRead {
+                params: &self.params,
+            },
+            Protocol::V2 => Instruction::SyncRead {
+                addr: layout.read_addr,
+                len: layout.read_len,
+                ids: &self.params,
+            },
+        };
+        instruction.encode(self.config.protocol, BROADCAST_ID, &mut self.client.tx)?;
+        if !self.fits(
+            self.client.tx.len(),
+            members.len(),
+            usize::from(layout.read_len),
+        ) {
+            return Ok(false);
+        }
+        for &i in members {
+            self.attempted[i] = true;
+        }
+        self.exchange(members, usize::from(layout.read_len))?;
+        for (k, &i) in members.iter().enumerate() {
+            if self.outcomes[k] != Outcome::Missing {
+                self.slots[i].missing = false;
+            }
+        }
+        Ok(true)
+    }
+
+    /// X-series alert: fetch the Hardware Error Status of the servos that raised it.
+    fn read_alerts(&mut self) -> Result<(), BusError> {
         for k in 0..self.plan.len() {
             let i = self.plan[k];
-            if self.slots[i].alert && self.ok[i] {
+            if self.slots[i].alert && self.ok[i] && self.fits(14, 1, 1) {
                 self.read_hardware_status(i)?;
             }
         }
@@ -527,8 +631,15 @@ impl<T: Transport> BusMaster<T> {
             + wire_time(reply_len * expected.len(), baud)
             + self.client.return_delay * n
             + self.client.margin;
+        // Replies follow each other back to back; once the wire has been quiet for longer
+        // than one reply needs, no more are coming (a group read stopped at a silent servo,
+        // or nobody heard the request), so stop waiting early.
+        let quiet_limit =
+            wire_time(reply_len, baud) + self.client.return_delay + self.client.margin;
+        let mut last_activity = self.client.transport.now();
         let mut remaining = expected.len();
         let mut data = [0u8; 64];
+        let received_before = self.client.stats.received;
         loop {
             while remaining > 0 {
                 let Some(event) = self.client.decoder.next_event() else {
@@ -592,6 +703,7 @@ impl<T: Transport> BusMaster<T> {
                 break;
             }
             let now = self.client.transport.now();
+            let deadline = deadline.min(last_activity + quiet_limit);
             if now >= deadline {
                 // A partial frame at the head (corrupted LEN) may hide whole frames behind it.
                 if self.client.decoder.pending() > 0 {
@@ -609,13 +721,45 @@ impl<T: Transport> BusMaster<T> {
                 .receive(&mut self.client.rx[..want], deadline - now)?;
             self.client.stats.received += got as u64;
             self.client.decoder.push(&self.client.rx[..got]);
+            if got > 0 {
+                last_activity = self.client.transport.now();
+            }
         }
         for o in &mut self.outcomes {
             if *o == Outcome::Waiting {
                 *o = Outcome::Missing;
             }
         }
+        if self.client.stats.received == received_before {
+            // Silence from a whole group, or twice in a row, points at a phantom frame.
+            self.silent_streak += if expected.len() > 1 { 2 } else { 1 };
+            if self.silent_streak >= 2 {
+                self.flush_bus()?;
+            }
+        } else {
+            self.silent_streak = 0;
+        }
         Ok(())
+    }
+
+    /// Two transactions in a row met total silence: most likely the servos are collecting
+    /// a phantom frame announced by a corrupted LEN byte; flush (see [`Client::flush_bus`]).
+    /// At most once per cycle, and only if it fits the period.
+    fn flush_bus(&mut self) -> Result<(), BusError> {
+        self.silent_streak = 0;
+        let cost = wire_time(FLUSH_LEN, self.client.transport.baud());
+        if self.flushed_this_cycle || self.client.transport.now() + cost > self.budget_end {
+            return Ok(());
+        }
+        self.flushed_this_cycle = true;
+        self.client.flush_bus()?;
+        self.flushes += 1;
+        Ok(())
+    }
+
+    /// Bus flushes sent so far (see `flush_bus`).
+    pub fn flushes(&self) -> u64 {
+        self.flushes
     }
 
     /// The state of every logical joint, in configuration order.

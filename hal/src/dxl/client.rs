@@ -106,6 +106,10 @@ impl From<PacketError> for ClientError {
     }
 }
 
+/// Bytes of a bus flush: the longest frame a corrupted length can announce (LEN ≤ 255 on
+/// 1.0; a corrupted LEN_L with LEN_H = 0 on 2.0), plus margin.
+pub const FLUSH_LEN: usize = 266;
+
 /// What `ping` learns.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PingInfo {
@@ -169,6 +173,17 @@ impl<T: Transport> Client<T> {
 
     pub fn stats(&self) -> ClientStats {
         self.stats
+    }
+
+    /// Sends [`FLUSH_LEN`] zero bytes. When a packet's LEN byte was corrupted, every servo
+    /// keeps collecting bytes for a frame that does not exist (and only gives up after a
+    /// long gap, 100 ms on Protocol 1.0); zeros complete that phantom frame, fail its
+    /// checksum and can never start a header, so the servos listen again afterwards.
+    pub fn flush_bus(&mut self) -> Result<(), TransportError> {
+        const ZEROS: [u8; FLUSH_LEN] = [0; FLUSH_LEN];
+        self.transport.send(&ZEROS)?;
+        self.stats.sent += FLUSH_LEN as u64;
+        Ok(())
     }
 
     /// Sends `tx` after dropping stale input (the SDK does the same).

@@ -62,6 +62,9 @@ fn default_lost_after() -> u32 {
 fn default_retry_lost_every() -> u32 {
     25
 }
+fn default_resync_idle_us() -> u32 {
+    110_000
+}
 fn default_true() -> bool {
     true
 }
@@ -104,6 +107,11 @@ pub struct BusConfig {
     /// Fail start-up if a configured servo does not answer (otherwise it starts as lost).
     #[serde(default)]
     pub require_all: bool,
+    /// Idle time before the last start-up attempt of a servo that did not answer: longer
+    /// than the servos' packet timeout (100 ms on Protocol 1.0), so a packet whose length
+    /// byte was corrupted no longer swallows what follows.
+    #[serde(default = "default_resync_idle_us")]
+    pub resync_idle_us: u32,
     #[serde(default)]
     pub compliance: ComplianceMapping,
     pub joints: Vec<JointConfig>,
@@ -130,6 +138,7 @@ impl BusConfig {
             retry_lost_every: default_retry_lost_every(),
             enable_torque: true,
             require_all: false,
+            resync_idle_us: default_resync_idle_us(),
             compliance: ComplianceMapping::default(),
             joints: ids
                 .into_iter()

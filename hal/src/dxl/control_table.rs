@@ -500,7 +500,10 @@ pub fn baud_of_register(model: Model, value: u8) -> Option<u32> {
 /// The Baud Rate register value that gives `baud` on `model` (within 3 %), if any.
 pub fn register_of_baud(model: Model, baud: u32) -> Option<u8> {
     (0..=254u8)
-        .find(|&v| baud_of_register(model, v).is_some_and(|b| b.abs_diff(baud) * 100 <= baud * 3))
+        .filter_map(|v| baud_of_register(model, v).map(|b| (b.abs_diff(baud), v)))
+        .filter(|&(diff, _)| u64::from(diff) * 100 <= u64::from(baud) * 3)
+        .min()
+        .map(|(_, v)| v)
 }
 
 #[cfg(test)]

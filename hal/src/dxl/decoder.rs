@@ -19,8 +19,8 @@ pub enum Scan {
     NeedMore,
     /// The first `n` bytes cannot start a frame.
     Skip(usize),
-    /// A frame whose checksum failed; the header will be skipped and the rest re-scanned.
-    BadChecksum { id: u8 },
+    /// A frame of `total` bytes whose checksum failed.
+    BadChecksum { id: u8, total: usize },
     /// A good frame of `total` bytes; `body` is its (stuffed) code+params range.
     Frame {
         total: usize,
@@ -56,6 +56,7 @@ pub struct Decoder {
     /// Unstuffed body of the last P2 frame (P1 frames are returned in place).
     scratch: Vec<u8>,
     stats: DecoderStats,
+    drop_bad_frames: bool,
 }
 
 /// Bytes buffered beyond any possible frame are noise; keeps memory bounded.
@@ -69,7 +70,15 @@ impl Decoder {
             start: 0,
             scratch: Vec::with_capacity(256),
             stats: DecoderStats::default(),
+            drop_bad_frames: false,
         }
+    }
+
+    /// Servo-firmware behaviour: a frame that fails its checksum is dropped whole instead
+    /// of being re-scanned from its second byte (used by the emulator).
+    pub fn firmware_mode(mut self) -> Decoder {
+        self.drop_bad_frames = true;
+        self
     }
 
     pub fn protocol(&self) -> Protocol {
@@ -142,9 +151,11 @@ impl Decoder {
             match scan {
                 Scan::NeedMore => return None,
                 Scan::Skip(n) => self.drop_bytes(n),
-                Scan::BadChecksum { id } => {
+                Scan::BadChecksum { id, total } => {
                     self.stats.checksum_errors += 1;
-                    self.drop_bytes(1);
+                    // A master re-scans the bad frame's bytes (a real reply may start inside
+                    // it); servo firmware drops the whole frame.
+                    self.drop_bytes(if self.drop_bad_frames { total } else { 1 });
                     return Some(DecodeEvent::BadChecksum { id });
                 }
                 Scan::Frame { total, id, body } => {

@@ -17,9 +17,14 @@ pub struct Layout {
     pub read_len: u16,
 }
 
-/// X-series: Position P Gain (84, 2 B) and Goal Position (116, 4 B) are not adjacent, so the
-/// start-up points Indirect Address 1–6 at them and the cycle writes Indirect Data 1–6.
-pub const XM_INDIRECT_TARGETS: [u16; 6] = [84, 85, 116, 117, 118, 119];
+/// X-series: Position P Gain (84, 2 B) and Goal Position (116, 4 B) are not adjacent, and the
+/// state registers have 8 trajectory bytes between them, so the start-up points Indirect
+/// Address 1–6 at gain and goal (written as Indirect Data 1–6) and 7–19 at current,
+/// velocity, position, voltage and temperature (read as Indirect Data 7–19: 13 bytes
+/// instead of 21, which matters on a noisy bus).
+pub const XM_INDIRECT_TARGETS: [u16; 19] = [
+    84, 85, 116, 117, 118, 119, 126, 127, 128, 129, 130, 131, 132, 133, 134, 135, 144, 145, 146,
+];
 
 impl Layout {
     pub fn of(model: Model) -> Layout {
@@ -38,12 +43,12 @@ impl Layout {
                 read_addr: 36,
                 read_len: 8,
             },
-            // Indirect data 1–6; 126–146: current, velocity, position, trajectories, voltage, temperature.
+            // Indirect data 1–6 and 7–19 (see XM_INDIRECT_TARGETS).
             Model::Xm430 => Layout {
                 write_addr: XM_INDIRECT_DATA_1,
                 write_len: 6,
-                read_addr: 126,
-                read_len: 21,
+                read_addr: XM_INDIRECT_DATA_1 + 6,
+                read_len: 13,
             },
         }
     }
@@ -93,8 +98,8 @@ pub fn decode_state(model: Model, data: &[u8]) -> RawState {
             load: le(data, 0, 2),
             speed: le(data, 2, 4),
             position: le(data, 6, 4),
-            voltage: le(data, 18, 2),
-            temperature: le(data, 20, 1),
+            voltage: le(data, 10, 2),
+            temperature: le(data, 12, 1),
         },
         _ => RawState {
             position: le(data, 0, 2),

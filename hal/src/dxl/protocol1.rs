@@ -131,7 +131,7 @@ pub fn scan(buf: &[u8]) -> Scan {
             body: 4..total - 1,
         }
     } else {
-        Scan::BadChecksum { id }
+        Scan::BadChecksum { id, total }
     }
 }
 

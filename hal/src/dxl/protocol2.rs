@@ -148,7 +148,7 @@ pub fn scan(buf: &[u8]) -> Scan {
     }
     let crc = u16::from_le_bytes([buf[total - 2], buf[total - 1]]);
     if crc16_p2(&buf[..total - 2]) != crc {
-        return Scan::BadChecksum { id };
+        return Scan::BadChecksum { id, total };
     }
     Scan::Frame {
         total,

@@ -17,7 +17,7 @@ use super::packet::Protocol;
 use super::transport::Transport;
 
 /// Attempts for each start-up transaction (the bus may see noise).
-const ATTEMPTS: usize = 3;
+const ATTEMPTS: usize = 4;
 
 impl<T: Transport> BusMaster<T> {
     /// Connects to the servos of `config` over `transport` and configures them.
@@ -38,13 +38,21 @@ impl<T: Transport> BusMaster<T> {
     fn configure_all(&mut self) -> Result<(), BusError> {
         for i in 0..self.slots.len() {
             let (id, model) = (self.slots[i].id, self.slots[i].model);
-            match self.configure(id, model) {
+            let mut result = self.configure(id, model);
+            if let Err(BusError::Startup { .. }) = result {
+                // Let the bus go idle past the servos' packet timeout, then try once more.
+                let t = self.client.transport.now()
+                    + Duration::from_micros(u64::from(self.config.resync_idle_us));
+                self.client.transport.wait_until(t);
+                result = self.configure(id, model);
+            }
+            match result {
                 Ok(()) => {}
-                Err(BusError::Startup {
-                    error: ClientError::Timeout { .. },
-                    ..
-                }) if !self.config.require_all => {
+                // Wrong models, transport failures and (with require_all) silent servos stop
+                // start-up; a servo that does not get through is started as lost.
+                Err(e @ BusError::Startup { .. }) if !self.config.require_all => {
                     self.missing_at_start.push(id);
+                    self.startup_problems.push((id, e.to_string()));
                     let health = &mut self.slots[i].health;
                     health.lost = true;
                     health.lost_events += 1;
@@ -67,7 +75,13 @@ impl<T: Transport> BusMaster<T> {
             match op(self) {
                 Ok(r) => return Ok(r),
                 Err(ClientError::Transport(e)) => return Err(BusError::Transport(e)),
-                Err(e) => last = Some(e),
+                Err(e) => {
+                    if let ClientError::Timeout { garbage: 0, .. } = e {
+                        // Total silence: maybe a phantom frame (corrupted LEN) holds the bus.
+                        self.client.flush_bus()?;
+                    }
+                    last = Some(e);
+                }
             }
         }
         Err(BusError::Startup {

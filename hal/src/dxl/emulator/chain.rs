@@ -36,6 +36,11 @@ pub struct ChainConfig {
     pub servos: Vec<ServoSpec>,
     /// Initial Return Delay Time register (2 µs units); `None` = factory default (250).
     pub return_delay: Option<u8>,
+    /// A gap longer than this between two bytes makes the servos drop a partial packet
+    /// (the Protocol 1.0 e-manual says 100 ms). Until then a packet whose LEN byte was
+    /// corrupted swallows the bytes after it, as on a real bus.
+    #[serde(default = "default_packet_timeout_us")]
+    pub packet_timeout_us: u64,
     pub faults: FaultConfig,
 }
 
@@ -47,6 +52,7 @@ impl ChainConfig {
             baud,
             servos: (1..=n).map(|id| ServoSpec { id, model }).collect(),
             return_delay: None,
+            packet_timeout_us: default_packet_timeout_us(),
             faults: FaultConfig::default(),
         }
     }
@@ -88,6 +94,10 @@ impl ChainConfig {
     }
 }
 
+fn default_packet_timeout_us() -> u64 {
+    100_000
+}
+
 /// A reply to put on the wire, starting at `start_ns` (logical chain time).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Reply {
@@ -116,6 +126,8 @@ pub struct Chain {
     time_ns: u64,
     stats: ChainStats,
     scratch: Vec<u8>,
+    packet_timeout_ns: u64,
+    last_byte_ns: u64,
 }
 
 /// Physics sub-step: keeps the first-order response accurate over long idle gaps.
@@ -143,12 +155,14 @@ impl Chain {
             protocol: config.protocol,
             baud: config.baud,
             servos,
-            decoder: Decoder::new(config.protocol),
+            decoder: Decoder::new(config.protocol).firmware_mode(),
             faults: config.faults.clone(),
             rng: Rng::new(config.faults.seed),
             time_ns: 0,
             stats: ChainStats::default(),
             scratch: Vec::with_capacity(64),
+            packet_timeout_ns: config.packet_timeout_us.saturating_mul(1_000),
+            last_byte_ns: 0,
         })
     }
 
@@ -208,6 +222,11 @@ impl Chain {
     /// wire order, each with its start time.
     pub fn receive(&mut self, bytes: &[u8], end_ns: u64) -> Vec<Reply> {
         self.advance_to(end_ns);
+        let first_byte_ns = end_ns.saturating_sub(wire_nanos(bytes.len(), self.baud));
+        if first_byte_ns.saturating_sub(self.last_byte_ns) > self.packet_timeout_ns {
+            self.decoder.clear();
+        }
+        self.last_byte_ns = end_ns;
         let mut incoming = bytes.to_vec();
         let hits = corrupt(&mut incoming, self.faults.corrupt_byte_rate, &mut self.rng);
         self.stats.corrupted_bytes += hits as u64;

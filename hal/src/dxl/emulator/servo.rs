@@ -7,6 +7,9 @@
 //! Guarantees: no access can panic or write outside the table; a refused write changes
 //! nothing; the model is a pure function of the writes and the time steps (deterministic).
 
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
+
 use crate::dxl::control_table::{
     Access, Area, Model, Reg, RegisterSpec, XM_INDIRECT_ADDRESS_1, XM_INDIRECT_COUNT,
     XM_INDIRECT_DATA_1, hardware_error,
@@ -91,9 +94,17 @@ pub struct Servo {
     physics: Physics,
 }
 
+/// Register lookup, memoised per model: the physics reads a dozen registers per step.
 fn spec(model: Model, reg: Reg) -> RegisterSpec {
-    // Every register used below exists on the models that use it (checked by tests).
-    model.register(reg).unwrap_or(RegisterSpec {
+    static TABLES: OnceLock<BTreeMap<(Model, Reg), RegisterSpec>> = OnceLock::new();
+    let tables = TABLES.get_or_init(|| {
+        Model::ALL
+            .into_iter()
+            .flat_map(|m| m.registers().map(move |s| ((m, s.reg), s)))
+            .collect()
+    });
+    // A register the model lacks reads as 0 and ignores writes (size 0).
+    tables.get(&(model, reg)).copied().unwrap_or(RegisterSpec {
         reg,
         addr: 0,
         size: 0,
