@@ -175,6 +175,11 @@ impl<T: Transport> Client<T> {
         self.stats
     }
 
+    /// Counters of the reply decoder (bytes dropped as noise, checksum errors).
+    pub fn decoder_stats(&self) -> super::decoder::DecoderStats {
+        self.decoder.stats()
+    }
+
     /// Sends [`FLUSH_LEN`] zero bytes. When a packet's LEN byte was corrupted, every servo
     /// keeps collecting bytes for a frame that does not exist (and only gives up after a
     /// long gap, 100 ms on Protocol 1.0); zeros complete that phantom frame, fail its

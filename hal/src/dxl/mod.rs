@@ -11,6 +11,7 @@
 //! - [`cli`]: helpers for `nbh dxl` (scan, single-register access, fault specs).
 
 pub mod bus;
+pub mod cli;
 pub mod client;
 pub mod config;
 pub mod control_table;

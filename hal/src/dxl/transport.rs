@@ -123,20 +123,19 @@ impl SerialTransport {
             .open_native()
             .map_err(|e| {
                 let text = e.to_string();
+                // serialport reports a held lock as NoDevice; look at the text first.
+                if text.contains("exclusive") || text.contains("busy") || text.contains("Resource")
+                {
+                    return TransportError::Busy {
+                        port: port_name.clone(),
+                    };
+                }
                 match e.kind() {
                     serialport::ErrorKind::NoDevice => TransportError::NotFound {
                         port: port_name.clone(),
                     },
                     serialport::ErrorKind::Io(io::ErrorKind::PermissionDenied) => {
                         TransportError::PermissionDenied {
-                            port: port_name.clone(),
-                        }
-                    }
-                    _ if text.contains("exclusive")
-                        || text.contains("busy")
-                        || text.contains("Resource") =>
-                    {
-                        TransportError::Busy {
                             port: port_name.clone(),
                         }
                     }

@@ -111,6 +111,11 @@ impl PtyEmulator {
         &self.path
     }
 
+    /// True once the serving thread ended by itself (an I/O error on the pty).
+    pub fn is_finished(&self) -> bool {
+        self.thread.as_ref().is_none_or(|t| t.is_finished())
+    }
+
     /// Stops serving and returns the chain's counters, or the error that ended serving.
     pub fn stop(mut self) -> Result<ChainStats, String> {
         self.shutdown()
