@@ -453,7 +453,12 @@ impl Chain {
     ) {
         for (sid, addr, len) in entries {
             let Some(i) = self.index_of(sid) else { return };
-            if self.srl(i) < 1 || !self.reply(i, 0, Some((addr, len)), wire_free, replies) {
+            // RX/DX-generation firmware has no BULK_READ (reference §1): it stays silent,
+            // and so do the servos listed after it.
+            if !self.servos[i].model().supports_group_read()
+                || self.srl(i) < 1
+                || !self.reply(i, 0, Some((addr, len)), wire_free, replies)
+            {
                 return;
             }
         }

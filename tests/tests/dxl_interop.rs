@@ -1,0 +1,166 @@
+//! Interop with the official ROBOTIS SDK: `dynamixel-sdk` (Python, from PyPI) as an
+//! independent client against `nbh dxl emulate` on a pty, Protocol 1.0 and 2.0
+//! (script: tests/interop/dxl_sdk_interop.py).
+//!
+//! In CI (`CI=true`) a missing `dynamixel_sdk` module is a failure (`.ci/dxl-interop-deps.sh`
+//! installs it); elsewhere the test prints why it skips. Every wait has a deadline and the
+//! emulator process is killed when the test ends.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+const DEADLINE: Duration = Duration::from_secs(60);
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default()
+}
+
+fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| v == "true" || v == "1")
+}
+
+/// True when `python3 -c "import dynamixel_sdk"` works; otherwise skips (or fails in CI).
+fn sdk_available() -> bool {
+    let probe = Command::new("python3")
+        .args(["-c", "import dynamixel_sdk"])
+        .output();
+    let reason = match probe {
+        Ok(out) if out.status.success() => return true,
+        Ok(out) => format!(
+            "python3 cannot import dynamixel_sdk: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        ),
+        Err(e) => format!("python3 is not runnable: {e}"),
+    };
+    assert!(
+        !in_ci(),
+        "{reason}; CI must run this test: install it with .ci/dxl-interop-deps.sh"
+    );
+    eprintln!(
+        "skipping the SDK interop test: {reason} (install with `python3 -m pip install dynamixel-sdk`)"
+    );
+    false
+}
+
+/// The `nbh` binary: `NBH_BIN` if set, else built now with the same cargo.
+fn nbh_binary() -> PathBuf {
+    if let Ok(path) = std::env::var("NBH_BIN") {
+        return PathBuf::from(path);
+    }
+    let root = workspace_root();
+    let target = std::env::var("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| root.join("target"));
+    // The outer `cargo test` has released the build lock by the time tests run, so this is
+    // quick when the binary is already built (`cargo test --workspace` builds it).
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .args(["build", "--quiet", "-p", "nbh", "--bin", "nbh"])
+        .env("CARGO_TARGET_DIR", &target)
+        .current_dir(&root)
+        .status()
+        .expect("run cargo build for the nbh binary");
+    assert!(status.success(), "building the nbh binary failed");
+    target.join("debug").join("nbh")
+}
+
+/// Kills the emulator when the test ends, however it ends.
+struct Emulator(Child);
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn start_emulator(nbh: &Path, protocol: u8, servos: u8) -> (Emulator, String) {
+    let mut child = Command::new(nbh)
+        .args([
+            "dxl",
+            "emulate",
+            "--protocol",
+            &protocol.to_string(),
+            "--servos",
+            &servos.to_string(),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("start nbh dxl emulate");
+    let stdout = child.stdout.take().expect("emulator stdout");
+    let emulator = Emulator(child);
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        let _ = BufReader::new(stdout).read_line(&mut line);
+        let _ = tx.send(line);
+    });
+    let line = rx
+        .recv_timeout(Duration::from_secs(20))
+        .expect("`nbh dxl emulate` printed nothing within 20 s");
+    let path = line
+        .trim()
+        .strip_prefix("pty: ")
+        .unwrap_or_else(|| panic!("first line is not `pty: <path>`: {line:?}"));
+    (emulator, path.to_string())
+}
+
+fn run_script(port: &str, protocol: u8, servos: u8) {
+    let script = workspace_root().join("tests/interop/dxl_sdk_interop.py");
+    let mut child = Command::new("python3")
+        .arg(&script)
+        .args([
+            "--port",
+            port,
+            "--protocol",
+            &protocol.to_string(),
+            "--servos",
+            &servos.to_string(),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start the interop script");
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait for the script") {
+            break status;
+        }
+        if start.elapsed() > DEADLINE {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!(
+                "the SDK interop script (Protocol {protocol}) did not finish within {DEADLINE:?}"
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let out = child.wait_with_output().expect("script output");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    eprintln!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        status.success(),
+        "SDK interop on Protocol {protocol} failed:\n{stdout}"
+    );
+    assert!(stdout.contains("all interop checks passed"));
+}
+
+#[test]
+fn official_sdk_talks_to_the_emulator_on_protocol_1_and_2() {
+    if !sdk_available() {
+        return;
+    }
+    let nbh = nbh_binary();
+    for protocol in [1u8, 2] {
+        let (emulator, port) = start_emulator(&nbh, protocol, 3);
+        run_script(&port, protocol, 3);
+        drop(emulator);
+    }
+}
