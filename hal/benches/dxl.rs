@@ -1,1 +1,262 @@
-fn main() {}
+//! Dynamixel benchmarks (issue 4).
+//!
+//! 1. CPU time to encode and decode one full cycle for 20 servos (target < 5 µs): the
+//!    SYNC_WRITE of compliance + goal, the read requests, and decoding the 20 replies into
+//!    states. Three variants: RX-64 (P1, 20 READs), MX-64 (P1, BULK_READ), XM430 (P2,
+//!    SYNC_READ).
+//! 2. Cycle time on the emulator with wire-time charging against the wire-time lower bound
+//!    computed from the cycle's bytes (10 bits per byte + return delays): at logical time
+//!    (EmulatedLink) and in real time over a pty (PtyEmulator + SerialTransport). Prints
+//!    bytes per cycle, the lower bound, the median cycle time and their ratio.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group};
+use nbh_hal::dxl::emulator::{ChainConfig, EmulatedLink, PtyEmulator};
+use nbh_hal::dxl::layout::{Layout, decode_state, encode_goal};
+use nbh_hal::dxl::packet::{BROADCAST_ID, BulkReadEntry, push_bulk_read};
+use nbh_hal::dxl::units::ComplianceMapping;
+use nbh_hal::dxl::{
+    BusConfig, BusMaster, DecodeEvent, Decoder, Instruction, JointGoal, Model, Protocol,
+    SerialTransport, Status, Transport, protocol1, protocol2,
+};
+
+const N: u8 = 20;
+
+/// Replies of 20 servos to the model's read block, as they arrive on the wire.
+fn replies(protocol: Protocol, model: Model) -> Vec<u8> {
+    let layout = Layout::of(model);
+    let mut out = Vec::new();
+    for id in 1..=N {
+        let data: Vec<u8> = (0..layout.read_len)
+            .map(|k| (k as u8).wrapping_mul(id))
+            .collect();
+        match protocol {
+            Protocol::V1 => protocol1::encode_status(id, 0, &data, &mut out),
+            Protocol::V2 => protocol2::encode_status(id, 0, &data, &mut out),
+        }
+        .expect("status encodes");
+    }
+    out
+}
+
+/// Everything the master's CPU does for one cycle, minus the waiting.
+struct CycleCodec {
+    protocol: Protocol,
+    model: Model,
+    tx: Vec<u8>,
+    params: Vec<u8>,
+    decoder: Decoder,
+    wire: Vec<u8>,
+    mapping: ComplianceMapping,
+}
+
+impl CycleCodec {
+    fn new(protocol: Protocol, model: Model) -> CycleCodec {
+        CycleCodec {
+            protocol,
+            model,
+            tx: Vec::with_capacity(1024),
+            params: Vec::with_capacity(512),
+            decoder: Decoder::new(protocol),
+            wire: replies(protocol, model),
+            mapping: ComplianceMapping::default(),
+        }
+    }
+
+    fn run(&mut self, goals: &[f64]) -> u32 {
+        let layout = Layout::of(self.model);
+        self.tx.clear();
+        self.params.clear();
+        for (i, goal) in goals.iter().enumerate() {
+            self.params.push(i as u8 + 1);
+            let compliance = self.mapping.to_raw(self.model, 0.3);
+            encode_goal(
+                self.model,
+                compliance,
+                self.model.position_to_raw(*goal),
+                &mut self.params,
+            );
+        }
+        Instruction::SyncWrite {
+            addr: layout.write_addr,
+            len: layout.write_len,
+            data: &self.params,
+        }
+        .encode(self.protocol, BROADCAST_ID, &mut self.tx)
+        .expect("sync write");
+        if self.model.supports_group_read() {
+            self.params.clear();
+            for id in 1..=N {
+                match self.protocol {
+                    Protocol::V1 => push_bulk_read(
+                        Protocol::V1,
+                        &mut self.params,
+                        BulkReadEntry {
+                            id,
+                            addr: layout.read_addr,
+                            len: layout.read_len,
+                        },
+                    ),
+                    Protocol::V2 => self.params.push(id),
+                }
+            }
+            let instruction = match self.protocol {
+                Protocol::V1 => Instruction::BulkRead {
+                    params: &self.params,
+                },
+                Protocol::V2 => Instruction::SyncRead {
+                    addr: layout.read_addr,
+                    len: layout.read_len,
+                    ids: &self.params,
+                },
+            };
+            instruction
+                .encode(self.protocol, BROADCAST_ID, &mut self.tx)
+                .expect("group read");
+        } else {
+            for id in 1..=N {
+                Instruction::Read {
+                    addr: layout.read_addr,
+                    len: layout.read_len,
+                }
+                .encode(self.protocol, id, &mut self.tx)
+                .expect("read");
+            }
+        }
+        self.decoder.push(&self.wire);
+        let mut checksum = 0u32;
+        while let Some(event) = self.decoder.next_event() {
+            if let DecodeEvent::Frame(frame) = event
+                && let Ok(status) = Status::parse(self.protocol, &frame)
+            {
+                checksum = checksum.wrapping_add(decode_state(self.model, status.data).position);
+            }
+        }
+        checksum.wrapping_add(self.tx.len() as u32)
+    }
+}
+
+fn codec(c: &mut Criterion) {
+    let goals: Vec<f64> = (0..N).map(|i| 0.05 * f64::from(i) - 0.5).collect();
+    for (name, protocol, model) in [
+        ("codec_cycle_20_rx64_p1_reads", Protocol::V1, Model::Rx64),
+        (
+            "codec_cycle_20_mx64_p1_bulk_read",
+            Protocol::V1,
+            Model::Mx64,
+        ),
+        (
+            "codec_cycle_20_xm430_p2_sync_read",
+            Protocol::V2,
+            Model::Xm430,
+        ),
+    ] {
+        let mut cycle = CycleCodec::new(protocol, model);
+        c.bench_function(name, |b| b.iter(|| black_box(cycle.run(black_box(&goals)))));
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn goals(cycle: usize) -> Vec<JointGoal> {
+    (0..N)
+        .map(|i| JointGoal {
+            position: 0.2 * ((cycle as f64) * 0.02 + f64::from(i)).sin(),
+            compliance: 0.2,
+        })
+        .collect()
+}
+
+/// Runs `cycles` cycles and prints bytes, lower bound, median elapsed and the ratio.
+fn measure<T: Transport>(label: &str, bus: &mut BusMaster<T>, cycles: usize, wait: bool) {
+    let (mut elapsed, mut bounds, mut bytes) = (Vec::new(), Vec::new(), Vec::new());
+    for cycle in 0..cycles {
+        let start = bus.transport().now();
+        let report = bus.cycle(&goals(cycle)).expect("cycle");
+        elapsed.push(report.elapsed.as_secs_f64() * 1e3);
+        bounds.push(report.lower_bound.as_secs_f64() * 1e3);
+        bytes.push((report.bytes_sent + report.bytes_received) as f64);
+        if wait {
+            bus.wait_for_period(start);
+        }
+    }
+    let (e, b) = (median(elapsed), median(bounds));
+    let (timeouts, checksum, bad): (u64, u64, u64) = bus.health().fold((0, 0, 0), |acc, (_, h)| {
+        (
+            acc.0 + h.timeouts,
+            acc.1 + h.checksum_errors,
+            acc.2 + h.bad_replies,
+        )
+    });
+    println!(
+        "  health: {timeouts} timeouts, {checksum} checksum errors, {bad} bad replies, {} flushes, decoder {:?}",
+        bus.flushes(),
+        bus.decoder_stats()
+    );
+    println!(
+        "{label}: {:.0} bytes/cycle, wire-time lower bound {b:.3} ms, median cycle {e:.3} ms, ratio {:.3}",
+        median(bytes),
+        e / b
+    );
+}
+
+fn wire_time(c: &mut Criterion) {
+    println!("\n== cycle time vs wire-time lower bound (20 servos, 1 Mbaud, return delay 0) ==");
+    for (label, protocol, model) in [
+        (
+            "RX-64 P1 (SYNC_WRITE 26-31 + 20 READ)",
+            Protocol::V1,
+            Model::Rx64,
+        ),
+        (
+            "MX-64 P1 (SYNC_WRITE + BULK_READ)",
+            Protocol::V1,
+            Model::Mx64,
+        ),
+        (
+            "XM430 P2 (SYNC_WRITE + SYNC_READ)",
+            Protocol::V2,
+            Model::Xm430,
+        ),
+    ] {
+        let config = BusConfig::uniform(protocol, 1_000_000, model, 1..=N);
+        let link =
+            EmulatedLink::new(&ChainConfig::uniform(protocol, model, N, 1_000_000)).expect("chain");
+        let mut bus = BusMaster::start(link, config.clone()).expect("start");
+        measure(&format!("logical time, {label}"), &mut bus, 200, true);
+
+        let emulator = PtyEmulator::spawn(&ChainConfig::uniform(protocol, model, N, 1_000_000))
+            .expect("pty emulator");
+        let port = SerialTransport::open(emulator.path(), 1_000_000).expect("open pty");
+        let mut bus = BusMaster::start(port, config).expect("start on pty");
+        measure(&format!("pty real time, {label}"), &mut bus, 300, false);
+        if model == Model::Rx64 {
+            let mut cycle = 0usize;
+            c.bench_function("pty_cycle_20_rx64_p1", |b| {
+                b.iter(|| {
+                    cycle += 1;
+                    black_box(bus.cycle(&goals(cycle)).expect("cycle"))
+                })
+            });
+        }
+        drop(bus);
+        emulator.stop().expect("emulator stops");
+    }
+    let _ = Duration::ZERO;
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(50).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
+    targets = codec, wire_time
+}
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -434,7 +434,7 @@ impl<T: Transport> BusMaster<T> {
         let worst = wire_time(tx_len + reply_bytes, self.client.transport.baud())
             + self.client.return_delay * replies as u32
             + self.client.margin;
-        self.client.transport.now() + worst <= self.budget_end
+        self.client.reply_window_start() + worst <= self.budget_end
     }
 
     fn read_states(&mut self) -> Result<(), BusError> {
@@ -627,7 +627,8 @@ impl<T: Transport> BusMaster<T> {
         let reply_len = protocol.status_len(data_len);
         let baud = self.client.transport.baud();
         let n = expected.len() as u32;
-        let deadline = self.client.transport.now()
+        let window = self.client.reply_window_start();
+        let deadline = window
             + wire_time(reply_len * expected.len(), baud)
             + self.client.return_delay * n
             + self.client.margin;
@@ -636,7 +637,7 @@ impl<T: Transport> BusMaster<T> {
         // or nobody heard the request), so stop waiting early.
         let quiet_limit =
             wire_time(reply_len, baud) + self.client.return_delay + self.client.margin;
-        let mut last_activity = self.client.transport.now();
+        let mut last_activity = window;
         let mut remaining = expected.len();
         let mut data = [0u8; 64];
         let received_before = self.client.stats.received;
@@ -748,7 +749,7 @@ impl<T: Transport> BusMaster<T> {
     fn flush_bus(&mut self) -> Result<(), BusError> {
         self.silent_streak = 0;
         let cost = wire_time(FLUSH_LEN, self.client.transport.baud());
-        if self.flushed_this_cycle || self.client.transport.now() + cost > self.budget_end {
+        if self.flushed_this_cycle || self.client.reply_window_start() + cost > self.budget_end {
             return Ok(());
         }
         self.flushed_this_cycle = true;

@@ -138,6 +138,8 @@ pub struct Client<T: Transport> {
     /// Return delay the servos are assumed to have (the factory default is 500 µs).
     pub return_delay: Duration,
     pub(crate) stats: ClientStats,
+    /// When the bytes sent so far have left the wire (transport clock).
+    tx_done: Duration,
 }
 
 impl<T: Transport> Client<T> {
@@ -152,6 +154,7 @@ impl<T: Transport> Client<T> {
             margin: Duration::from_millis(20),
             return_delay: Duration::from_micros(508),
             stats: ClientStats::default(),
+            tx_done: Duration::ZERO,
         }
     }
 
@@ -186,8 +189,10 @@ impl<T: Transport> Client<T> {
     /// checksum and can never start a header, so the servos listen again afterwards.
     pub fn flush_bus(&mut self) -> Result<(), TransportError> {
         const ZEROS: [u8; FLUSH_LEN] = [0; FLUSH_LEN];
+        let start = self.transport.now();
         self.transport.send(&ZEROS)?;
         self.stats.sent += FLUSH_LEN as u64;
+        self.note_sent(start, FLUSH_LEN);
         Ok(())
     }
 
@@ -195,9 +200,22 @@ impl<T: Transport> Client<T> {
     pub(crate) fn send_tx(&mut self) -> Result<(), TransportError> {
         self.transport.discard_input()?;
         self.decoder.clear();
+        let start = self.transport.now();
         self.transport.send(&self.tx)?;
         self.stats.sent += self.tx.len() as u64;
+        self.note_sent(start, self.tx.len());
         Ok(())
+    }
+
+    /// Books `bytes` on the wire. `send` may return before the bytes have left (USB
+    /// adapters, ptys), so the wire stays busy until their transmit time has passed.
+    fn note_sent(&mut self, start: Duration, bytes: usize) {
+        self.tx_done = start.max(self.tx_done) + wire_time(bytes, self.transport.baud());
+    }
+
+    /// When a reply to what was just sent can start: after the last byte has left.
+    pub(crate) fn reply_window_start(&self) -> Duration {
+        self.transport.now().max(self.tx_done)
     }
 
     /// Sends `instruction` to `id` and, if `expect_reply`, waits for `id`'s status with
@@ -217,7 +235,7 @@ impl<T: Transport> Client<T> {
         }
         let dropped_before = self.decoder.stats().dropped_bytes;
         let reply_len = self.protocol.status_len(data_len);
-        let deadline = self.transport.now()
+        let deadline = self.reply_window_start()
             + wire_time(reply_len, self.transport.baud())
             + self.return_delay
             + self.margin;

@@ -21,7 +21,8 @@ use serialport::{SerialPort, TTYPort};
 /// The clock is wall time for real ports and logical time for emulated links, so the bus
 /// master measures cycles and deadlines the same way in both.
 pub trait Transport {
-    /// Transmits all of `bytes` (returns once they are handed to the wire).
+    /// Transmits all of `bytes`. May return before they have left the wire (USB adapters,
+    /// ptys); callers that wait for replies add the transmit time themselves.
     fn send(&mut self, bytes: &[u8]) -> Result<(), TransportError>;
     /// Reads at most `buf.len()` bytes, waiting at most `timeout` for the first; `Ok(0)`
     /// means nothing arrived in time.
@@ -185,30 +186,17 @@ impl Transport for SerialTransport {
         self.port
             .write_all(bytes)
             .map_err(|e| self.io("write", e))?;
-        // tcdrain: returns when the bytes have left (half duplex: only then may replies come).
-        self.port.flush().map_err(|e| self.io("flush", e))
+        // No tcdrain: on USB adapters it costs a USB round trip per packet, and the callers
+        // book transmit time themselves (see `Client`), as the ROBOTIS SDK does. The adapter
+        // (U2D2, USB2Dynamixel) switches the RS-485 direction in hardware.
+        Ok(())
     }
 
     fn receive(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
         if buf.is_empty() {
             return Ok(0);
         }
-        if timeout != self.timeout {
-            self.port
-                .set_timeout(timeout)
-                .map_err(|e| self.io("set timeout", io::Error::other(e.to_string())))?;
-            self.timeout = timeout;
-        }
-        match self.port.read(buf) {
-            Ok(n) => Ok(n),
-            Err(e)
-                if e.kind() == io::ErrorKind::TimedOut || e.kind() == io::ErrorKind::WouldBlock =>
-            {
-                Ok(0)
-            }
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => Ok(0),
-            Err(e) => Err(self.io("read", e)),
-        }
+        self.receive_once(buf, timeout)
     }
 
     fn discard_input(&mut self) -> Result<(), TransportError> {
@@ -234,6 +222,27 @@ impl Transport for SerialTransport {
 
     fn describe(&self) -> String {
         self.name.clone()
+    }
+}
+
+impl SerialTransport {
+    fn receive_once(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
+        if timeout != self.timeout {
+            self.port
+                .set_timeout(timeout)
+                .map_err(|e| self.io("set timeout", io::Error::other(e.to_string())))?;
+            self.timeout = timeout;
+        }
+        match self.port.read(buf) {
+            Ok(n) => Ok(n),
+            Err(e)
+                if e.kind() == io::ErrorKind::TimedOut || e.kind() == io::ErrorKind::WouldBlock =>
+            {
+                Ok(0)
+            }
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => Ok(0),
+            Err(e) => Err(self.io("read", e)),
+        }
     }
 }
 

@@ -21,8 +21,12 @@ use super::chain::{Chain, ChainConfig, ChainStats};
 /// How long a receive waits before re-checking the stop flag.
 const POLL: Duration = Duration::from_millis(5);
 
-/// Waits until `transport.now() >= t_ns`: sleeps while far away, then spins, because a
-/// plain sleep overshoots by tens of µs — as long as a byte at 1 Mbaud.
+/// After traffic, poll without blocking for this long (a 12 ms cycle keeps it hot).
+const HOT_NS: u64 = 20_000_000;
+
+/// Waits until `transport.now() >= t_ns`: sleeps while far away, then spins (yielding), because
+/// a plain sleep overshoots by tens of µs — several bytes at 1 Mbaud — and by milliseconds
+/// on a loaded machine.
 fn pace_until<T: Transport>(transport: &T, t_ns: u64) {
     loop {
         let now = transport.now().as_nanos() as u64;
@@ -30,10 +34,10 @@ fn pace_until<T: Transport>(transport: &T, t_ns: u64) {
             return;
         }
         let left = t_ns - now;
-        if left > 300_000 {
-            std::thread::sleep(Duration::from_nanos(left - 200_000));
+        if left > 3_000_000 {
+            std::thread::sleep(Duration::from_nanos(left - 2_000_000));
         } else {
-            std::hint::spin_loop();
+            std::thread::yield_now();
         }
     }
 }
@@ -48,15 +52,24 @@ pub fn serve<T: Transport>(
     let baud = chain.baud();
     let mut wire_free = 0u64;
     let mut buf = [0u8; 1024];
+    let mut last_activity = 0u64;
     while !stop.load(Ordering::Relaxed) {
-        let n = transport.receive(&mut buf, POLL)?;
+        // While the bus is busy, poll without blocking: waking a blocked thread costs tens
+        // of µs per packet, which would show up as bus time that a real wire does not have.
+        let hot = (transport.now().as_nanos() as u64).saturating_sub(last_activity) < HOT_NS;
+        let n = transport.receive(&mut buf, if hot { Duration::ZERO } else { POLL })?;
         let now = transport.now().as_nanos() as u64;
         if n == 0 {
             chain.advance_to(now.max(chain.time_ns()));
+            if hot {
+                std::thread::yield_now();
+            }
             continue;
         }
-        // The bytes were handed over at once (a pty has no baud); on a wire they would have
-        // taken their time after whatever was already on it.
+        last_activity = now;
+        // A pty hands the bytes over at once; on a wire they take their transmit time, and
+        // cannot start before the wire is free. Counting from when we saw them is
+        // conservative: the pty's delivery delay is charged as bus time too.
         let end = now.max(wire_free).max(chain.time_ns()) + wire_nanos(n, baud);
         wire_free = end;
         for reply in chain.receive(&buf[..n], end) {
