@@ -356,3 +356,93 @@ fn write(a: WriteArgs) -> Result<(), Failure> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+
+    #[derive(Parser)]
+    struct Wrapper {
+        #[command(flatten)]
+        args: DxlArgs,
+    }
+
+    fn run_with(argv: &[&str]) -> ExitCode {
+        let mut full = vec!["dxl"];
+        full.extend_from_slice(argv);
+        run(Wrapper::try_parse_from(full).expect("arguments parse").args)
+    }
+
+    #[test]
+    fn a_missing_port_is_a_usage_error() {
+        assert_eq!(
+            run_with(&[
+                "ping",
+                "--port",
+                "/dev/nbh-no-such-port",
+                "--protocol",
+                "1",
+                "--id",
+                "1"
+            ]),
+            ExitCode::from(2)
+        );
+    }
+
+    #[test]
+    fn a_servo_that_does_not_answer_is_a_failed_operation() {
+        let emulator = PtyEmulator::spawn(&ChainConfig::uniform(
+            Protocol::V1,
+            Model::Rx64,
+            1,
+            1_000_000,
+        ))
+        .expect("emulator");
+        let port = emulator.path().to_string();
+        let base = [
+            "--port",
+            port.as_str(),
+            "--protocol",
+            "1",
+            "--timeout-ms",
+            "5",
+        ];
+        let with = |extra: &[&'static str], cmd: &'static str| {
+            let mut v = vec![cmd];
+            v.extend_from_slice(&base);
+            v.extend_from_slice(extra);
+            run_with(&v)
+        };
+        assert_eq!(with(&["--id", "1"], "ping"), ExitCode::SUCCESS);
+        assert_eq!(with(&["--id", "9"], "ping"), ExitCode::from(1));
+        assert_eq!(
+            with(
+                &["--id", "1", "--reg", "goal_position", "--value", "600"],
+                "write"
+            ),
+            ExitCode::SUCCESS
+        );
+        assert_eq!(
+            with(
+                &["--id", "1", "--reg", "present_position", "--value", "1"],
+                "write"
+            ),
+            ExitCode::from(1)
+        );
+        assert_eq!(
+            with(&["--id", "1", "--reg", "no_such_register"], "read"),
+            ExitCode::from(2)
+        );
+        assert_eq!(with(&["--ids", "1-3"], "scan"), ExitCode::SUCCESS);
+        assert_eq!(with(&["--ids", "5-6"], "scan"), ExitCode::from(1));
+    }
+
+    #[test]
+    fn bad_fault_specs_are_rejected_by_the_parser() {
+        let parsed =
+            Wrapper::try_parse_from(["dxl", "emulate", "--protocol", "1", "--faults", "corrupt=7"]);
+        assert!(parsed.is_err_and(|e| e.to_string().contains("rate")));
+    }
+}
