@@ -6,7 +6,9 @@
 //! - [`crc`], [`stuffing`], [`packet`], [`protocol1`], [`protocol2`], [`decoder`]: bytes ↔ packets.
 //! - [`control_table`], [`units`]: what the registers of each model mean.
 //! - [`transport`]: the byte pipe (serial port, in-memory pair, emulated link).
-//! - [`config`], [`health`], [`bus`]: the 12 ms cycle for logical joints.
+//! - [`client`]: single transactions with deadlines (CLI, start-up).
+//! - [`config`], [`health`], [`layout`], [`bus`], [`readback`], [`startup`]: the 12 ms cycle
+//!   for logical joints.
 //! - [`emulator`]: servos that behave like real ones.
 //! - [`cli`]: helpers for `nbh dxl` (scan, single-register access, fault specs).
 
@@ -23,6 +25,7 @@ pub mod layout;
 pub mod packet;
 pub mod protocol1;
 pub mod protocol2;
+pub mod readback;
 pub mod startup;
 pub mod stuffing;
 pub mod transport;
