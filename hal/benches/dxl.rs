@@ -205,8 +205,55 @@ fn measure<T: Transport>(label: &str, bus: &mut BusMaster<T>, cycles: usize, wai
     );
 }
 
+/// Floor of a pty round trip between two threads (8 bytes out, 14 back, no emulator and no
+/// wire time): what every transaction over a pty pays on top of the bus.
+fn pty_round_trip_floor() {
+    use std::io::{Read, Write};
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    use serialport::{SerialPort, TTYPort};
+    let (mut device, client_end) = TTYPort::pair().expect("pty pair");
+    let path = client_end.name().expect("path");
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    let echo = std::thread::spawn(move || {
+        let mut buf = [0u8; 64];
+        let _ = device.set_timeout(Duration::from_millis(5));
+        while !flag.load(Ordering::Relaxed) {
+            if let Ok(n) = device.read(&mut buf)
+                && n > 0
+            {
+                let _ = device.write_all(&[0u8; 14]);
+            }
+        }
+    });
+    let mut port = SerialTransport::open(&path, 1_000_000).expect("open");
+    let mut rtts = Vec::new();
+    let mut buf = [0u8; 14];
+    for _ in 0..500 {
+        let start = port.now();
+        port.send(&[0u8; 8]).expect("send");
+        let mut got = 0;
+        while got < 14 {
+            got += port
+                .receive(&mut buf[got..], Duration::from_millis(50))
+                .expect("receive");
+        }
+        rtts.push((port.now() - start).as_secs_f64() * 1e6);
+    }
+    stop.store(true, Ordering::Relaxed);
+    let _ = echo.join();
+    println!(
+        "pty round-trip floor (two threads, no emulator): median {:.0} µs per transaction",
+        median(rtts)
+    );
+    drop(client_end);
+}
+
 fn wire_time(c: &mut Criterion) {
     println!("\n== cycle time vs wire-time lower bound (20 servos, 1 Mbaud, return delay 0) ==");
+    pty_round_trip_floor();
     for (label, protocol, model) in [
         (
             "RX-64 P1 (SYNC_WRITE 26-31 + 20 READ)",

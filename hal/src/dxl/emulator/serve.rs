@@ -21,12 +21,15 @@ use super::chain::{Chain, ChainConfig, ChainStats};
 /// How long a receive waits before re-checking the stop flag.
 const POLL: Duration = Duration::from_millis(5);
 
-/// After traffic, poll without blocking for this long (a 12 ms cycle keeps it hot).
-const HOT_NS: u64 = 20_000_000;
+/// The last stretch before a reply is due is spun rather than slept: a sleep on a loaded
+/// machine can overshoot by a millisecond, which would make replies late.
+const SPIN_NS: u64 = 1_500_000;
+/// Waits shorter than spin + this are spun entirely.
+const SLEEP_SLACK_NS: u64 = 500_000;
 
-/// Waits until `transport.now() >= t_ns`: sleeps while far away, then spins (yielding), because
-/// a plain sleep overshoots by tens of µs — several bytes at 1 Mbaud — and by milliseconds
-/// on a loaded machine.
+/// Waits until `transport.now() >= t_ns`: sleeps while far away, then spins, because a
+/// sleep overshoots by tens of µs (several bytes at 1 Mbaud). The spin is pure (no yield):
+/// on a busy machine a yield can give the core away for a whole time slice.
 fn pace_until<T: Transport>(transport: &T, t_ns: u64) {
     loop {
         let now = transport.now().as_nanos() as u64;
@@ -34,10 +37,10 @@ fn pace_until<T: Transport>(transport: &T, t_ns: u64) {
             return;
         }
         let left = t_ns - now;
-        if left > 3_000_000 {
-            std::thread::sleep(Duration::from_nanos(left - 2_000_000));
+        if left > SPIN_NS + SLEEP_SLACK_NS {
+            std::thread::sleep(Duration::from_nanos(left - SPIN_NS));
         } else {
-            std::thread::yield_now();
+            std::hint::spin_loop();
         }
     }
 }
@@ -52,21 +55,15 @@ pub fn serve<T: Transport>(
     let baud = chain.baud();
     let mut wire_free = 0u64;
     let mut buf = [0u8; 1024];
-    let mut last_activity = 0u64;
     while !stop.load(Ordering::Relaxed) {
-        // While the bus is busy, poll without blocking: waking a blocked thread costs tens
-        // of µs per packet, which would show up as bus time that a real wire does not have.
-        let hot = (transport.now().as_nanos() as u64).saturating_sub(last_activity) < HOT_NS;
-        let n = transport.receive(&mut buf, if hot { Duration::ZERO } else { POLL })?;
+        // A blocking read wakes within µs of the bytes' arrival; it only times out to check
+        // the stop flag.
+        let n = transport.receive(&mut buf, POLL)?;
         let now = transport.now().as_nanos() as u64;
         if n == 0 {
             chain.advance_to(now.max(chain.time_ns()));
-            if hot {
-                std::thread::yield_now();
-            }
             continue;
         }
-        last_activity = now;
         // A pty hands the bytes over at once; on a wire they take their transmit time, and
         // cannot start before the wire is free. Counting from when we saw them is
         // conservative: the pty's delivery delay is charged as bus time too.
