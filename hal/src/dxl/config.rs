@@ -10,6 +10,7 @@ use std::collections::BTreeSet;
 use serde::{Deserialize, Serialize};
 
 use super::control_table::Model;
+use super::layout::Layout;
 use super::packet::Protocol;
 use super::units::ComplianceMapping;
 
@@ -228,6 +229,25 @@ impl BusConfig {
                 }
             }
         }
+        if self.protocol == Protocol::V1 {
+            // One SYNC_WRITE per register layout must fit Protocol 1.0's LEN byte.
+            let mut per_layout = std::collections::BTreeMap::new();
+            for s in self.joints.iter().flat_map(|j| &j.servos) {
+                let layout = Layout::of(s.model);
+                *per_layout
+                    .entry((layout.write_addr, layout.write_len))
+                    .or_insert(0usize) += 1;
+            }
+            for ((addr, len), n) in per_layout {
+                let packet_len = n * (usize::from(len) + 1) + 4;
+                if packet_len > 255 {
+                    return Err(format!(
+                        "{n} servos sharing the {len}-byte block at address {addr} make a SYNC_WRITE of LEN \
+                         {packet_len}, above Protocol 1.0's 255: split them over two buses"
+                    ));
+                }
+            }
+        }
         Ok(())
     }
 }
@@ -259,6 +279,13 @@ mod tests {
         assert!(config.validate().is_err_and(|e| e.contains("used twice")));
         let config = BusConfig::uniform(Protocol::V2, 1_000_000, Model::Rx64, [1]);
         assert!(config.validate().is_err_and(|e| e.contains("Protocol 1.0")));
+        let config = BusConfig::uniform(Protocol::V1, 1_000_000, Model::Rx64, 1..=40);
+        assert!(config.validate().is_err_and(|e| e.contains("255")));
+        assert!(
+            BusConfig::uniform(Protocol::V1, 1_000_000, Model::Rx64, 1..=33)
+                .validate()
+                .is_ok()
+        );
         let err = BusConfig::from_toml("protocol = 3", "x.toml").expect_err("bad");
         assert!(err.starts_with("x.toml"));
     }
