@@ -292,7 +292,13 @@ fn wire_time(c: &mut Criterion) {
             });
         }
         drop(bus);
-        emulator.stop().expect("emulator stops");
+        let stats = emulator.stop().expect("emulator stops");
+        println!(
+            "  emulator: {} replies, {} late by > 100 µs, worst {:.0} µs late",
+            stats.replies,
+            stats.late_replies,
+            stats.max_late_ns as f64 / 1e3
+        );
     }
     let _ = Duration::ZERO;
 }

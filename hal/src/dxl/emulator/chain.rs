@@ -113,6 +113,10 @@ pub struct ChainStats {
     pub dropped_replies: u64,
     pub corrupted_bytes: u64,
     pub bad_packets: u64,
+    /// Real-time serving only: replies handed over more than 100 µs after their due time
+    /// (the host could not keep up), and the worst lateness.
+    pub late_replies: u64,
+    pub max_late_ns: u64,
 }
 
 /// The chain.
@@ -199,6 +203,14 @@ impl Chain {
         if silent {
             self.faults.silent.push(id);
         }
+    }
+
+    /// Records that a reply went out `late_ns` after its due time (real-time serving).
+    pub fn note_lateness(&mut self, late_ns: u64) {
+        if late_ns > 100_000 {
+            self.stats.late_replies += 1;
+        }
+        self.stats.max_late_ns = self.stats.max_late_ns.max(late_ns);
     }
 
     /// Advances the physics of every servo to `t_ns` (never backwards).

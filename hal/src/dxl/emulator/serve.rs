@@ -73,6 +73,7 @@ pub fn serve<T: Transport>(
             let done = reply.start_ns + wire_nanos(reply.bytes.len(), baud);
             pace_until(transport, done);
             transport.send(&reply.bytes)?;
+            chain.note_lateness((transport.now().as_nanos() as u64).saturating_sub(done));
             wire_free = done;
         }
     }
