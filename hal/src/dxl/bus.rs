@@ -3,7 +3,7 @@
 //! A cycle is one SYNC_WRITE of compliance and goal per register layout (one for a
 //! homogeneous robot), then state read-back: BULK_READ (MX on 1.0) or SYNC_READ (X on 2.0)
 //! for the servos whose firmware supports it, one READ per servo otherwise and for servos
-//! that failed recently, following the [`ReadPolicy`]. Failed reads are retried within the
+//! that failed recently, following the [`ReadPolicy`](super::config::ReadPolicy). Failed reads are retried within the
 //! cycle; a servo that stops answering is marked lost and only retried every
 //! `retry_lost_every` cycles, so the others go on. Guarantees: every wait has a deadline; a
 //! cycle never panics whatever arrives; the joint mapping (pairs, reversal, offsets) is

@@ -4,7 +4,7 @@
 //! chain answers with [`Reply`]s that say when each reply starts on the wire (after the
 //! servo's Return Delay Time, and for group reads after the previous servo's reply, as real
 //! firmware does). Nothing here sleeps or reads a clock: [`super::EmulatedLink`] drives it at
-//! logical time, [`super::serve`] in real time. Guarantees: any byte sequence is handled
+//! logical time, [`super::serve()`] in real time. Guarantees: any byte sequence is handled
 //! without panicking; the outcome depends only on the configuration, the seed and the
 //! traffic.
 

@@ -4,7 +4,7 @@
 //! - [`Chain`]: the pure state machine (bytes in at a logical time, replies out with times).
 //! - [`EmulatedLink`]: a deterministic [`crate::dxl::transport::Transport`] at logical time
 //!   (what the simulator and most tests use).
-//! - [`serve`] / [`PtyEmulator`]: the same chain in real time on any transport or on a pty.
+//! - [`serve()`] / [`PtyEmulator`]: the same chain in real time on any transport or on a pty.
 //! - [`FaultConfig`]: dropped replies, corrupted bytes, silent servos, raised error bits.
 
 pub mod chain;
