@@ -14,9 +14,7 @@ use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use clap::{Args, Subcommand};
-use nbh_hal::dxl::cli::{
-    describe, format_value, interrupt_flag, parse_ids, parse_value, scan, value_bytes,
-};
+use nbh_hal::dxl::cli::{describe, format_value, interrupt_flag, parse_ids, parse_value, scan, value_bytes};
 use nbh_hal::dxl::control_table::reg_name;
 use nbh_hal::dxl::emulator::{ChainConfig, FaultConfig, PtyEmulator, ServoSpec};
 use nbh_hal::dxl::{Client, ClientError, Model, Protocol, SerialTransport};
@@ -221,11 +219,7 @@ fn emulate(a: EmulateArgs) -> Result<(), Failure> {
     let stats = emulator.stop().map_err(Failure::Usage)?;
     eprintln!(
         "stopped: {} instructions, {} replies, {} dropped, {} corrupted bytes, {} bad packets",
-        stats.instructions,
-        stats.replies,
-        stats.dropped_replies,
-        stats.corrupted_bytes,
-        stats.bad_packets
+        stats.instructions, stats.replies, stats.dropped_replies, stats.corrupted_bytes, stats.bad_packets
     );
     Ok(())
 }
@@ -240,8 +234,7 @@ fn summarize_ids(ids: &[u8]) -> String {
 }
 
 fn open(p: &PortArgs) -> Result<Client<SerialTransport>, Failure> {
-    let transport =
-        SerialTransport::open(&p.port, p.baud).map_err(|e| Failure::Usage(e.to_string()))?;
+    let transport = SerialTransport::open(&p.port, p.baud).map_err(|e| Failure::Usage(e.to_string()))?;
     let mut client = Client::new(transport, p.protocol);
     client.margin = Duration::from_millis(p.timeout_ms);
     Ok(client)
@@ -250,22 +243,10 @@ fn open(p: &PortArgs) -> Result<Client<SerialTransport>, Failure> {
 fn run_scan(a: ScanArgs) -> Result<(), Failure> {
     let p = &a.port;
     let default_ids = format!("0-{}", p.protocol.max_servo_id());
-    let ids =
-        parse_ids(a.ids.as_deref().unwrap_or(&default_ids), p.protocol).map_err(Failure::Usage)?;
+    let ids = parse_ids(a.ids.as_deref().unwrap_or(&default_ids), p.protocol).map_err(Failure::Usage)?;
     let mut client = open(p)?;
-    println!(
-        "scanning {} IDs on {} at {} baud, Protocol {}",
-        ids.len(),
-        p.port,
-        p.baud,
-        p.protocol
-    );
-    let found = scan(
-        &mut client,
-        &ids,
-        Duration::from_millis(p.timeout_ms),
-        |info| println!("{}", describe(info)),
-    )?;
+    println!("scanning {} IDs on {} at {} baud, Protocol {}", ids.len(), p.port, p.baud, p.protocol);
+    let found = scan(&mut client, &ids, Duration::from_millis(p.timeout_ms), |info| println!("{}", describe(info)))?;
     let garbage = client.decoder_stats().dropped_bytes;
     if found.is_empty() {
         let hint = if garbage > 0 {
@@ -276,10 +257,7 @@ fn run_scan(a: ScanArgs) -> Result<(), Failure> {
         } else {
             "check power, wiring, baud rate and protocol".to_string()
         };
-        return Err(Failure::Operation(format!(
-            "no servo answered on {}: {hint}",
-            p.port
-        )));
+        return Err(Failure::Operation(format!("no servo answered on {}: {hint}", p.port)));
     }
     println!("found {} servo(s)", found.len());
     Ok(())
@@ -314,17 +292,13 @@ fn resolve(
                 }
             };
             let spec = model.register_by_name(name).ok_or_else(|| {
-                Failure::Usage(format!(
-                    "{model} has no register `{name}` (names look like present_position)"
-                ))
+                Failure::Usage(format!("{model} has no register `{name}` (names look like present_position)"))
             })?;
             let len = len.unwrap_or(u16::from(spec.size));
             Ok((spec.addr, len, format!("{} of {model}", reg_name(spec.reg))))
         }
         (None, Some(addr)) => Ok((addr, len.unwrap_or(1), format!("address {addr}"))),
-        (None, None) => Err(Failure::Usage(
-            "give the register with --addr ADDRESS or --reg NAME".into(),
-        )),
+        (None, None) => Err(Failure::Usage("give the register with --addr ADDRESS or --reg NAME".into())),
     }
 }
 
@@ -332,11 +306,7 @@ fn read(a: ReadArgs) -> Result<(), Failure> {
     let mut client = open(&a.target.port)?;
     let (addr, len, what) = resolve(&mut client, a.target.id, &a.register, a.len)?;
     let data = client.read(a.target.id, addr, len)?;
-    println!(
-        "servo {} {what} ({len} bytes at {addr}) = {}",
-        a.target.id,
-        format_value(&data)
-    );
+    println!("servo {} {what} ({len} bytes at {addr}) = {}", a.target.id, format_value(&data));
     Ok(())
 }
 
@@ -347,10 +317,7 @@ fn write(a: WriteArgs) -> Result<(), Failure> {
     let status = client.write(a.target.id, addr, &bytes, !a.no_reply)?;
     match status {
         Some(error) if !error.is_ok() => {
-            println!(
-                "servo {} {what} := {} (servo reports: {error})",
-                a.target.id, a.value
-            )
+            println!("servo {} {what} := {} (servo reports: {error})", a.target.id, a.value)
         }
         _ => println!("servo {} {what} := {}", a.target.id, a.value),
     }
@@ -378,37 +345,17 @@ mod tests {
     #[test]
     fn a_missing_port_is_a_usage_error() {
         assert_eq!(
-            run_with(&[
-                "ping",
-                "--port",
-                "/dev/nbh-no-such-port",
-                "--protocol",
-                "1",
-                "--id",
-                "1"
-            ]),
+            run_with(&["ping", "--port", "/dev/nbh-no-such-port", "--protocol", "1", "--id", "1"]),
             ExitCode::from(2)
         );
     }
 
     #[test]
     fn a_servo_that_does_not_answer_is_a_failed_operation() {
-        let emulator = PtyEmulator::spawn(&ChainConfig::uniform(
-            Protocol::V1,
-            Model::Rx64,
-            1,
-            1_000_000,
-        ))
-        .expect("emulator");
+        let emulator =
+            PtyEmulator::spawn(&ChainConfig::uniform(Protocol::V1, Model::Rx64, 1, 1_000_000)).expect("emulator");
         let port = emulator.path().to_string();
-        let base = [
-            "--port",
-            port.as_str(),
-            "--protocol",
-            "1",
-            "--timeout-ms",
-            "5",
-        ];
+        let base = ["--port", port.as_str(), "--protocol", "1", "--timeout-ms", "5"];
         let with = |extra: &[&'static str], cmd: &'static str| {
             let mut v = vec![cmd];
             v.extend_from_slice(&base);
@@ -417,32 +364,16 @@ mod tests {
         };
         assert_eq!(with(&["--id", "1"], "ping"), ExitCode::SUCCESS);
         assert_eq!(with(&["--id", "9"], "ping"), ExitCode::from(1));
-        assert_eq!(
-            with(
-                &["--id", "1", "--reg", "goal_position", "--value", "600"],
-                "write"
-            ),
-            ExitCode::SUCCESS
-        );
-        assert_eq!(
-            with(
-                &["--id", "1", "--reg", "present_position", "--value", "1"],
-                "write"
-            ),
-            ExitCode::from(1)
-        );
-        assert_eq!(
-            with(&["--id", "1", "--reg", "no_such_register"], "read"),
-            ExitCode::from(2)
-        );
+        assert_eq!(with(&["--id", "1", "--reg", "goal_position", "--value", "600"], "write"), ExitCode::SUCCESS);
+        assert_eq!(with(&["--id", "1", "--reg", "present_position", "--value", "1"], "write"), ExitCode::from(1));
+        assert_eq!(with(&["--id", "1", "--reg", "no_such_register"], "read"), ExitCode::from(2));
         assert_eq!(with(&["--ids", "1-3"], "scan"), ExitCode::SUCCESS);
         assert_eq!(with(&["--ids", "5-6"], "scan"), ExitCode::from(1));
     }
 
     #[test]
     fn bad_fault_specs_are_rejected_by_the_parser() {
-        let parsed =
-            Wrapper::try_parse_from(["dxl", "emulate", "--protocol", "1", "--faults", "corrupt=7"]);
+        let parsed = Wrapper::try_parse_from(["dxl", "emulate", "--protocol", "1", "--faults", "corrupt=7"]);
         assert!(parsed.is_err_and(|e| e.to_string().contains("rate")));
     }
 }

@@ -18,8 +18,8 @@ use nbh_hal::dxl::layout::{Layout, decode_state, encode_goal};
 use nbh_hal::dxl::packet::{BROADCAST_ID, BulkReadEntry, push_bulk_read};
 use nbh_hal::dxl::units::ComplianceMapping;
 use nbh_hal::dxl::{
-    BusConfig, BusMaster, DecodeEvent, Decoder, Instruction, JointGoal, Model, Protocol,
-    SerialTransport, Status, Transport, protocol1, protocol2,
+    BusConfig, BusMaster, DecodeEvent, Decoder, Instruction, JointGoal, Model, Protocol, SerialTransport, Status,
+    Transport, protocol1, protocol2,
 };
 
 const N: u8 = 20;
@@ -29,9 +29,7 @@ fn replies(protocol: Protocol, model: Model) -> Vec<u8> {
     let layout = Layout::of(model);
     let mut out = Vec::new();
     for id in 1..=N {
-        let data: Vec<u8> = (0..layout.read_len)
-            .map(|k| (k as u8).wrapping_mul(id))
-            .collect();
+        let data: Vec<u8> = (0..layout.read_len).map(|k| (k as u8).wrapping_mul(id)).collect();
         match protocol {
             Protocol::V1 => protocol1::encode_status(id, 0, &data, &mut out),
             Protocol::V2 => protocol2::encode_status(id, 0, &data, &mut out),
@@ -72,20 +70,11 @@ impl CycleCodec {
         for (i, goal) in goals.iter().enumerate() {
             self.params.push(i as u8 + 1);
             let compliance = self.mapping.to_raw(self.model, 0.3);
-            encode_goal(
-                self.model,
-                compliance,
-                self.model.position_to_raw(*goal),
-                &mut self.params,
-            );
+            encode_goal(self.model, compliance, self.model.position_to_raw(*goal), &mut self.params);
         }
-        Instruction::SyncWrite {
-            addr: layout.write_addr,
-            len: layout.write_len,
-            data: &self.params,
-        }
-        .encode(self.protocol, BROADCAST_ID, &mut self.tx)
-        .expect("sync write");
+        Instruction::SyncWrite { addr: layout.write_addr, len: layout.write_len, data: &self.params }
+            .encode(self.protocol, BROADCAST_ID, &mut self.tx)
+            .expect("sync write");
         if self.model.supports_group_read() {
             self.params.clear();
             for id in 1..=N {
@@ -93,36 +82,23 @@ impl CycleCodec {
                     Protocol::V1 => push_bulk_read(
                         Protocol::V1,
                         &mut self.params,
-                        BulkReadEntry {
-                            id,
-                            addr: layout.read_addr,
-                            len: layout.read_len,
-                        },
+                        BulkReadEntry { id, addr: layout.read_addr, len: layout.read_len },
                     ),
                     Protocol::V2 => self.params.push(id),
                 }
             }
             let instruction = match self.protocol {
-                Protocol::V1 => Instruction::BulkRead {
-                    params: &self.params,
-                },
-                Protocol::V2 => Instruction::SyncRead {
-                    addr: layout.read_addr,
-                    len: layout.read_len,
-                    ids: &self.params,
-                },
+                Protocol::V1 => Instruction::BulkRead { params: &self.params },
+                Protocol::V2 => {
+                    Instruction::SyncRead { addr: layout.read_addr, len: layout.read_len, ids: &self.params }
+                }
             };
-            instruction
-                .encode(self.protocol, BROADCAST_ID, &mut self.tx)
-                .expect("group read");
+            instruction.encode(self.protocol, BROADCAST_ID, &mut self.tx).expect("group read");
         } else {
             for id in 1..=N {
-                Instruction::Read {
-                    addr: layout.read_addr,
-                    len: layout.read_len,
-                }
-                .encode(self.protocol, id, &mut self.tx)
-                .expect("read");
+                Instruction::Read { addr: layout.read_addr, len: layout.read_len }
+                    .encode(self.protocol, id, &mut self.tx)
+                    .expect("read");
             }
         }
         self.decoder.push(&self.wire);
@@ -142,16 +118,8 @@ fn codec(c: &mut Criterion) {
     let goals: Vec<f64> = (0..N).map(|i| 0.05 * f64::from(i) - 0.5).collect();
     for (name, protocol, model) in [
         ("codec_cycle_20_rx64_p1_reads", Protocol::V1, Model::Rx64),
-        (
-            "codec_cycle_20_mx64_p1_bulk_read",
-            Protocol::V1,
-            Model::Mx64,
-        ),
-        (
-            "codec_cycle_20_xm430_p2_sync_read",
-            Protocol::V2,
-            Model::Xm430,
-        ),
+        ("codec_cycle_20_mx64_p1_bulk_read", Protocol::V1, Model::Mx64),
+        ("codec_cycle_20_xm430_p2_sync_read", Protocol::V2, Model::Xm430),
     ] {
         let mut cycle = CycleCodec::new(protocol, model);
         c.bench_function(name, |b| b.iter(|| black_box(cycle.run(black_box(&goals)))));
@@ -165,10 +133,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn goals(cycle: usize) -> Vec<JointGoal> {
     (0..N)
-        .map(|i| JointGoal {
-            position: 0.2 * ((cycle as f64) * 0.02 + f64::from(i)).sin(),
-            compliance: 0.2,
-        })
+        .map(|i| JointGoal { position: 0.2 * ((cycle as f64) * 0.02 + f64::from(i)).sin(), compliance: 0.2 })
         .collect()
 }
 
@@ -186,13 +151,9 @@ fn measure<T: Transport>(label: &str, bus: &mut BusMaster<T>, cycles: usize, wai
         }
     }
     let (e, b) = (median(elapsed), median(bounds));
-    let (timeouts, checksum, bad): (u64, u64, u64) = bus.health().fold((0, 0, 0), |acc, (_, h)| {
-        (
-            acc.0 + h.timeouts,
-            acc.1 + h.checksum_errors,
-            acc.2 + h.bad_replies,
-        )
-    });
+    let (timeouts, checksum, bad): (u64, u64, u64) = bus
+        .health()
+        .fold((0, 0, 0), |acc, (_, h)| (acc.0 + h.timeouts, acc.1 + h.checksum_errors, acc.2 + h.bad_replies));
     println!(
         "  health: {timeouts} timeouts, {checksum} checksum errors, {bad} bad replies, {} flushes, decoder {:?}",
         bus.flushes(),
@@ -236,18 +197,13 @@ fn pty_round_trip_floor() {
         port.send(&[0u8; 8]).expect("send");
         let mut got = 0;
         while got < 14 {
-            got += port
-                .receive(&mut buf[got..], Duration::from_millis(50))
-                .expect("receive");
+            got += port.receive(&mut buf[got..], Duration::from_millis(50)).expect("receive");
         }
         rtts.push((port.now() - start).as_secs_f64() * 1e6);
     }
     stop.store(true, Ordering::Relaxed);
     let _ = echo.join();
-    println!(
-        "pty round-trip floor (two threads, no emulator): median {:.0} µs per transaction",
-        median(rtts)
-    );
+    println!("pty round-trip floor (two threads, no emulator): median {:.0} µs per transaction", median(rtts));
     drop(client_end);
 }
 
@@ -255,30 +211,16 @@ fn wire_time(c: &mut Criterion) {
     println!("\n== cycle time vs wire-time lower bound (20 servos, 1 Mbaud, return delay 0) ==");
     pty_round_trip_floor();
     for (label, protocol, model) in [
-        (
-            "RX-64 P1 (SYNC_WRITE 26-31 + 20 READ)",
-            Protocol::V1,
-            Model::Rx64,
-        ),
-        (
-            "MX-64 P1 (SYNC_WRITE + BULK_READ)",
-            Protocol::V1,
-            Model::Mx64,
-        ),
-        (
-            "XM430 P2 (SYNC_WRITE + SYNC_READ)",
-            Protocol::V2,
-            Model::Xm430,
-        ),
+        ("RX-64 P1 (SYNC_WRITE 26-31 + 20 READ)", Protocol::V1, Model::Rx64),
+        ("MX-64 P1 (SYNC_WRITE + BULK_READ)", Protocol::V1, Model::Mx64),
+        ("XM430 P2 (SYNC_WRITE + SYNC_READ)", Protocol::V2, Model::Xm430),
     ] {
         let config = BusConfig::uniform(protocol, 1_000_000, model, 1..=N);
-        let link =
-            EmulatedLink::new(&ChainConfig::uniform(protocol, model, N, 1_000_000)).expect("chain");
+        let link = EmulatedLink::new(&ChainConfig::uniform(protocol, model, N, 1_000_000)).expect("chain");
         let mut bus = BusMaster::start(link, config.clone()).expect("start");
         measure(&format!("logical time, {label}"), &mut bus, 200, true);
 
-        let emulator = PtyEmulator::spawn(&ChainConfig::uniform(protocol, model, N, 1_000_000))
-            .expect("pty emulator");
+        let emulator = PtyEmulator::spawn(&ChainConfig::uniform(protocol, model, N, 1_000_000)).expect("pty emulator");
         let port = SerialTransport::open(emulator.path(), 1_000_000).expect("open pty");
         let mut bus = BusMaster::start(port, config).expect("start on pty");
         measure(&format!("pty real time, {label}"), &mut bus, 300, false);

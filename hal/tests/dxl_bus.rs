@@ -3,8 +3,7 @@
 
 use nbh_hal::dxl::emulator::{ChainConfig, EmulatedLink, ServoSpec};
 use nbh_hal::dxl::{
-    BusConfig, BusMaster, JointConfig, JointGoal, Model, Protocol, ReadPolicy, Reg, ServoMount,
-    Transport,
+    BusConfig, BusMaster, JointConfig, JointGoal, Model, Protocol, ReadPolicy, Reg, ServoMount, Transport,
 };
 
 fn link(protocol: Protocol, model: Model, n: u8) -> EmulatedLink {
@@ -16,12 +15,8 @@ fn run_to_goal(protocol: Protocol, model: Model) {
     let config = BusConfig::uniform(protocol, 1_000_000, model, 1..=n);
     let mut bus = BusMaster::start(link(protocol, model, n), config).expect("start");
     assert!(bus.missing_at_start().is_empty());
-    let goals: Vec<JointGoal> = (0..n)
-        .map(|i| JointGoal {
-            position: 0.1 * f64::from(i) - 0.2,
-            compliance: 0.2,
-        })
-        .collect();
+    let goals: Vec<JointGoal> =
+        (0..n).map(|i| JointGoal { position: 0.1 * f64::from(i) - 0.2, compliance: 0.2 }).collect();
     for _ in 0..100 {
         let start = bus.transport().now();
         let report = bus.cycle(&goals).expect("cycle");
@@ -37,10 +32,7 @@ fn run_to_goal(protocol: Protocol, model: Model) {
             state.position
         );
         assert_eq!(state.age_cycles, 0);
-        assert!(
-            state.voltage > 10.0 && state.temperature >= 29.0,
-            "{state:?}"
-        );
+        assert!(state.voltage > 10.0 && state.temperature >= 29.0, "{state:?}");
     }
     // Start-up configured the loop settings.
     let chain = bus.transport().chain();
@@ -73,25 +65,12 @@ fn master_slave_pair_with_reversed_slave_moves_both_servos_the_right_way() {
     config.joints = vec![JointConfig {
         name: "knee".into(),
         servos: vec![
-            ServoMount {
-                id: 1,
-                model: Model::Rx64,
-                reversed: false,
-                offset: 0.0,
-            },
-            ServoMount {
-                id: 2,
-                model: Model::Rx64,
-                reversed: true,
-                offset: 0.05,
-            },
+            ServoMount { id: 1, model: Model::Rx64, reversed: false, offset: 0.0 },
+            ServoMount { id: 2, model: Model::Rx64, reversed: true, offset: 0.05 },
         ],
     }];
     let mut bus = BusMaster::start(link(protocol, Model::Rx64, 2), config).expect("start");
-    let goal = [JointGoal {
-        position: 0.4,
-        compliance: 0.0,
-    }];
+    let goal = [JointGoal { position: 0.4, compliance: 0.0 }];
     for _ in 0..100 {
         let start = bus.transport().now();
         bus.cycle(&goal).expect("cycle");
@@ -99,11 +78,7 @@ fn master_slave_pair_with_reversed_slave_moves_both_servos_the_right_way() {
     }
     let servos = bus.transport().chain().servos();
     assert!((servos[0].position_rad() - 0.4).abs() < 0.01);
-    assert!(
-        (servos[1].position_rad() - (-0.4 + 0.05)).abs() < 0.01,
-        "{}",
-        servos[1].position_rad()
-    );
+    assert!((servos[1].position_rad() - (-0.4 + 0.05)).abs() < 0.01, "{}", servos[1].position_rad());
     let state = bus.joint_states()[0];
     assert!((state.position - 0.4).abs() < 0.01);
 }
@@ -114,13 +89,7 @@ fn rotating_policy_reads_a_subset_and_covers_everyone() {
     let mut config = BusConfig::uniform(Protocol::V1, 1_000_000, Model::Rx64, 1..=n);
     config.read_policy = ReadPolicy::Rotating { per_cycle: 4 };
     let mut bus = BusMaster::start(link(Protocol::V1, Model::Rx64, n), config).expect("start");
-    let goals = vec![
-        JointGoal {
-            position: 0.0,
-            compliance: 0.5
-        };
-        usize::from(n)
-    ];
+    let goals = vec![JointGoal { position: 0.0, compliance: 0.5 }; usize::from(n)];
     for _ in 0..3 {
         let report = bus.cycle(&goals).expect("cycle");
         assert_eq!(report.servos_read, 4);
@@ -132,9 +101,7 @@ fn rotating_policy_reads_a_subset_and_covers_everyone() {
 #[test]
 fn wrong_model_is_a_clear_start_up_error() {
     let config = BusConfig::uniform(Protocol::V1, 1_000_000, Model::Dx117, [1]);
-    let err = BusMaster::start(link(Protocol::V1, Model::Rx64, 1), config)
-        .err()
-        .map(|e| e.to_string());
+    let err = BusMaster::start(link(Protocol::V1, Model::Rx64, 1), config).err().map(|e| e.to_string());
     assert!(err.is_some_and(|e| e.contains("RX-64") && e.contains("DX-117")));
 }
 
@@ -142,22 +109,10 @@ fn wrong_model_is_a_clear_start_up_error() {
 fn mixed_chain_of_rx_and_mx_servos() {
     let chain = ChainConfig {
         servos: vec![
-            ServoSpec {
-                id: 1,
-                model: Model::Rx64,
-            },
-            ServoSpec {
-                id: 2,
-                model: Model::Mx28,
-            },
-            ServoSpec {
-                id: 3,
-                model: Model::Mx106,
-            },
-            ServoSpec {
-                id: 4,
-                model: Model::Dx117,
-            },
+            ServoSpec { id: 1, model: Model::Rx64 },
+            ServoSpec { id: 2, model: Model::Mx28 },
+            ServoSpec { id: 3, model: Model::Mx106 },
+            ServoSpec { id: 4, model: Model::Dx117 },
         ],
         ..ChainConfig::uniform(Protocol::V1, Model::Rx64, 1, 1_000_000)
     };
@@ -165,15 +120,8 @@ fn mixed_chain_of_rx_and_mx_servos() {
     for (joint, spec) in config.joints.iter_mut().zip(&chain.servos) {
         joint.servos[0].model = spec.model;
     }
-    let mut bus =
-        BusMaster::start(EmulatedLink::new(&chain).expect("chain"), config).expect("start");
-    let goals = vec![
-        JointGoal {
-            position: -0.3,
-            compliance: 0.1
-        };
-        4
-    ];
+    let mut bus = BusMaster::start(EmulatedLink::new(&chain).expect("chain"), config).expect("start");
+    let goals = vec![JointGoal { position: -0.3, compliance: 0.1 }; 4];
     for _ in 0..80 {
         let start = bus.transport().now();
         assert_eq!(bus.cycle(&goals).expect("cycle").read_failures, 0);

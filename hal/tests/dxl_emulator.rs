@@ -8,15 +8,10 @@ use std::time::Duration;
 use nbh_hal::dxl::emulator::{Chain, ChainConfig, EmulatedLink, serve};
 use nbh_hal::dxl::packet::{P1Error, P2ErrorCode};
 use nbh_hal::dxl::transport::wire_time;
-use nbh_hal::dxl::{
-    Client, ClientError, Instruction, Model, Protocol, Reg, StatusError, Transport, memory_pair,
-};
+use nbh_hal::dxl::{Client, ClientError, Instruction, Model, Protocol, Reg, StatusError, Transport, memory_pair};
 
 fn client(protocol: Protocol, model: Model, n: u8) -> Client<EmulatedLink> {
-    Client::new(
-        EmulatedLink::new(&ChainConfig::uniform(protocol, model, n, 1_000_000)).expect("chain"),
-        protocol,
-    )
+    Client::new(EmulatedLink::new(&ChainConfig::uniform(protocol, model, n, 1_000_000)).expect("chain"), protocol)
 }
 
 fn refused(result: Result<Option<StatusError>, ClientError>) -> StatusError {
@@ -30,22 +25,10 @@ fn refused(result: Result<Option<StatusError>, ClientError>) -> StatusError {
 fn p1_access_rules() {
     let mut c = client(Protocol::V1, Model::Rx64, 1);
     let e = refused(c.write(1, 36, &[1, 0], true));
-    assert_eq!(
-        e,
-        StatusError::V1(P1Error(P1Error::RANGE)),
-        "present position is read-only"
-    );
+    assert_eq!(e, StatusError::V1(P1Error(P1Error::RANGE)), "present position is read-only");
     let e = refused(c.write(1, 30, &[0x00, 0x08], true));
-    assert_eq!(
-        e.raw() & P1Error::RANGE,
-        P1Error::RANGE,
-        "goal 2048 is beyond 1023"
-    );
-    assert_eq!(
-        c.read(1, 30, 2).expect("goal"),
-        vec![0x00, 0x02],
-        "refused writes change nothing"
-    );
+    assert_eq!(e.raw() & P1Error::RANGE, P1Error::RANGE, "goal 2048 is beyond 1023");
+    assert_eq!(c.read(1, 30, 2).expect("goal"), vec![0x00, 0x02], "refused writes change nothing");
     // Lock = 1 protects the EEPROM.
     c.write(1, 47, &[1], true).expect("lock");
     refused(c.write(1, 5, &[0], true));
@@ -55,14 +38,10 @@ fn p1_access_rules() {
 #[test]
 fn p2_eeprom_only_with_torque_off() {
     let mut c = client(Protocol::V2, Model::Xm430, 1);
-    c.write(1, 9, &[10], true)
-        .expect("EEPROM write with torque off");
+    c.write(1, 9, &[10], true).expect("EEPROM write with torque off");
     c.write(1, 64, &[1], true).expect("torque on");
     let e = refused(c.write(1, 9, &[0], true));
-    assert_eq!(
-        e,
-        StatusError::V2(nbh_hal::dxl::packet::P2Error(P2ErrorCode::Access as u8))
-    );
+    assert_eq!(e, StatusError::V2(nbh_hal::dxl::packet::P2Error(P2ErrorCode::Access as u8)));
     assert_eq!(c.read(1, 9, 1).expect("rdt"), vec![10]);
 }
 
@@ -70,25 +49,11 @@ fn p2_eeprom_only_with_torque_off() {
 fn reg_write_waits_for_action() {
     let mut c = client(Protocol::V1, Model::Rx64, 2);
     for id in 1..=2 {
-        c.transact(
-            id,
-            &Instruction::RegWrite {
-                addr: 30,
-                data: &[0xF4, 0x01],
-            },
-            true,
-            0,
-        )
-        .expect("reg write");
-        assert_eq!(
-            c.read(id, 30, 2).expect("goal"),
-            vec![0x00, 0x02],
-            "not applied before ACTION"
-        );
+        c.transact(id, &Instruction::RegWrite { addr: 30, data: &[0xF4, 0x01] }, true, 0).expect("reg write");
+        assert_eq!(c.read(id, 30, 2).expect("goal"), vec![0x00, 0x02], "not applied before ACTION");
         assert_eq!(c.read(id, 44, 1).expect("registered"), vec![1]);
     }
-    c.transact(0xFE, &Instruction::Action, false, 0)
-        .expect("action");
+    c.transact(0xFE, &Instruction::Action, false, 0).expect("action");
     for id in 1..=2 {
         assert_eq!(c.read(id, 30, 2).expect("goal"), vec![0xF4, 0x01]);
         assert_eq!(c.read(id, 44, 1).expect("registered"), vec![0]);
@@ -98,28 +63,13 @@ fn reg_write_waits_for_action() {
 #[test]
 fn status_return_level_decides_what_is_answered() {
     let mut c = client(Protocol::V1, Model::Rx64, 1);
-    c.write(1, 16, &[0], true)
-        .expect("SRL 0 (the write itself is answered at the old level)");
-    assert!(
-        matches!(c.read(1, 36, 2), Err(ClientError::Timeout { .. })),
-        "level 0 answers no READ"
-    );
-    assert!(
-        c.ping(1).is_err(),
-        "the model read after PING is a READ, so ping() fails too"
-    );
-    assert!(
-        c.transact(1, &Instruction::Ping, true, 0)
-            .expect("ping")
-            .is_some(),
-        "PING is always answered"
-    );
+    c.write(1, 16, &[0], true).expect("SRL 0 (the write itself is answered at the old level)");
+    assert!(matches!(c.read(1, 36, 2), Err(ClientError::Timeout { .. })), "level 0 answers no READ");
+    assert!(c.ping(1).is_err(), "the model read after PING is a READ, so ping() fails too");
+    assert!(c.transact(1, &Instruction::Ping, true, 0).expect("ping").is_some(), "PING is always answered");
     c.write(1, 16, &[1], false).expect("blind write");
     assert!(c.read(1, 36, 2).is_ok());
-    assert!(
-        matches!(c.write(1, 25, &[1], true), Err(ClientError::Timeout { .. })),
-        "level 1: no WRITE replies"
-    );
+    assert!(matches!(c.write(1, 25, &[1], true), Err(ClientError::Timeout { .. })), "level 1: no WRITE replies");
 }
 
 #[test]
@@ -127,12 +77,10 @@ fn reboot_keeps_eeprom_and_resets_ram_factory_reset_resets_all() {
     let mut c = client(Protocol::V2, Model::Xm430, 1);
     c.write(1, 9, &[7], true).expect("RDT");
     c.write(1, 65, &[1], true).expect("LED");
-    c.transact(1, &Instruction::Reboot, true, 0)
-        .expect("reboot");
+    c.transact(1, &Instruction::Reboot, true, 0).expect("reboot");
     assert_eq!(c.read(1, 9, 1).expect("rdt"), vec![7]);
     assert_eq!(c.read(1, 65, 1).expect("led"), vec![0]);
-    c.transact(1, &Instruction::FactoryReset { mode: 0x02 }, true, 0)
-        .expect("reset");
+    c.transact(1, &Instruction::FactoryReset { mode: 0x02 }, true, 0).expect("reset");
     assert_eq!(c.read(1, 9, 1).expect("rdt"), vec![250]);
 }
 
@@ -140,15 +88,11 @@ fn reboot_keeps_eeprom_and_resets_ram_factory_reset_resets_all() {
 fn p2_broadcast_ping_is_answered_by_everyone_in_order() {
     let mut c = client(Protocol::V2, Model::Xm430, 3);
     let mut tx = Vec::new();
-    Instruction::Ping
-        .encode(Protocol::V2, 0xFE, &mut tx)
-        .expect("ping");
+    Instruction::Ping.encode(Protocol::V2, 0xFE, &mut tx).expect("ping");
     let link = c.transport_mut();
     link.send(&tx).expect("send");
     let mut buf = [0u8; 64];
-    let n = link
-        .receive(&mut buf, Duration::from_millis(10))
-        .expect("receive");
+    let n = link.receive(&mut buf, Duration::from_millis(10)).expect("receive");
     // Three 14-byte replies, IDs 1, 2, 3.
     assert_eq!(n, 42);
     assert_eq!([buf[4], buf[18], buf[32]], [1, 2, 3]);
@@ -157,13 +101,7 @@ fn p2_broadcast_ping_is_answered_by_everyone_in_order() {
 #[test]
 fn stiffer_compliance_moves_faster_and_load_heats_the_servo() {
     let run = |slope: u8| {
-        let mut chain = Chain::new(&ChainConfig::uniform(
-            Protocol::V1,
-            Model::Rx64,
-            1,
-            1_000_000,
-        ))
-        .expect("chain");
+        let mut chain = Chain::new(&ChainConfig::uniform(Protocol::V1, Model::Rx64, 1, 1_000_000)).expect("chain");
         let servo = chain.servo_mut(1).expect("servo");
         servo.set(Reg::TorqueEnable, 1);
         servo.set(Reg::CwComplianceSlope, u32::from(slope));
@@ -172,37 +110,18 @@ fn stiffer_compliance_moves_faster_and_load_heats_the_servo() {
         chain.servos()[0].position_rad()
     };
     let (stiff, soft) = (run(8), run(128));
-    assert!(
-        stiff > 3.0 * soft && soft > 0.0,
-        "a small slope is stiffer: {stiff} vs {soft} rad after 15 ms"
-    );
+    assert!(stiff > 3.0 * soft && soft > 0.0, "a small slope is stiffer: {stiff} vs {soft} rad after 15 ms");
     // Held away from its goal (very low speed limit), the servo works at full load. With the
     // default Shutdown mask the overload switches torque off after a while…
-    let mut chain = Chain::new(&ChainConfig::uniform(
-        Protocol::V1,
-        Model::Rx64,
-        1,
-        1_000_000,
-    ))
-    .expect("chain");
+    let mut chain = Chain::new(&ChainConfig::uniform(Protocol::V1, Model::Rx64, 1, 1_000_000)).expect("chain");
     let servo = chain.servo_mut(1).expect("servo");
     servo.set(Reg::TorqueEnable, 1);
     servo.set(Reg::MovingSpeed, 1);
     servo.set(Reg::GoalPosition, 1000);
     chain.advance_to(2_000_000_000);
-    assert_eq!(
-        chain.servos()[0].get(Reg::TorqueEnable),
-        0,
-        "overload shutdown"
-    );
+    assert_eq!(chain.servos()[0].get(Reg::TorqueEnable), 0, "overload shutdown");
     // …and without it the servo keeps pushing and heats up.
-    let mut chain = Chain::new(&ChainConfig::uniform(
-        Protocol::V1,
-        Model::Rx64,
-        1,
-        1_000_000,
-    ))
-    .expect("chain");
+    let mut chain = Chain::new(&ChainConfig::uniform(Protocol::V1, Model::Rx64, 1, 1_000_000)).expect("chain");
     let servo = chain.servo_mut(1).expect("servo");
     servo.set(Reg::Shutdown, 0);
     servo.set(Reg::TorqueEnable, 1);
@@ -211,20 +130,9 @@ fn stiffer_compliance_moves_faster_and_load_heats_the_servo() {
     let before = chain.servos()[0].temperature();
     chain.advance_to(120_000_000_000);
     let servo = &chain.servos()[0];
-    assert!(
-        servo.temperature() > before + 20.0,
-        "{} -> {}",
-        before,
-        servo.temperature()
-    );
-    assert!(
-        servo.hardware_errors_p1() & P1Error::OVERLOAD != 0,
-        "sustained full load is an overload"
-    );
-    assert!(
-        servo.get(Reg::PresentVoltage) < 148,
-        "the supply sags under load"
-    );
+    assert!(servo.temperature() > before + 20.0, "{} -> {}", before, servo.temperature());
+    assert!(servo.hardware_errors_p1() & P1Error::OVERLOAD != 0, "sustained full load is an overload");
+    assert!(servo.get(Reg::PresentVoltage) < 148, "the supply sags under load");
 }
 
 #[test]
@@ -245,21 +153,12 @@ fn the_served_emulator_works_over_the_in_memory_pair() {
     let flag = std::sync::Arc::clone(&stop);
     let server = std::thread::spawn(move || {
         let mut end = emulator_end;
-        let mut chain = Chain::new(&ChainConfig::uniform(
-            Protocol::V2,
-            Model::Xm430,
-            2,
-            1_000_000,
-        ))
-        .expect("chain");
+        let mut chain = Chain::new(&ChainConfig::uniform(Protocol::V2, Model::Xm430, 2, 1_000_000)).expect("chain");
         serve(&mut end, &mut chain, &flag)
     });
     let mut c = Client::new(master_end, Protocol::V2);
     let info = c.ping(2).expect("ping over the memory pair");
     assert_eq!(info.model_number, 1020);
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    server
-        .join()
-        .expect("server thread")
-        .expect("served without error");
+    server.join().expect("server thread").expect("served without error");
 }

@@ -11,14 +11,12 @@ use serialport::{SerialPort, TTYPort};
 
 use nbh_hal::dxl::emulator::{ChainConfig, PtyEmulator};
 use nbh_hal::dxl::{
-    BusConfig, BusMaster, Client, ClientError, JointGoal, Model, Protocol, SerialTransport,
-    TransportError,
+    BusConfig, BusMaster, Client, ClientError, JointGoal, Model, Protocol, SerialTransport, TransportError,
 };
 
 fn run(protocol: Protocol, model: Model, cycles: usize) {
     let n = 20u8;
-    let emulator =
-        PtyEmulator::spawn(&ChainConfig::uniform(protocol, model, n, 1_000_000)).expect("emulator");
+    let emulator = PtyEmulator::spawn(&ChainConfig::uniform(protocol, model, n, 1_000_000)).expect("emulator");
     let port = SerialTransport::open(emulator.path(), 1_000_000).expect("open pty");
     let mut config = BusConfig::uniform(protocol, 1_000_000, model, 1..=n);
     // Other tests share the 2 cores: allow for scheduling delays of the emulator thread, and
@@ -26,39 +24,22 @@ fn run(protocol: Protocol, model: Model, cycles: usize) {
     config.reply_margin_us = 20_000;
     config.period_us = 1_000_000;
     let mut bus = BusMaster::start(port, config).expect("start");
-    assert!(
-        bus.missing_at_start().is_empty(),
-        "{:?}",
-        bus.startup_problems()
-    );
+    assert!(bus.missing_at_start().is_empty(), "{:?}", bus.startup_problems());
     let mut failures = 0;
     let mut bytes = 0;
     for cycle in 0..cycles {
         let goals: Vec<JointGoal> = (0..n)
-            .map(|i| JointGoal {
-                position: 0.2 * ((cycle as f64) * 0.02 + f64::from(i)).sin(),
-                compliance: 0.2,
-            })
+            .map(|i| JointGoal { position: 0.2 * ((cycle as f64) * 0.02 + f64::from(i)).sin(), compliance: 0.2 })
             .collect();
         let report = bus.cycle(&goals).expect("cycle");
         failures += report.read_failures;
         bytes += report.bytes_sent + report.bytes_received;
     }
-    assert!(
-        failures * 1000 <= cycles * usize::from(n),
-        "{model}: {failures} failed reads in {cycles} cycles"
-    );
+    assert!(failures * 1000 <= cycles * usize::from(n), "{model}: {failures} failed reads in {cycles} cycles");
     for (id, h) in bus.health() {
-        assert!(
-            !h.lost && h.checksum_errors == 0,
-            "{model} servo {id}: {h:?}"
-        );
+        assert!(!h.lost && h.checksum_errors == 0, "{model} servo {id}: {h:?}");
     }
-    assert!(
-        bus.joint_states()
-            .iter()
-            .all(|s| s.age_cycles <= 1 && s.voltage > 10.0)
-    );
+    assert!(bus.joint_states().iter().all(|s| s.age_cycles <= 1 && s.voltage > 10.0));
     assert!(bytes > (cycles * 400) as u64, "{bytes} bytes moved");
     let stats = emulator.stop().expect("emulator stops cleanly");
     assert!(stats.replies as usize >= cycles * usize::from(n));
@@ -76,13 +57,8 @@ fn bus_master_drives_20_xm430_over_a_pty() {
 
 #[test]
 fn a_second_open_of_the_same_port_is_reported_busy() {
-    let emulator = PtyEmulator::spawn(&ChainConfig::uniform(
-        Protocol::V1,
-        Model::Rx64,
-        1,
-        1_000_000,
-    ))
-    .expect("emulator");
+    let emulator =
+        PtyEmulator::spawn(&ChainConfig::uniform(Protocol::V1, Model::Rx64, 1, 1_000_000)).expect("emulator");
     let _first = SerialTransport::open(emulator.path(), 1_000_000).expect("first open");
     match SerialTransport::open(emulator.path(), 1_000_000) {
         Err(e @ TransportError::Busy { .. }) => assert!(e.to_string().contains("busy")),
@@ -101,9 +77,7 @@ fn a_port_that_answers_garbage_says_so() {
     let flag = Arc::clone(&stop);
     let babbler = std::thread::spawn(move || {
         let mut buf = [0u8; 64];
-        device
-            .set_timeout(Duration::from_millis(5))
-            .expect("timeout");
+        device.set_timeout(Duration::from_millis(5)).expect("timeout");
         while !flag.load(Ordering::Relaxed) {
             if let Ok(n) = device.read(&mut buf)
                 && n > 0
@@ -121,10 +95,7 @@ fn a_port_that_answers_garbage_says_so() {
         Err(e @ ClientError::Timeout { garbage, .. }) => {
             let text = e.to_string();
             assert!(garbage > 0, "{text}");
-            assert!(
-                text.contains("not Protocol 2.0 packets") && text.contains("57600"),
-                "{text}"
-            );
+            assert!(text.contains("not Protocol 2.0 packets") && text.contains("57600"), "{text}");
         }
         other => panic!("expected a timeout with garbage, got {other:?}"),
     }
@@ -133,8 +104,6 @@ fn a_port_that_answers_garbage_says_so() {
 
 #[test]
 fn a_missing_port_is_reported_with_a_hint() {
-    let err = SerialTransport::open("/dev/ttyUSB-nbh-missing", 1_000_000)
-        .err()
-        .map(|e| e.to_string());
+    let err = SerialTransport::open("/dev/ttyUSB-nbh-missing", 1_000_000).err().map(|e| e.to_string());
     assert!(err.is_some_and(|e| e.contains("does not exist") && e.contains("ls /dev/ttyUSB*")));
 }

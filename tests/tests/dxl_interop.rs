@@ -15,10 +15,7 @@ use std::time::{Duration, Instant};
 const DEADLINE: Duration = Duration::from_secs(60);
 
 fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default()
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
 }
 
 fn in_ci() -> bool {
@@ -27,24 +24,14 @@ fn in_ci() -> bool {
 
 /// True when `python3 -c "import dynamixel_sdk"` works; otherwise skips (or fails in CI).
 fn sdk_available() -> bool {
-    let probe = Command::new("python3")
-        .args(["-c", "import dynamixel_sdk"])
-        .output();
+    let probe = Command::new("python3").args(["-c", "import dynamixel_sdk"]).output();
     let reason = match probe {
         Ok(out) if out.status.success() => return true,
-        Ok(out) => format!(
-            "python3 cannot import dynamixel_sdk: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        ),
+        Ok(out) => format!("python3 cannot import dynamixel_sdk: {}", String::from_utf8_lossy(&out.stderr).trim()),
         Err(e) => format!("python3 is not runnable: {e}"),
     };
-    assert!(
-        !in_ci(),
-        "{reason}; CI must run this test: install it with .ci/dxl-interop-deps.sh"
-    );
-    eprintln!(
-        "skipping the SDK interop test: {reason} (install with `python3 -m pip install dynamixel-sdk`)"
-    );
+    assert!(!in_ci(), "{reason}; CI must run this test: install it with .ci/dxl-interop-deps.sh");
+    eprintln!("skipping the SDK interop test: {reason} (install with `python3 -m pip install dynamixel-sdk`)");
     false
 }
 
@@ -54,9 +41,7 @@ fn nbh_binary() -> PathBuf {
         return PathBuf::from(path);
     }
     let root = workspace_root();
-    let target = std::env::var("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|_| root.join("target"));
+    let target = std::env::var("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|_| root.join("target"));
     // The outer `cargo test` has released the build lock by the time tests run, so this is
     // quick when the binary is already built (`cargo test --workspace` builds it).
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
@@ -82,14 +67,7 @@ impl Drop for Emulator {
 
 fn start_emulator(nbh: &Path, protocol: u8, servos: u8) -> (Emulator, String) {
     let mut child = Command::new(nbh)
-        .args([
-            "dxl",
-            "emulate",
-            "--protocol",
-            &protocol.to_string(),
-            "--servos",
-            &servos.to_string(),
-        ])
+        .args(["dxl", "emulate", "--protocol", &protocol.to_string(), "--servos", &servos.to_string()])
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()
@@ -102,13 +80,8 @@ fn start_emulator(nbh: &Path, protocol: u8, servos: u8) -> (Emulator, String) {
         let _ = BufReader::new(stdout).read_line(&mut line);
         let _ = tx.send(line);
     });
-    let line = rx
-        .recv_timeout(Duration::from_secs(20))
-        .expect("`nbh dxl emulate` printed nothing within 20 s");
-    let path = line
-        .trim()
-        .strip_prefix("pty: ")
-        .unwrap_or_else(|| panic!("first line is not `pty: <path>`: {line:?}"));
+    let line = rx.recv_timeout(Duration::from_secs(20)).expect("`nbh dxl emulate` printed nothing within 20 s");
+    let path = line.trim().strip_prefix("pty: ").unwrap_or_else(|| panic!("first line is not `pty: <path>`: {line:?}"));
     (emulator, path.to_string())
 }
 
@@ -116,14 +89,7 @@ fn run_script(port: &str, protocol: u8, servos: u8) {
     let script = workspace_root().join("tests/interop/dxl_sdk_interop.py");
     let mut child = Command::new("python3")
         .arg(&script)
-        .args([
-            "--port",
-            port,
-            "--protocol",
-            &protocol.to_string(),
-            "--servos",
-            &servos.to_string(),
-        ])
+        .args(["--port", port, "--protocol", &protocol.to_string(), "--servos", &servos.to_string()])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -136,19 +102,14 @@ fn run_script(port: &str, protocol: u8, servos: u8) {
         if start.elapsed() > DEADLINE {
             let _ = child.kill();
             let _ = child.wait();
-            panic!(
-                "the SDK interop script (Protocol {protocol}) did not finish within {DEADLINE:?}"
-            );
+            panic!("the SDK interop script (Protocol {protocol}) did not finish within {DEADLINE:?}");
         }
         std::thread::sleep(Duration::from_millis(20));
     };
     let out = child.wait_with_output().expect("script output");
     let stdout = String::from_utf8_lossy(&out.stdout);
     eprintln!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
-    assert!(
-        status.success(),
-        "SDK interop on Protocol {protocol} failed:\n{stdout}"
-    );
+    assert!(status.success(), "SDK interop on Protocol {protocol} failed:\n{stdout}");
     assert!(stdout.contains("all interop checks passed"));
 }
 

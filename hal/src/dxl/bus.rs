@@ -98,14 +98,8 @@ impl fmt::Display for BusError {
             BusError::Transport(e) => e.fmt(f),
             BusError::Packet(e) => e.fmt(f),
             BusError::Startup { id, error } => write!(f, "start-up of servo {id}: {error}"),
-            BusError::WrongModel {
-                id,
-                configured,
-                found,
-            } => {
-                let found_name = Model::from_model_number(*found)
-                    .map(|m| m.name())
-                    .unwrap_or("an unknown model");
+            BusError::WrongModel { id, configured, found } => {
+                let found_name = Model::from_model_number(*found).map(|m| m.name()).unwrap_or("an unknown model");
                 write!(
                     f,
                     "servo {id} is {found_name} (model number {found}) but the configuration says {configured}: fix the \
@@ -296,18 +290,11 @@ impl<T: Transport> BusMaster<T> {
     /// Runs one cycle: writes `goals` (one per joint, configuration order), reads states back.
     pub fn cycle(&mut self, goals: &[JointGoal]) -> Result<CycleReport, BusError> {
         if goals.len() != self.config.joints.len() {
-            return Err(BusError::Goals {
-                expected: self.config.joints.len(),
-                got: goals.len(),
-            });
+            return Err(BusError::Goals { expected: self.config.joints.len(), got: goals.len() });
         }
         self.cycle += 1;
         let start = self.client.transport.now();
-        let (sent0, received0, replies0) = (
-            self.client.stats.sent,
-            self.client.stats.received,
-            self.replies,
-        );
+        let (sent0, received0, replies0) = (self.client.stats.sent, self.client.stats.received, self.replies);
         self.budget_end = start + Duration::from_micros(u64::from(self.config.period_us));
         self.write_goals(goals)?;
         self.plan_reads();
@@ -366,20 +353,17 @@ impl<T: Transport> BusMaster<T> {
                 let slot = &self.slots[self.write_groups[g].1[k]];
                 let goal = goals[slot.joint];
                 let sign = if slot.reversed { -1.0 } else { 1.0 };
-                let raw_goal = slot
-                    .model
-                    .position_to_raw(sign * goal.position + slot.offset);
+                let raw_goal = slot.model.position_to_raw(sign * goal.position + slot.offset);
                 let compliance = self.config.compliance.to_raw(slot.model, goal.compliance);
                 self.params.push(slot.id);
                 encode_goal(slot.model, compliance, raw_goal, &mut self.params);
             }
             self.client.tx.clear();
-            Instruction::SyncWrite {
-                addr: layout.write_addr,
-                len: layout.write_len,
-                data: &self.params,
-            }
-            .encode(self.config.protocol, BROADCAST_ID, &mut self.client.tx)?;
+            Instruction::SyncWrite { addr: layout.write_addr, len: layout.write_len, data: &self.params }.encode(
+                self.config.protocol,
+                BROADCAST_ID,
+                &mut self.client.tx,
+            )?;
             self.client.send_tx()?;
         }
         Ok(())
@@ -400,13 +384,7 @@ impl<T: Transport> BusMaster<T> {
     /// Like [`BusMaster::joint_states`] into a reused buffer (no allocation once sized).
     pub fn joint_states_into(&self, out: &mut Vec<JointState>) {
         out.clear();
-        out.resize(
-            self.config.joints.len(),
-            JointState {
-                age_cycles: u32::MAX,
-                ..JointState::default()
-            },
-        );
+        out.resize(self.config.joints.len(), JointState { age_cycles: u32::MAX, ..JointState::default() });
         let mut counted = vec![0u8; self.config.joints.len()];
         for slot in &self.slots {
             let j = &mut out[slot.joint];
@@ -434,11 +412,7 @@ impl<T: Transport> BusMaster<T> {
             let n = f64::from(*c);
             j.load = (j.load * n + load) / (n + 1.0);
             j.voltage = (j.voltage * n + voltage) / (n + 1.0);
-            j.temperature = if *c == 0 {
-                temperature
-            } else {
-                j.temperature.max(temperature)
-            };
+            j.temperature = if *c == 0 { temperature } else { j.temperature.max(temperature) };
             *c += 1;
         }
     }

@@ -17,16 +17,9 @@ pub fn parse_ids(spec: &str, protocol: Protocol) -> Result<Vec<u8>, String> {
     let max = protocol.max_servo_id();
     let mut ids = std::collections::BTreeSet::new();
     for part in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-        let bad = || {
-            format!(
-                "`{part}` is not an ID or a range of IDs (0–{max}): write e.g. `3`, `1-20` or `1,2,5-8`"
-            )
-        };
+        let bad = || format!("`{part}` is not an ID or a range of IDs (0–{max}): write e.g. `3`, `1-20` or `1,2,5-8`");
         let (lo, hi) = match part.split_once('-') {
-            Some((a, b)) => (
-                a.trim().parse::<u8>().map_err(|_| bad())?,
-                b.trim().parse::<u8>().map_err(|_| bad())?,
-            ),
+            Some((a, b)) => (a.trim().parse::<u8>().map_err(|_| bad())?, b.trim().parse::<u8>().map_err(|_| bad())?),
             None => {
                 let id = part.parse::<u8>().map_err(|_| bad())?;
                 (id, id)
@@ -50,9 +43,7 @@ pub fn parse_value(text: &str) -> Result<u32, String> {
         Some(hex) => u32::from_str_radix(hex, 16),
         None => t.parse::<u32>(),
     };
-    parsed.map_err(|_| {
-        format!("`{text}` is not a register value: write a whole number like 512 or 0x200")
-    })
+    parsed.map_err(|_| format!("`{text}` is not a register value: write a whole number like 512 or 0x200"))
 }
 
 /// Little-endian bytes of `value` in `len` bytes (1, 2 or 4), if it fits.
@@ -73,29 +64,17 @@ pub fn value_bytes(value: u32, len: u16) -> Result<Vec<u8>, String> {
 pub fn format_value(data: &[u8]) -> String {
     match data.len() {
         1 | 2 | 4 => {
-            let v = data
-                .iter()
-                .rev()
-                .fold(0u32, |acc, b| acc << 8 | u32::from(*b));
+            let v = data.iter().rev().fold(0u32, |acc, b| acc << 8 | u32::from(*b));
             format!("{v} (0x{v:0width$X})", width = data.len() * 2)
         }
-        _ => data
-            .iter()
-            .map(|b| format!("{b:02X}"))
-            .collect::<Vec<_>>()
-            .join(" "),
+        _ => data.iter().map(|b| format!("{b:02X}")).collect::<Vec<_>>().join(" "),
     }
 }
 
 /// One line of `nbh dxl scan` output.
 pub fn describe(info: &PingInfo) -> String {
-    let name = Model::from_model_number(info.model_number)
-        .map(|m| m.name())
-        .unwrap_or("unknown model");
-    format!(
-        "id {}: {} (model number {}), firmware {}",
-        info.id, name, info.model_number, info.firmware
-    )
+    let name = Model::from_model_number(info.model_number).map(|m| m.name()).unwrap_or("unknown model");
+    format!("id {}: {} (model number {}), firmware {}", info.id, name, info.model_number, info.firmware)
 }
 
 /// Pings every ID in `ids` with `timeout` of slack each; calls `found` for each answer.
@@ -166,17 +145,9 @@ mod tests {
         config.faults = FaultConfig::parse("silent=2").expect("faults");
         let mut client = Client::new(EmulatedLink::new(&config).expect("chain"), Protocol::V1);
         let mut lines = Vec::new();
-        let found = scan(
-            &mut client,
-            &[0, 1, 2, 3, 4, 5],
-            Duration::from_millis(2),
-            |i| lines.push(describe(i)),
-        )
-        .expect("scan");
-        assert_eq!(
-            found.iter().map(|i| i.id).collect::<Vec<_>>(),
-            vec![1, 3, 4]
-        );
+        let found = scan(&mut client, &[0, 1, 2, 3, 4, 5], Duration::from_millis(2), |i| lines.push(describe(i)))
+            .expect("scan");
+        assert_eq!(found.iter().map(|i| i.id).collect::<Vec<_>>(), vec![1, 3, 4]);
         assert_eq!(lines[0], "id 1: RX-64 (model number 64), firmware 24");
     }
 }

@@ -56,32 +56,19 @@ impl fmt::Display for ClientError {
         match self {
             ClientError::Transport(e) => e.fmt(f),
             ClientError::Packet(e) => e.fmt(f),
-            ClientError::Timeout {
-                id,
-                instruction,
-                garbage,
-                protocol,
-                baud,
-            } if *garbage > 0 => write!(
+            ClientError::Timeout { id, instruction, garbage, protocol, baud } if *garbage > 0 => write!(
                 f,
                 "servo {id} did not answer {instruction}, and the port sent {garbage} bytes that are not Protocol \
                  {protocol} packets: check that the baud rate ({baud}) and the protocol match the servos"
             ),
-            ClientError::Timeout {
-                id,
-                instruction,
-                protocol,
-                baud,
-                ..
-            } => write!(
+            ClientError::Timeout { id, instruction, protocol, baud, .. } => write!(
                 f,
                 "servo {id} did not answer {instruction} (Protocol {protocol}, {baud} baud): check power, wiring, \
                  the ID, the baud rate and the protocol (`nbh dxl scan` lists what answers)"
             ),
-            ClientError::Corrupt { id } => write!(
-                f,
-                "the reply of servo {id} failed its checksum: check the cable, termination and baud rate"
-            ),
+            ClientError::Corrupt { id } => {
+                write!(f, "the reply of servo {id} failed its checksum: check the cable, termination and baud rate")
+            }
             ClientError::Refused { id, error } => {
                 write!(f, "servo {id} refused the instruction: {error}")
             }
@@ -235,10 +222,8 @@ impl<T: Transport> Client<T> {
         }
         let dropped_before = self.decoder.stats().dropped_bytes;
         let reply_len = self.protocol.status_len(data_len);
-        let deadline = self.reply_window_start()
-            + wire_time(reply_len, self.transport.baud())
-            + self.return_delay
-            + self.margin;
+        let deadline =
+            self.reply_window_start() + wire_time(reply_len, self.transport.baud()) + self.return_delay + self.margin;
         loop {
             while let Some(event) = self.decoder.next_event() {
                 match event {
@@ -248,11 +233,7 @@ impl<T: Transport> Client<T> {
                     DecodeEvent::BadChecksum { .. } => {}
                     DecodeEvent::Frame(frame) => match Status::parse(self.protocol, &frame) {
                         Ok(status) if status.id == id => {
-                            return Ok(Some(OwnedStatus {
-                                id,
-                                error: status.error,
-                                data: status.data.to_vec(),
-                            }));
+                            return Ok(Some(OwnedStatus { id, error: status.error, data: status.data.to_vec() }));
                         }
                         _ => self.stats.stray_frames += 1,
                     },
@@ -260,8 +241,7 @@ impl<T: Transport> Client<T> {
             }
             let now = self.transport.now();
             if now >= deadline {
-                let garbage = self.decoder.stats().dropped_bytes - dropped_before
-                    + self.decoder.pending() as u64;
+                let garbage = self.decoder.stats().dropped_bytes - dropped_before + self.decoder.pending() as u64;
                 return Err(ClientError::Timeout {
                     id,
                     instruction: instruction.name(),
@@ -270,38 +250,24 @@ impl<T: Transport> Client<T> {
                     baud: self.transport.baud(),
                 });
             }
-            let want = reply_len
-                .saturating_sub(self.decoder.pending())
-                .clamp(1, self.rx.len());
-            let n = self
-                .transport
-                .receive(&mut self.rx[..want], deadline - now)?;
+            let want = reply_len.saturating_sub(self.decoder.pending()).clamp(1, self.rx.len());
+            let n = self.transport.receive(&mut self.rx[..want], deadline - now)?;
             self.stats.received += n as u64;
             self.decoder.push(&self.rx[..n]);
         }
     }
 
     /// Like [`Client::transact`], but an instruction error in the reply is an error.
-    fn checked(
-        &mut self,
-        id: u8,
-        instruction: &Instruction<'_>,
-        data_len: usize,
-    ) -> Result<OwnedStatus, ClientError> {
-        let status =
-            self.transact(id, instruction, true, data_len)?
-                .ok_or(ClientError::Timeout {
-                    id,
-                    instruction: instruction.name(),
-                    garbage: 0,
-                    protocol: self.protocol,
-                    baud: self.transport.baud(),
-                })?;
+    fn checked(&mut self, id: u8, instruction: &Instruction<'_>, data_len: usize) -> Result<OwnedStatus, ClientError> {
+        let status = self.transact(id, instruction, true, data_len)?.ok_or(ClientError::Timeout {
+            id,
+            instruction: instruction.name(),
+            garbage: 0,
+            protocol: self.protocol,
+            baud: self.transport.baud(),
+        })?;
         if status.error.rejected_instruction() {
-            return Err(ClientError::Refused {
-                id,
-                error: status.error,
-            });
+            return Err(ClientError::Refused { id, error: status.error });
         }
         Ok(status)
     }
@@ -312,20 +278,12 @@ impl<T: Transport> Client<T> {
             Protocol::V1 => {
                 self.checked(id, &Instruction::Ping, 0)?;
                 let data = self.read(id, 0, 3)?;
-                Ok(PingInfo {
-                    id,
-                    model_number: u16::from_le_bytes([data[0], data[1]]),
-                    firmware: data[2],
-                })
+                Ok(PingInfo { id, model_number: u16::from_le_bytes([data[0], data[1]]), firmware: data[2] })
             }
             Protocol::V2 => {
                 let status = self.checked(id, &Instruction::Ping, 3)?;
                 match status.data.as_slice() {
-                    [m0, m1, fw] => Ok(PingInfo {
-                        id,
-                        model_number: u16::from_le_bytes([*m0, *m1]),
-                        firmware: *fw,
-                    }),
+                    [m0, m1, fw] => Ok(PingInfo { id, model_number: u16::from_le_bytes([*m0, *m1]), firmware: *fw }),
                     other => Err(ClientError::BadReply {
                         id,
                         what: format!("PING reply has {} data bytes, not 3", other.len()),

@@ -120,12 +120,7 @@ pub struct BusConfig {
 
 impl BusConfig {
     /// One single-servo joint per ID in `ids`, named `j<ID>`, with the defaults above.
-    pub fn uniform(
-        protocol: Protocol,
-        baud: u32,
-        model: Model,
-        ids: impl IntoIterator<Item = u8>,
-    ) -> BusConfig {
+    pub fn uniform(protocol: Protocol, baud: u32, model: Model, ids: impl IntoIterator<Item = u8>) -> BusConfig {
         BusConfig {
             protocol,
             baud,
@@ -145,12 +140,7 @@ impl BusConfig {
                 .into_iter()
                 .map(|id| JointConfig {
                     name: format!("j{id}"),
-                    servos: vec![ServoMount {
-                        id,
-                        model,
-                        reversed: false,
-                        offset: 0.0,
-                    }],
+                    servos: vec![ServoMount { id, model, reversed: false, offset: 0.0 }],
                 })
                 .collect(),
         }
@@ -216,16 +206,10 @@ impl BusConfig {
                     ));
                 }
                 if !ids.insert(s.id) {
-                    return Err(format!(
-                        "servo ID {} is used twice (joint `{}`)",
-                        s.id, joint.name
-                    ));
+                    return Err(format!("servo ID {} is used twice (joint `{}`)", s.id, joint.name));
                 }
                 if !s.offset.is_finite() {
-                    return Err(format!(
-                        "joint `{}`: servo {} has a non-finite offset",
-                        joint.name, s.id
-                    ));
+                    return Err(format!("joint `{}`: servo {} has a non-finite offset", joint.name, s.id));
                 }
             }
         }
@@ -234,9 +218,7 @@ impl BusConfig {
             let mut per_layout = std::collections::BTreeMap::new();
             for s in self.joints.iter().flat_map(|j| &j.servos) {
                 let layout = Layout::of(s.model);
-                *per_layout
-                    .entry((layout.write_addr, layout.write_len))
-                    .or_insert(0usize) += 1;
+                *per_layout.entry((layout.write_addr, layout.write_len)).or_insert(0usize) += 1;
             }
             for ((addr, len), n) in per_layout {
                 let packet_len = n * (usize::from(len) + 1) + 4;
@@ -281,11 +263,7 @@ mod tests {
         assert!(config.validate().is_err_and(|e| e.contains("Protocol 1.0")));
         let config = BusConfig::uniform(Protocol::V1, 1_000_000, Model::Rx64, 1..=40);
         assert!(config.validate().is_err_and(|e| e.contains("255")));
-        assert!(
-            BusConfig::uniform(Protocol::V1, 1_000_000, Model::Rx64, 1..=33)
-                .validate()
-                .is_ok()
-        );
+        assert!(BusConfig::uniform(Protocol::V1, 1_000_000, Model::Rx64, 1..=33).validate().is_ok());
         let err = BusConfig::from_toml("protocol = 3", "x.toml").expect_err("bad");
         assert!(err.starts_with("x.toml"));
     }

@@ -11,9 +11,7 @@ use std::fmt;
 use super::packet::Protocol;
 
 /// A servo model.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Model {
     Rx64,
@@ -140,16 +138,7 @@ const fn r(
     min: u32,
     max: u32,
 ) -> RegisterSpec {
-    RegisterSpec {
-        reg,
-        addr,
-        size,
-        access,
-        area,
-        default,
-        min,
-        max,
-    }
+    RegisterSpec { reg, addr, size, access, area, default, min, max }
 }
 
 use Access::{R, Rw};
@@ -288,14 +277,7 @@ pub const XM_INDIRECT_COUNT: u8 = 28;
 
 impl Model {
     /// All models, in a fixed order.
-    pub const ALL: [Model; 6] = [
-        Model::Rx64,
-        Model::Dx117,
-        Model::Mx28,
-        Model::Mx64,
-        Model::Mx106,
-        Model::Xm430,
-    ];
+    pub const ALL: [Model; 6] = [Model::Rx64, Model::Dx117, Model::Mx28, Model::Mx64, Model::Mx106, Model::Xm430];
 
     /// The protocol this model's firmware speaks.
     pub fn protocol(self) -> Protocol {
@@ -345,9 +327,7 @@ impl Model {
             "mx106" => Model::Mx106,
             "xm430" | "xm430w350" => Model::Xm430,
             _ => {
-                return Err(format!(
-                    "unknown servo model `{text}`: use rx64, dx117, mx28, mx64, mx106 or xm430"
-                ));
+                return Err(format!("unknown servo model `{text}`: use rx64, dx117, mx28, mx64, mx106 or xm430"));
             }
         })
     }
@@ -384,37 +364,15 @@ impl Model {
             }
             spec
         });
-        let indirect = (self == Model::Xm430)
-            .then_some(())
-            .into_iter()
-            .flat_map(|_| {
-                let addresses = (1..=XM_INDIRECT_COUNT).map(|n| {
-                    let data = u32::from(XM_INDIRECT_DATA_1) + u32::from(n) - 1;
-                    r(
-                        Reg::IndirectAddress(n),
-                        XM_INDIRECT_ADDRESS_1 + 2 * (u16::from(n) - 1),
-                        2,
-                        Rw,
-                        M,
-                        data,
-                        64,
-                        661,
-                    )
-                });
-                let data = (1..=XM_INDIRECT_COUNT).map(|n| {
-                    r(
-                        Reg::IndirectData(n),
-                        XM_INDIRECT_DATA_1 + u16::from(n) - 1,
-                        1,
-                        Rw,
-                        M,
-                        0,
-                        0,
-                        255,
-                    )
-                });
-                addresses.chain(data)
+        let indirect = (self == Model::Xm430).then_some(()).into_iter().flat_map(|_| {
+            let addresses = (1..=XM_INDIRECT_COUNT).map(|n| {
+                let data = u32::from(XM_INDIRECT_DATA_1) + u32::from(n) - 1;
+                r(Reg::IndirectAddress(n), XM_INDIRECT_ADDRESS_1 + 2 * (u16::from(n) - 1), 2, Rw, M, data, 64, 661)
             });
+            let data = (1..=XM_INDIRECT_COUNT)
+                .map(|n| r(Reg::IndirectData(n), XM_INDIRECT_DATA_1 + u16::from(n) - 1, 1, Rw, M, 0, 0, 255));
+            addresses.chain(data)
+        });
         base.chain(indirect)
     }
 
@@ -430,18 +388,13 @@ impl Model {
 
     /// The register that contains byte `addr` (start or inside).
     pub fn register_containing(self, addr: u16) -> Option<RegisterSpec> {
-        self.registers()
-            .find(|spec| spec.addr <= addr && addr < spec.addr + u16::from(spec.size))
+        self.registers().find(|spec| spec.addr <= addr && addr < spec.addr + u16::from(spec.size))
     }
 
     /// Parses a register name as printed by `nbh dxl` (e.g. `present_position`).
     pub fn register_by_name(self, name: &str) -> Option<RegisterSpec> {
-        let wanted = name
-            .trim()
-            .to_ascii_lowercase()
-            .replace(['-', '_', ' '], "");
-        self.registers()
-            .find(|spec| reg_name(spec.reg).replace('_', "") == wanted)
+        let wanted = name.trim().to_ascii_lowercase().replace(['-', '_', ' '], "");
+        self.registers().find(|spec| reg_name(spec.reg).replace('_', "") == wanted)
     }
 }
 
@@ -522,48 +475,19 @@ mod tests {
                     pair[1]
                 );
             }
-            let last = regs
-                .last()
-                .map(|s| usize::from(s.addr) + usize::from(s.size))
-                .unwrap_or(0);
+            let last = regs.last().map(|s| usize::from(s.addr) + usize::from(s.size)).unwrap_or(0);
             assert!(last <= model.table_len(), "{model}: table_len too small");
         }
     }
 
     #[test]
     fn reference_addresses() {
-        assert_eq!(
-            Model::Rx64.register(Reg::PresentPosition).map(|s| s.addr),
-            Some(36)
-        );
-        assert_eq!(
-            Model::Dx117.register(Reg::ModelNumber).map(|s| s.default),
-            Some(117)
-        );
-        assert_eq!(
-            Model::Xm430
-                .register(Reg::GoalPosition)
-                .map(|s| (s.addr, s.size)),
-            Some((116, 4))
-        );
-        assert_eq!(
-            Model::Xm430
-                .register(Reg::StatusReturnLevel)
-                .map(|s| s.addr),
-            Some(68)
-        );
-        assert_eq!(
-            Model::Xm430
-                .register_by_name("present_temperature")
-                .map(|s| s.addr),
-            Some(146)
-        );
-        assert_eq!(
-            Model::Xm430
-                .register(Reg::IndirectAddress(2))
-                .map(|s| (s.addr, s.default)),
-            Some((170, 225))
-        );
+        assert_eq!(Model::Rx64.register(Reg::PresentPosition).map(|s| s.addr), Some(36));
+        assert_eq!(Model::Dx117.register(Reg::ModelNumber).map(|s| s.default), Some(117));
+        assert_eq!(Model::Xm430.register(Reg::GoalPosition).map(|s| (s.addr, s.size)), Some((116, 4)));
+        assert_eq!(Model::Xm430.register(Reg::StatusReturnLevel).map(|s| s.addr), Some(68));
+        assert_eq!(Model::Xm430.register_by_name("present_temperature").map(|s| s.addr), Some(146));
+        assert_eq!(Model::Xm430.register(Reg::IndirectAddress(2)).map(|s| (s.addr, s.default)), Some((170, 225)));
     }
 
     #[test]

@@ -22,11 +22,7 @@ pub enum Scan {
     /// A frame of `total` bytes whose checksum failed.
     BadChecksum { id: u8, total: usize },
     /// A good frame of `total` bytes; `body` is its (stuffed) code+params range.
-    Frame {
-        total: usize,
-        id: u8,
-        body: Range<usize>,
-    },
+    Frame { total: usize, id: u8, body: Range<usize> },
 }
 
 /// What the decoder found.
@@ -96,10 +92,7 @@ impl Decoder {
 
     /// Adds received bytes.
     pub fn push(&mut self, bytes: &[u8]) {
-        if self.start > 0
-            && (self.start >= self.buf.len() / 2
-                || self.buf.len() + bytes.len() > self.buf.capacity())
-        {
+        if self.start > 0 && (self.start >= self.buf.len() / 2 || self.buf.len() + bytes.len() > self.buf.capacity()) {
             self.buf.drain(..self.start);
             self.start = 0;
         }

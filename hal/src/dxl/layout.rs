@@ -22,34 +22,22 @@ pub struct Layout {
 /// Address 1–6 at gain and goal (written as Indirect Data 1–6) and 7–19 at current,
 /// velocity, position, voltage and temperature (read as Indirect Data 7–19: 13 bytes
 /// instead of 21, which matters on a noisy bus).
-pub const XM_INDIRECT_TARGETS: [u16; 19] = [
-    84, 85, 116, 117, 118, 119, 126, 127, 128, 129, 130, 131, 132, 133, 134, 135, 144, 145, 146,
-];
+pub const XM_INDIRECT_TARGETS: [u16; 19] =
+    [84, 85, 116, 117, 118, 119, 126, 127, 128, 129, 130, 131, 132, 133, 134, 135, 144, 145, 146];
 
 impl Layout {
     pub fn of(model: Model) -> Layout {
         match model {
             // 26–31: CW/CCW margin, CW/CCW slope, goal. 36–43: position … temperature.
-            Model::Rx64 | Model::Dx117 => Layout {
-                write_addr: 26,
-                write_len: 6,
-                read_addr: 36,
-                read_len: 8,
-            },
+            Model::Rx64 | Model::Dx117 => Layout { write_addr: 26, write_len: 6, read_addr: 36, read_len: 8 },
             // 28 P gain, 29 unused, 30–31 goal.
-            Model::Mx28 | Model::Mx64 | Model::Mx106 => Layout {
-                write_addr: 28,
-                write_len: 4,
-                read_addr: 36,
-                read_len: 8,
-            },
+            Model::Mx28 | Model::Mx64 | Model::Mx106 => {
+                Layout { write_addr: 28, write_len: 4, read_addr: 36, read_len: 8 }
+            }
             // Indirect data 1–6 and 7–19 (see XM_INDIRECT_TARGETS).
-            Model::Xm430 => Layout {
-                write_addr: XM_INDIRECT_DATA_1,
-                write_len: 6,
-                read_addr: XM_INDIRECT_DATA_1 + 6,
-                read_len: 13,
-            },
+            Model::Xm430 => {
+                Layout { write_addr: XM_INDIRECT_DATA_1, write_len: 6, read_addr: XM_INDIRECT_DATA_1 + 6, read_len: 13 }
+            }
         }
     }
 }
@@ -68,9 +56,7 @@ pub fn encode_goal(model: Model, compliance: ComplianceRaw, goal: u32, out: &mut
         (_, ComplianceRaw::PGain(p)) => out.extend_from_slice(&[p.min(254) as u8, 0, g0, g1]),
         // A margin/slope for an MX/X servo cannot come from ComplianceMapping; write the
         // goal with the stiffest gain rather than leave the block short.
-        (Model::Xm430, ComplianceRaw::MarginSlope { .. }) => {
-            out.extend_from_slice(&[0x20, 0x03, g0, g1, g2, g3])
-        }
+        (Model::Xm430, ComplianceRaw::MarginSlope { .. }) => out.extend_from_slice(&[0x20, 0x03, g0, g1, g2, g3]),
         (_, ComplianceRaw::MarginSlope { .. }) => out.extend_from_slice(&[32, 0, g0, g1]),
     }
 }
@@ -86,9 +72,7 @@ pub struct RawState {
 }
 
 fn le(data: &[u8], at: usize, size: usize) -> u32 {
-    (0..size).fold(0u32, |acc, i| {
-        acc | u32::from(data.get(at + i).copied().unwrap_or(0)) << (8 * i)
-    })
+    (0..size).fold(0u32, |acc, i| acc | u32::from(data.get(at + i).copied().unwrap_or(0)) << (8 * i))
 }
 
 /// Decodes a read-back block.

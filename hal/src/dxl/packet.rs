@@ -14,9 +14,7 @@ use super::{protocol1, protocol2};
 pub const BROADCAST_ID: u8 = 0xFE;
 
 /// Which Dynamixel protocol a bus speaks. A bus speaks exactly one.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Protocol {
     /// Protocol 1.0: RX, DX, AX and MX (firmware 1.0) servos.
     #[serde(rename = "1")]
@@ -214,25 +212,16 @@ pub fn push_bulk_read(protocol: Protocol, params: &mut Vec<u8>, entry: BulkReadE
 
 /// The entries of a BULK_READ parameter block; a trailing partial entry is ignored
 /// (`Instruction::parse` already rejects blocks that are not a whole number of entries).
-pub fn bulk_read_entries(
-    protocol: Protocol,
-    params: &[u8],
-) -> impl Iterator<Item = BulkReadEntry> + '_ {
+pub fn bulk_read_entries(protocol: Protocol, params: &[u8]) -> impl Iterator<Item = BulkReadEntry> + '_ {
     let size = match protocol {
         Protocol::V1 => 3,
         Protocol::V2 => 5,
     };
     params.chunks_exact(size).map(move |c| match protocol {
-        Protocol::V1 => BulkReadEntry {
-            id: c[1],
-            addr: u16::from(c[2]),
-            len: u16::from(c[0]),
-        },
-        Protocol::V2 => BulkReadEntry {
-            id: c[0],
-            addr: u16::from_le_bytes([c[1], c[2]]),
-            len: u16::from_le_bytes([c[3], c[4]]),
-        },
+        Protocol::V1 => BulkReadEntry { id: c[1], addr: u16::from(c[2]), len: u16::from(c[0]) },
+        Protocol::V2 => {
+            BulkReadEntry { id: c[0], addr: u16::from_le_bytes([c[1], c[2]]), len: u16::from_le_bytes([c[3], c[4]]) }
+        }
     })
 }
 
@@ -255,8 +244,7 @@ pub fn bulk_write_entries(params: &[u8]) -> impl Iterator<Item = (u8, u16, &[u8]
 
 /// The entries `(id, data)` of a SYNC_WRITE data block with `len` bytes per servo.
 pub fn sync_write_entries(len: u16, data: &[u8]) -> impl Iterator<Item = (u8, &[u8])> + '_ {
-    data.chunks_exact(usize::from(len) + 1)
-        .map(|c| (c[0], &c[1..]))
+    data.chunks_exact(usize::from(len) + 1).map(|c| (c[0], &c[1..]))
 }
 
 /// A frame as the decoder found it: checksum verified, stuffing removed. For Protocol 2.0
@@ -284,32 +272,17 @@ impl<'a> Status<'a> {
             Protocol::V1 => {
                 // Bit 7 is always 0 in a real status; the SDK treats it as a bad header.
                 if frame.code & 0x80 != 0 {
-                    return Err(PacketError::NotAStatus {
-                        id: frame.id,
-                        code: frame.code,
-                    });
+                    return Err(PacketError::NotAStatus { id: frame.id, code: frame.code });
                 }
-                Ok(Status {
-                    id: frame.id,
-                    error: StatusError::V1(P1Error(frame.code)),
-                    data: frame.params,
-                })
+                Ok(Status { id: frame.id, error: StatusError::V1(P1Error(frame.code)), data: frame.params })
             }
             Protocol::V2 => {
                 if frame.code != inst::STATUS {
-                    return Err(PacketError::NotAStatus {
-                        id: frame.id,
-                        code: frame.code,
-                    });
+                    return Err(PacketError::NotAStatus { id: frame.id, code: frame.code });
                 }
-                let (&err, data) = frame.params.split_first().ok_or(PacketError::Malformed {
-                    what: "status without error byte",
-                })?;
-                Ok(Status {
-                    id: frame.id,
-                    error: StatusError::V2(P2Error(err)),
-                    data,
-                })
+                let (&err, data) =
+                    frame.params.split_first().ok_or(PacketError::Malformed { what: "status without error byte" })?;
+                Ok(Status { id: frame.id, error: StatusError::V2(P2Error(err)), data })
             }
         }
     }
@@ -343,9 +316,7 @@ impl StatusError {
     /// P1 instruction/checksum/range bits, any P2 error code.
     pub fn rejected_instruction(self) -> bool {
         match self {
-            StatusError::V1(e) => {
-                e.0 & (P1Error::INSTRUCTION | P1Error::CHECKSUM | P1Error::RANGE) != 0
-            }
+            StatusError::V1(e) => e.0 & (P1Error::INSTRUCTION | P1Error::CHECKSUM | P1Error::RANGE) != 0,
             StatusError::V2(e) => e.code().is_some(),
         }
     }
@@ -373,21 +344,12 @@ impl P1Error {
     pub const OVERLOAD: u8 = 1 << 5;
     pub const INSTRUCTION: u8 = 1 << 6;
 
-    const NAMES: [&'static str; 7] = [
-        "input voltage",
-        "angle limit",
-        "overheating",
-        "range",
-        "checksum",
-        "overload",
-        "instruction",
-    ];
+    const NAMES: [&'static str; 7] =
+        ["input voltage", "angle limit", "overheating", "range", "checksum", "overload", "instruction"];
 
     /// Names of the bits that are set, lowest bit first.
     pub fn names(self) -> impl Iterator<Item = &'static str> {
-        (0..7)
-            .filter(move |bit| self.0 & (1 << bit) != 0)
-            .map(|bit| Self::NAMES[bit])
+        (0..7).filter(move |bit| self.0 & (1 << bit) != 0).map(|bit| Self::NAMES[bit])
     }
 }
 
@@ -467,16 +429,9 @@ impl fmt::Display for P2Error {
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum PacketError {
     /// The instruction does not exist in this protocol (e.g. SYNC_READ on 1.0).
-    NotInProtocol {
-        instruction: &'static str,
-        protocol: Protocol,
-    },
+    NotInProtocol { instruction: &'static str, protocol: Protocol },
     /// A value does not fit its field (e.g. address above 255 on 1.0).
-    OutOfRange {
-        what: &'static str,
-        value: usize,
-        max: usize,
-    },
+    OutOfRange { what: &'static str, value: usize, max: usize },
     /// The packet would exceed the protocol's length field.
     TooLong { len: usize, max: usize },
     /// Parameters do not have the shape the instruction needs.
@@ -490,10 +445,7 @@ pub enum PacketError {
 impl fmt::Display for PacketError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            PacketError::NotInProtocol {
-                instruction,
-                protocol,
-            } => {
+            PacketError::NotInProtocol { instruction, protocol } => {
                 write!(f, "{instruction} does not exist in Protocol {protocol}")
             }
             PacketError::OutOfRange { what, value, max } => {
@@ -507,10 +459,7 @@ impl fmt::Display for PacketError {
                 write!(f, "unknown instruction 0x{code:02X}")
             }
             PacketError::NotAStatus { id, code } => {
-                write!(
-                    f,
-                    "packet from ID {id} is not a status packet (code 0x{code:02X})"
-                )
+                write!(f, "packet from ID {id} is not a status packet (code 0x{code:02X})")
             }
         }
     }

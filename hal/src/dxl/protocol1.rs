@@ -11,26 +11,14 @@ use super::packet::{Frame, Instruction, PacketError, Protocol, inst};
 const HEADER: [u8; 2] = [0xFF, 0xFF];
 
 fn byte(what: &'static str, value: u16) -> Result<u8, PacketError> {
-    u8::try_from(value).map_err(|_| PacketError::OutOfRange {
-        what,
-        value: usize::from(value),
-        max: 255,
-    })
+    u8::try_from(value).map_err(|_| PacketError::OutOfRange { what, value: usize::from(value), max: 255 })
 }
 
 /// Appends `FF FF id LEN code params CK`, with `params` given as pieces to avoid a copy.
-pub fn encode_frame(
-    id: u8,
-    code: u8,
-    pieces: &[&[u8]],
-    out: &mut Vec<u8>,
-) -> Result<(), PacketError> {
+pub fn encode_frame(id: u8, code: u8, pieces: &[&[u8]], out: &mut Vec<u8>) -> Result<(), PacketError> {
     let n: usize = pieces.iter().map(|p| p.len()).sum();
     if n + 2 > 255 {
-        return Err(PacketError::TooLong {
-            len: n + 2,
-            max: 255,
-        });
+        return Err(PacketError::TooLong { len: n + 2, max: 255 });
     }
     let start = out.len();
     out.extend_from_slice(&HEADER);
@@ -44,56 +32,38 @@ pub fn encode_frame(
 }
 
 /// Appends an instruction packet for servo `id` (0xFE = broadcast).
-pub fn encode_instruction(
-    id: u8,
-    instruction: &Instruction<'_>,
-    out: &mut Vec<u8>,
-) -> Result<(), PacketError> {
+pub fn encode_instruction(id: u8, instruction: &Instruction<'_>, out: &mut Vec<u8>) -> Result<(), PacketError> {
     if id == 0xFF {
-        return Err(PacketError::OutOfRange {
-            what: "ID",
-            value: 255,
-            max: 254,
-        });
+        return Err(PacketError::OutOfRange { what: "ID", value: 255, max: 254 });
     }
     let code = instruction.code();
     match *instruction {
-        Instruction::Ping | Instruction::Action | Instruction::FactoryReset { .. } => {
-            encode_frame(id, code, &[], out)
+        Instruction::Ping | Instruction::Action | Instruction::FactoryReset { .. } => encode_frame(id, code, &[], out),
+        Instruction::Read { addr, len } => {
+            encode_frame(id, code, &[&[byte("address", addr)?, byte("length", len)?]], out)
         }
-        Instruction::Read { addr, len } => encode_frame(
-            id,
-            code,
-            &[&[byte("address", addr)?, byte("length", len)?]],
-            out,
-        ),
         Instruction::Write { addr, data } | Instruction::RegWrite { addr, data } => {
             encode_frame(id, code, &[&[byte("address", addr)?], data], out)
         }
         Instruction::SyncWrite { addr, len, data } => {
             let len8 = byte("length", len)?;
             if !data.len().is_multiple_of(usize::from(len8) + 1) {
-                return Err(PacketError::Malformed {
-                    what: "SYNC_WRITE data is not N × [ID, len bytes]",
-                });
+                return Err(PacketError::Malformed { what: "SYNC_WRITE data is not N × [ID, len bytes]" });
             }
             encode_frame(id, code, &[&[byte("address", addr)?, len8], data], out)
         }
         Instruction::BulkRead { params } => {
             if !params.len().is_multiple_of(3) {
-                return Err(PacketError::Malformed {
-                    what: "BULK_READ entries are not N × [len, ID, addr]",
-                });
+                return Err(PacketError::Malformed { what: "BULK_READ entries are not N × [len, ID, addr]" });
             }
             encode_frame(id, code, &[&[0x00], params], out)
         }
         Instruction::Reboot
         | Instruction::Clear { .. }
         | Instruction::SyncRead { .. }
-        | Instruction::BulkWrite { .. } => Err(PacketError::NotInProtocol {
-            instruction: instruction.name(),
-            protocol: Protocol::V1,
-        }),
+        | Instruction::BulkWrite { .. } => {
+            Err(PacketError::NotInProtocol { instruction: instruction.name(), protocol: Protocol::V1 })
+        }
     }
 }
 
@@ -110,11 +80,7 @@ pub fn scan(buf: &[u8]) -> Scan {
     }
     if buf.len() < 4 {
         // FF FF FF: the first FF is noise (an ID is never 0xFF); slide by one.
-        return if buf.get(2) == Some(&0xFF) {
-            Scan::Skip(1)
-        } else {
-            Scan::NeedMore
-        };
+        return if buf.get(2) == Some(&0xFF) { Scan::Skip(1) } else { Scan::NeedMore };
     }
     let (id, len) = (buf[2], usize::from(buf[3]));
     if id == 0xFF || len < 2 {
@@ -125,11 +91,7 @@ pub fn scan(buf: &[u8]) -> Scan {
         return Scan::NeedMore;
     }
     if checksum_p1(&buf[2..total - 1]) == buf[total - 1] {
-        Scan::Frame {
-            total,
-            id,
-            body: 4..total - 1,
-        }
+        Scan::Frame { total, id, body: 4..total - 1 }
     } else {
         Scan::BadChecksum { id, total }
     }
@@ -144,10 +106,7 @@ pub fn parse_instruction<'a>(frame: &Frame<'a>) -> Result<Instruction<'a>, Packe
         inst::ACTION => Instruction::Action,
         inst::FACTORY_RESET => Instruction::FactoryReset { mode: 0xFF },
         inst::READ => match p {
-            [addr, len] => Instruction::Read {
-                addr: u16::from(*addr),
-                len: u16::from(*len),
-            },
+            [addr, len] => Instruction::Read { addr: u16::from(*addr), len: u16::from(*len) },
             _ => return Err(short("READ needs exactly 2 parameters")),
         },
         inst::WRITE | inst::REG_WRITE => {
@@ -156,26 +115,14 @@ pub fn parse_instruction<'a>(frame: &Frame<'a>) -> Result<Instruction<'a>, Packe
                 return Err(short("WRITE needs at least one data byte"));
             }
             if frame.code == inst::WRITE {
-                Instruction::Write {
-                    addr: u16::from(addr),
-                    data,
-                }
+                Instruction::Write { addr: u16::from(addr), data }
             } else {
-                Instruction::RegWrite {
-                    addr: u16::from(addr),
-                    data,
-                }
+                Instruction::RegWrite { addr: u16::from(addr), data }
             }
         }
         inst::SYNC_WRITE => match p {
-            [addr, len, data @ ..]
-                if *len > 0 && data.len().is_multiple_of(usize::from(*len) + 1) =>
-            {
-                Instruction::SyncWrite {
-                    addr: u16::from(*addr),
-                    len: u16::from(*len),
-                    data,
-                }
+            [addr, len, data @ ..] if *len > 0 && data.len().is_multiple_of(usize::from(*len) + 1) => {
+                Instruction::SyncWrite { addr: u16::from(*addr), len: u16::from(*len), data }
             }
             _ => return Err(short("SYNC_WRITE data is not N × [ID, len bytes]")),
         },

@@ -18,12 +18,7 @@ pub const HEADER: [u8; 4] = [0xFF, 0xFF, 0xFD, 0x00];
 pub const MAX_PACKET_LEN: usize = 1024;
 
 /// Appends a packet with the given INST/code and parameter pieces.
-pub fn encode_frame(
-    id: u8,
-    code: u8,
-    pieces: &[&[u8]],
-    out: &mut Vec<u8>,
-) -> Result<(), PacketError> {
+pub fn encode_frame(id: u8, code: u8, pieces: &[&[u8]], out: &mut Vec<u8>) -> Result<(), PacketError> {
     let start = out.len();
     out.extend_from_slice(&HEADER);
     out.extend_from_slice(&[id, 0, 0]);
@@ -36,10 +31,7 @@ pub fn encode_frame(
     let len = out.len() - body + 2;
     if 7 + len > MAX_PACKET_LEN {
         out.truncate(start);
-        return Err(PacketError::TooLong {
-            len: 7 + len,
-            max: MAX_PACKET_LEN,
-        });
+        return Err(PacketError::TooLong { len: 7 + len, max: MAX_PACKET_LEN });
     }
     out[start + 5..start + 7].copy_from_slice(&(len as u16).to_le_bytes());
     let crc = crc16_p2(&out[start..]);
@@ -48,23 +40,13 @@ pub fn encode_frame(
 }
 
 /// Appends an instruction packet for servo `id` (0xFE = broadcast).
-pub fn encode_instruction(
-    id: u8,
-    instruction: &Instruction<'_>,
-    out: &mut Vec<u8>,
-) -> Result<(), PacketError> {
+pub fn encode_instruction(id: u8, instruction: &Instruction<'_>, out: &mut Vec<u8>) -> Result<(), PacketError> {
     if id == 0xFF || id == 0xFD {
-        return Err(PacketError::OutOfRange {
-            what: "ID",
-            value: usize::from(id),
-            max: 254,
-        });
+        return Err(PacketError::OutOfRange { what: "ID", value: usize::from(id), max: 254 });
     }
     let code = instruction.code();
     match *instruction {
-        Instruction::Ping | Instruction::Action | Instruction::Reboot => {
-            encode_frame(id, code, &[], out)
-        }
+        Instruction::Ping | Instruction::Action | Instruction::Reboot => encode_frame(id, code, &[], out),
         Instruction::FactoryReset { mode } => encode_frame(id, code, &[&[mode]], out),
         Instruction::Clear { params } => encode_frame(id, code, &[params], out),
         Instruction::Read { addr, len } => {
@@ -77,9 +59,7 @@ pub fn encode_instruction(
         }
         Instruction::SyncWrite { addr, len, data } => {
             if len == 0 || !data.len().is_multiple_of(usize::from(len) + 1) {
-                return Err(PacketError::Malformed {
-                    what: "SYNC_WRITE data is not N × [ID, len bytes]",
-                });
+                return Err(PacketError::Malformed { what: "SYNC_WRITE data is not N × [ID, len bytes]" });
             }
             let [a0, a1] = addr.to_le_bytes();
             let [l0, l1] = len.to_le_bytes();
@@ -92,9 +72,7 @@ pub fn encode_instruction(
         }
         Instruction::BulkRead { params } => {
             if !params.len().is_multiple_of(5) {
-                return Err(PacketError::Malformed {
-                    what: "BULK_READ entries are not N × [ID, addr16, len16]",
-                });
+                return Err(PacketError::Malformed { what: "BULK_READ entries are not N × [ID, addr16, len16]" });
             }
             encode_frame(id, code, &[params], out)
         }
@@ -150,11 +128,7 @@ pub fn scan(buf: &[u8]) -> Scan {
     if crc16_p2(&buf[..total - 2]) != crc {
         return Scan::BadChecksum { id, total };
     }
-    Scan::Frame {
-        total,
-        id,
-        body: 7..total - 2,
-    }
+    Scan::Frame { total, id, body: 7..total - 2 }
 }
 
 /// Interprets a frame (code = INST) as a Protocol 2.0 instruction.
@@ -167,17 +141,12 @@ pub fn parse_instruction<'a>(frame: &Frame<'a>) -> Result<Instruction<'a>, Packe
         inst::ACTION => Instruction::Action,
         inst::REBOOT => Instruction::Reboot,
         inst::CLEAR => Instruction::Clear { params: p },
-        inst::FACTORY_RESET => Instruction::FactoryReset {
-            mode: p.first().copied().unwrap_or(0xFF),
-        },
+        inst::FACTORY_RESET => Instruction::FactoryReset { mode: p.first().copied().unwrap_or(0xFF) },
         inst::READ => {
             if p.len() != 4 {
                 return Err(bad("READ needs exactly 4 parameters"));
             }
-            Instruction::Read {
-                addr: u16_at(0),
-                len: u16_at(2),
-            }
+            Instruction::Read { addr: u16_at(0), len: u16_at(2) }
         }
         inst::WRITE | inst::REG_WRITE => {
             if p.len() < 3 {
@@ -204,11 +173,7 @@ pub fn parse_instruction<'a>(frame: &Frame<'a>) -> Result<Instruction<'a>, Packe
             if p.len() < 4 {
                 return Err(bad("SYNC_READ needs address and length"));
             }
-            Instruction::SyncRead {
-                addr: u16_at(0),
-                len: u16_at(2),
-                ids: &p[4..],
-            }
+            Instruction::SyncRead { addr: u16_at(0), len: u16_at(2), ids: &p[4..] }
         }
         inst::BULK_READ => {
             if !p.len().is_multiple_of(5) {
@@ -218,9 +183,7 @@ pub fn parse_instruction<'a>(frame: &Frame<'a>) -> Result<Instruction<'a>, Packe
         }
         inst::BULK_WRITE => {
             if !bulk_write_well_formed(p) {
-                return Err(bad(
-                    "BULK_WRITE entries are not N × [ID, addr16, len16, data]",
-                ));
+                return Err(bad("BULK_WRITE entries are not N × [ID, addr16, len16, data]"));
             }
             Instruction::BulkWrite { params: p }
         }

@@ -13,9 +13,7 @@ use super::config::ReadPolicy;
 use super::decoder::DecodeEvent;
 use super::health::HardwareFlags;
 use super::layout::{Layout, decode_state};
-use super::packet::{
-    BROADCAST_ID, BulkReadEntry, Instruction, Protocol, Status, StatusError, push_bulk_read,
-};
+use super::packet::{BROADCAST_ID, BulkReadEntry, Instruction, Protocol, Status, StatusError, push_bulk_read};
 use super::transport::{Transport, wire_time};
 
 impl<T: Transport> BusMaster<T> {
@@ -76,9 +74,8 @@ impl<T: Transport> BusMaster<T> {
             let s = &self.slots[i];
             if s.model.supports_group_read() && !s.missing && !s.health.lost {
                 let layout = Layout::of(s.model);
-                if group_layout.is_none_or(|l: Layout| {
-                    l.read_addr == layout.read_addr && l.read_len == layout.read_len
-                }) {
+                if group_layout.is_none_or(|l: Layout| l.read_addr == layout.read_addr && l.read_len == layout.read_len)
+                {
                     group_layout = Some(layout);
                     group.push(i);
                 }
@@ -95,11 +92,7 @@ impl<T: Transport> BusMaster<T> {
                 // rest of the failed ones try again as a group, then singly.
                 // Total silence blames nobody: the request itself was lost.
                 let anyone = self.outcomes.iter().any(|o| *o != Outcome::Missing);
-                let first_missing = self
-                    .outcomes
-                    .iter()
-                    .position(|o| *o == Outcome::Missing)
-                    .filter(|_| anyone);
+                let first_missing = self.outcomes.iter().position(|o| *o == Outcome::Missing).filter(|_| anyone);
                 if let Some(k) = first_missing {
                     self.slots[members[k]].health.timeouts += 1;
                     self.slots[members[k]].missing = true;
@@ -115,11 +108,7 @@ impl<T: Transport> BusMaster<T> {
             let i = self.plan[k];
             if !self.ok[i] {
                 // Servos that already had a go in the group get the retries only.
-                let tries = if self.attempted[i] {
-                    self.config.retries
-                } else {
-                    1 + self.config.retries
-                };
+                let tries = if self.attempted[i] { self.config.retries } else { 1 + self.config.retries };
                 singles_budget.push((i, tries));
             }
         }
@@ -127,11 +116,7 @@ impl<T: Transport> BusMaster<T> {
             for _ in 0..tries {
                 let layout = Layout::of(self.slots[i].model);
                 self.client.tx.clear();
-                Instruction::Read {
-                    addr: layout.read_addr,
-                    len: layout.read_len,
-                }
-                .encode(
+                Instruction::Read { addr: layout.read_addr, len: layout.read_len }.encode(
                     self.config.protocol,
                     self.slots[i].id,
                     &mut self.client.tx,
@@ -164,32 +149,18 @@ impl<T: Transport> BusMaster<T> {
                 Protocol::V1 => push_bulk_read(
                     Protocol::V1,
                     &mut self.params,
-                    BulkReadEntry {
-                        id,
-                        addr: layout.read_addr,
-                        len: layout.read_len,
-                    },
+                    BulkReadEntry { id, addr: layout.read_addr, len: layout.read_len },
                 ),
                 Protocol::V2 => self.params.push(id),
             }
         }
         self.client.tx.clear();
         let instruction = match self.config.protocol {
-            Protocol::V1 => Instruction::BulkRead {
-                params: &self.params,
-            },
-            Protocol::V2 => Instruction::SyncRead {
-                addr: layout.read_addr,
-                len: layout.read_len,
-                ids: &self.params,
-            },
+            Protocol::V1 => Instruction::BulkRead { params: &self.params },
+            Protocol::V2 => Instruction::SyncRead { addr: layout.read_addr, len: layout.read_len, ids: &self.params },
         };
         instruction.encode(self.config.protocol, BROADCAST_ID, &mut self.client.tx)?;
-        if !self.fits(
-            self.client.tx.len(),
-            members.len(),
-            usize::from(layout.read_len),
-        ) {
+        if !self.fits(self.client.tx.len(), members.len(), usize::from(layout.read_len)) {
             return Ok(false);
         }
         for &i in members {
@@ -218,17 +189,12 @@ impl<T: Transport> BusMaster<T> {
     fn read_hardware_status(&mut self, i: usize) -> Result<(), BusError> {
         let id = self.slots[i].id;
         self.client.tx.clear();
-        Instruction::Read { addr: 70, len: 1 }.encode(
-            self.config.protocol,
-            id,
-            &mut self.client.tx,
-        )?;
+        Instruction::Read { addr: 70, len: 1 }.encode(self.config.protocol, id, &mut self.client.tx)?;
         let was_ok = self.ok[i];
         // Reuse the exchange machinery with a one-byte data block; it must not clobber the
         // state just read, so it is decoded separately here.
         self.send_and_collect(&[i], 1, |slot, data| {
-            slot.health
-                .note_flags(HardwareFlags::from_hardware_error_status(data[0]));
+            slot.health.note_flags(HardwareFlags::from_hardware_error_status(data[0]));
         })?;
         self.ok[i] = was_ok;
         Ok(())
@@ -258,15 +224,12 @@ impl<T: Transport> BusMaster<T> {
         let baud = self.client.transport.baud();
         let n = expected.len() as u32;
         let window = self.client.reply_window_start();
-        let deadline = window
-            + wire_time(reply_len * expected.len(), baud)
-            + self.client.return_delay * n
-            + self.client.margin;
+        let deadline =
+            window + wire_time(reply_len * expected.len(), baud) + self.client.return_delay * n + self.client.margin;
         // Replies follow each other back to back; once the wire has been quiet for longer
         // than one reply needs, no more are coming (a group read stopped at a silent servo,
         // or nobody heard the request), so stop waiting early.
-        let quiet_limit =
-            wire_time(reply_len, baud) + self.client.return_delay + self.client.margin;
+        let quiet_limit = wire_time(reply_len, baud) + self.client.return_delay + self.client.margin;
         let mut last_activity = window;
         let mut remaining = expected.len();
         let mut data = [0u8; 64];
@@ -296,10 +259,7 @@ impl<T: Transport> BusMaster<T> {
                     .zip(&self.outcomes)
                     .position(|(&i, o)| *o == Outcome::Waiting && self.slots[i].id == id)
                     .or_else(|| {
-                        status
-                            .is_none()
-                            .then(|| self.outcomes.iter().position(|o| *o == Outcome::Waiting))
-                            .flatten()
+                        status.is_none().then(|| self.outcomes.iter().position(|o| *o == Outcome::Waiting)).flatten()
                     });
                 let Some(k) = k else {
                     self.client.stats.stray_frames += 1;
@@ -343,13 +303,9 @@ impl<T: Transport> BusMaster<T> {
                 }
                 break;
             }
-            let want = (remaining * reply_len)
-                .saturating_sub(self.client.decoder.pending())
-                .clamp(1, self.client.rx.len());
-            let got = self
-                .client
-                .transport
-                .receive(&mut self.client.rx[..want], deadline - now)?;
+            let want =
+                (remaining * reply_len).saturating_sub(self.client.decoder.pending()).clamp(1, self.client.rx.len());
+            let got = self.client.transport.receive(&mut self.client.rx[..want], deadline - now)?;
             self.client.stats.received += got as u64;
             self.client.decoder.push(&self.client.rx[..got]);
             if got > 0 {

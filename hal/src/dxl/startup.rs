@@ -41,8 +41,7 @@ impl<T: Transport> BusMaster<T> {
             let mut result = self.configure(id, model);
             if let Err(BusError::Startup { .. }) = result {
                 // Let the bus go idle past the servos' packet timeout, then try once more.
-                let t = self.client.transport.now()
-                    + Duration::from_micros(u64::from(self.config.resync_idle_us));
+                let t = self.client.transport.now() + Duration::from_micros(u64::from(self.config.resync_idle_us));
                 self.client.transport.wait_until(t);
                 result = self.configure(id, model);
             }
@@ -65,11 +64,7 @@ impl<T: Transport> BusMaster<T> {
     }
 
     /// Retries a client operation a few times (start-up must survive a corrupted byte).
-    fn retry<R>(
-        &mut self,
-        id: u8,
-        mut op: impl FnMut(&mut Self) -> Result<R, ClientError>,
-    ) -> Result<R, BusError> {
+    fn retry<R>(&mut self, id: u8, mut op: impl FnMut(&mut Self) -> Result<R, ClientError>) -> Result<R, BusError> {
         let mut last = None;
         for _ in 0..ATTEMPTS {
             match op(self) {
@@ -86,10 +81,7 @@ impl<T: Transport> BusMaster<T> {
         }
         Err(BusError::Startup {
             id,
-            error: last.unwrap_or(ClientError::BadReply {
-                id,
-                what: "no attempt made".into(),
-            }),
+            error: last.unwrap_or(ClientError::BadReply { id, what: "no attempt made".into() }),
         })
     }
 
@@ -103,11 +95,7 @@ impl<T: Transport> BusMaster<T> {
     fn configure(&mut self, id: u8, model: Model) -> Result<(), BusError> {
         let info = self.retry(id, |b| b.client.ping(id))?;
         if info.model_number != model.model_number() {
-            return Err(BusError::WrongModel {
-                id,
-                configured: model,
-                found: info.model_number,
-            });
+            return Err(BusError::WrongModel { id, configured: model, found: info.model_number });
         }
         let (srl_addr, _) = Self::reg(model, Reg::StatusReturnLevel)?;
         let (rdt_addr, _) = Self::reg(model, Reg::ReturnDelayTime)?;
@@ -116,10 +104,7 @@ impl<T: Transport> BusMaster<T> {
         // level 0 answers no READ, so a missing answer means "write it blind".
         let current = match self.retry(id, |b| b.client.read(id, srl_addr, 1)) {
             Ok(v) => v[0],
-            Err(BusError::Startup {
-                error: ClientError::Timeout { .. },
-                ..
-            }) => 0,
+            Err(BusError::Startup { error: ClientError::Timeout { .. }, .. }) => 0,
             Err(e) => return Err(e),
         };
         let wanted = self.config.status_return_level;
@@ -146,13 +131,7 @@ impl<T: Transport> BusMaster<T> {
     }
 
     /// Writes and reads back; a mismatch means the servo refused the value.
-    fn write_checked(
-        &mut self,
-        id: u8,
-        addr: u16,
-        data: &[u8],
-        answered: bool,
-    ) -> Result<(), BusError> {
+    fn write_checked(&mut self, id: u8, addr: u16, data: &[u8], answered: bool) -> Result<(), BusError> {
         self.retry(id, |b| {
             // A missing WRITE reply is not fatal (firmware differs on whether a write that
             // changes the Status Return Level is answered); the read-back decides.
@@ -164,7 +143,9 @@ impl<T: Transport> BusMaster<T> {
             if back != data {
                 return Err(ClientError::BadReply {
                     id,
-                    what: format!("wrote {data:02X?} at address {addr}, read back {back:02X?} (the servo refused the value)"),
+                    what: format!(
+                        "wrote {data:02X?} at address {addr}, read back {back:02X?} (the servo refused the value)"
+                    ),
                 });
             }
             Ok(())

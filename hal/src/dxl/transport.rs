@@ -59,11 +59,7 @@ pub enum TransportError {
     /// No permission to open the port.
     PermissionDenied { port: String },
     /// Any other failure to open or use the port.
-    Io {
-        port: String,
-        action: &'static str,
-        source: io::Error,
-    },
+    Io { port: String, action: &'static str, source: io::Error },
     /// The other end went away (pty closed, USB adapter unplugged, memory peer dropped).
     Disconnected { port: String },
 }
@@ -86,16 +82,9 @@ impl fmt::Display for TransportError {
                 "no permission to open `{port}`: add yourself to the port's group (usually \
                  `sudo usermod -aG dialout $USER`, then log in again)"
             ),
-            TransportError::Io {
-                port,
-                action,
-                source,
-            } => write!(f, "serial port `{port}`: {action} failed: {source}"),
+            TransportError::Io { port, action, source } => write!(f, "serial port `{port}`: {action} failed: {source}"),
             TransportError::Disconnected { port } => {
-                write!(
-                    f,
-                    "serial port `{port}` was disconnected: check the cable and the adapter"
-                )
+                write!(f, "serial port `{port}` was disconnected: check the cable and the adapter")
             }
         }
     }
@@ -119,73 +108,43 @@ impl SerialTransport {
         if !Path::new(path).exists() {
             return Err(TransportError::NotFound { port: port_name });
         }
-        let port = serialport::new(path, baud)
-            .timeout(Duration::from_millis(1))
-            .open_native()
-            .map_err(|e| {
-                let text = e.to_string();
-                // serialport reports a held lock as NoDevice; look at the text first.
-                if text.contains("exclusive") || text.contains("busy") || text.contains("Resource")
-                {
-                    return TransportError::Busy {
-                        port: port_name.clone(),
-                    };
+        let port = serialport::new(path, baud).timeout(Duration::from_millis(1)).open_native().map_err(|e| {
+            let text = e.to_string();
+            // serialport reports a held lock as NoDevice; look at the text first.
+            if text.contains("exclusive") || text.contains("busy") || text.contains("Resource") {
+                return TransportError::Busy { port: port_name.clone() };
+            }
+            match e.kind() {
+                serialport::ErrorKind::NoDevice => TransportError::NotFound { port: port_name.clone() },
+                serialport::ErrorKind::Io(io::ErrorKind::PermissionDenied) => {
+                    TransportError::PermissionDenied { port: port_name.clone() }
                 }
-                match e.kind() {
-                    serialport::ErrorKind::NoDevice => TransportError::NotFound {
-                        port: port_name.clone(),
-                    },
-                    serialport::ErrorKind::Io(io::ErrorKind::PermissionDenied) => {
-                        TransportError::PermissionDenied {
-                            port: port_name.clone(),
-                        }
-                    }
-                    _ => TransportError::Io {
-                        port: port_name.clone(),
-                        action: "open",
-                        source: io::Error::other(text),
-                    },
-                }
-            })?;
+                _ => TransportError::Io { port: port_name.clone(), action: "open", source: io::Error::other(text) },
+            }
+        })?;
         Ok(SerialTransport::from_port(port, path.to_string(), baud))
     }
 
     /// Wraps an already open port (e.g. the master side of a `TTYPort::pair()`).
     pub fn from_port(port: TTYPort, name: String, baud: u32) -> SerialTransport {
-        SerialTransport {
-            port,
-            name,
-            baud,
-            timeout: Duration::from_millis(1),
-            epoch: Instant::now(),
-        }
+        SerialTransport { port, name, baud, timeout: Duration::from_millis(1), epoch: Instant::now() }
     }
 
     fn io(&self, action: &'static str, source: io::Error) -> TransportError {
         match source.kind() {
             io::ErrorKind::BrokenPipe | io::ErrorKind::UnexpectedEof => {
-                TransportError::Disconnected {
-                    port: self.name.clone(),
-                }
+                TransportError::Disconnected { port: self.name.clone() }
             }
             // EIO is what Linux gives for a vanished USB adapter or a pty whose other side closed.
-            _ if source.raw_os_error() == Some(libc::EIO) => TransportError::Disconnected {
-                port: self.name.clone(),
-            },
-            _ => TransportError::Io {
-                port: self.name.clone(),
-                action,
-                source,
-            },
+            _ if source.raw_os_error() == Some(libc::EIO) => TransportError::Disconnected { port: self.name.clone() },
+            _ => TransportError::Io { port: self.name.clone(), action, source },
         }
     }
 }
 
 impl Transport for SerialTransport {
     fn send(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
-        self.port
-            .write_all(bytes)
-            .map_err(|e| self.io("write", e))?;
+        self.port.write_all(bytes).map_err(|e| self.io("write", e))?;
         // No tcdrain: on USB adapters it costs a USB round trip per packet, and the callers
         // book transmit time themselves (see `Client`), as the ROBOTIS SDK does. The adapter
         // (U2D2, USB2Dynamixel) switches the RS-485 direction in hardware.
@@ -228,18 +187,12 @@ impl Transport for SerialTransport {
 impl SerialTransport {
     fn receive_once(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
         if timeout != self.timeout {
-            self.port
-                .set_timeout(timeout)
-                .map_err(|e| self.io("set timeout", io::Error::other(e.to_string())))?;
+            self.port.set_timeout(timeout).map_err(|e| self.io("set timeout", io::Error::other(e.to_string())))?;
             self.timeout = timeout;
         }
         match self.port.read(buf) {
             Ok(n) => Ok(n),
-            Err(e)
-                if e.kind() == io::ErrorKind::TimedOut || e.kind() == io::ErrorKind::WouldBlock =>
-            {
-                Ok(0)
-            }
+            Err(e) if e.kind() == io::ErrorKind::TimedOut || e.kind() == io::ErrorKind::WouldBlock => Ok(0),
             Err(e) if e.kind() == io::ErrorKind::Interrupted => Ok(0),
             Err(e) => Err(self.io("read", e)),
         }
@@ -266,26 +219,14 @@ pub struct MemoryPort {
 pub fn memory_pair(baud: u32) -> (MemoryPort, MemoryPort) {
     let shared = Arc::new((Mutex::new(MemoryShared::default()), Condvar::new()));
     let epoch = Instant::now();
-    let a = MemoryPort {
-        shared: Arc::clone(&shared),
-        end: 0,
-        baud,
-        epoch,
-    };
-    let b = MemoryPort {
-        shared,
-        end: 1,
-        baud,
-        epoch,
-    };
+    let a = MemoryPort { shared: Arc::clone(&shared), end: 0, baud, epoch };
+    let b = MemoryPort { shared, end: 1, baud, epoch };
     (a, b)
 }
 
 impl MemoryPort {
     fn disconnected(&self) -> TransportError {
-        TransportError::Disconnected {
-            port: self.describe(),
-        }
+        TransportError::Disconnected { port: self.describe() }
     }
 }
 
@@ -330,10 +271,7 @@ impl Transport for MemoryPort {
             if now >= deadline {
                 return Ok(0);
             }
-            shared = cvar
-                .wait_timeout(shared, deadline - now)
-                .map_err(|_| self.disconnected())?
-                .0;
+            shared = cvar.wait_timeout(shared, deadline - now).map_err(|_| self.disconnected())?.0;
         }
     }
 
@@ -379,33 +317,16 @@ mod tests {
         let (mut a, mut b) = memory_pair(1_000_000);
         a.send(&[1, 2, 3]).expect("send");
         let mut buf = [0u8; 8];
-        assert_eq!(
-            b.receive(&mut buf, Duration::from_millis(10))
-                .expect("receive"),
-            3
-        );
+        assert_eq!(b.receive(&mut buf, Duration::from_millis(10)).expect("receive"), 3);
         assert_eq!(&buf[..3], &[1, 2, 3]);
-        assert_eq!(
-            b.receive(&mut buf, Duration::from_millis(1))
-                .expect("receive"),
-            0
-        );
+        assert_eq!(b.receive(&mut buf, Duration::from_millis(1)).expect("receive"), 0);
         drop(a);
-        assert!(matches!(
-            b.receive(&mut buf, Duration::from_millis(1)),
-            Err(TransportError::Disconnected { .. })
-        ));
+        assert!(matches!(b.receive(&mut buf, Duration::from_millis(1)), Err(TransportError::Disconnected { .. })));
     }
 
     #[test]
     fn opening_a_missing_port_says_so() {
-        let err = SerialTransport::open("/dev/does-not-exist-nbh", 1_000_000)
-            .err()
-            .map(|e| e.to_string());
-        assert!(
-            err.is_some_and(
-                |e| e.contains("does not exist") && e.contains("/dev/does-not-exist-nbh")
-            )
-        );
+        let err = SerialTransport::open("/dev/does-not-exist-nbh", 1_000_000).err().map(|e| e.to_string());
+        assert!(err.is_some_and(|e| e.contains("does not exist") && e.contains("/dev/does-not-exist-nbh")));
     }
 }

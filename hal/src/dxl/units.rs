@@ -28,16 +28,10 @@ impl Model {
     /// Position scale: RX/DX 1024 steps over 300°, MX and X 4096 steps per turn.
     pub fn position_scale(self) -> PositionScale {
         match self {
-            Model::Rx64 | Model::Dx117 => PositionScale {
-                rad_per_unit: 300f64.to_radians() / 1024.0,
-                centre: 512,
-                max: 1023,
-            },
-            _ => PositionScale {
-                rad_per_unit: 2.0 * PI / 4096.0,
-                centre: 2048,
-                max: 4095,
-            },
+            Model::Rx64 | Model::Dx117 => {
+                PositionScale { rad_per_unit: 300f64.to_radians() / 1024.0, centre: 512, max: 1023 }
+            }
+            _ => PositionScale { rad_per_unit: 2.0 * PI / 4096.0, centre: 2048, max: 4095 },
         }
     }
 
@@ -55,11 +49,7 @@ impl Model {
     pub fn position_from_raw(self, raw: u32) -> f64 {
         let s = self.position_scale();
         // X-series positions are signed 32-bit (multi-turn modes).
-        let raw = if self == Model::Xm430 {
-            f64::from(raw as i32)
-        } else {
-            f64::from(raw)
-        };
+        let raw = if self == Model::Xm430 { f64::from(raw as i32) } else { f64::from(raw) };
         (raw - f64::from(s.centre)) * s.rad_per_unit
     }
 
@@ -84,11 +74,7 @@ impl Model {
 
     /// Signed speed (rad/s) to a Present Speed encoding (used by the emulator).
     pub fn speed_to_raw(self, rad_s: f64) -> u32 {
-        let units = if rad_s.is_nan() {
-            0.0
-        } else {
-            (rad_s / self.speed_unit()).round()
-        };
+        let units = if rad_s.is_nan() { 0.0 } else { (rad_s / self.speed_unit()).round() };
         match self {
             Model::Xm430 => (units.clamp(-1023.0, 1023.0) as i32) as u32,
             _ => to_sign_magnitude(units),
@@ -98,11 +84,7 @@ impl Model {
     /// Moving Speed (P1) limit value to rad/s; 0 means "no limit" and gives the model's
     /// no-load speed.
     pub fn moving_speed_limit(self, raw: u32) -> f64 {
-        if raw == 0 {
-            self.no_load_speed()
-        } else {
-            f64::from(raw.min(1023)) * self.speed_unit()
-        }
+        if raw == 0 { self.no_load_speed() } else { f64::from(raw.min(1023)) * self.speed_unit() }
     }
 
     /// No-load speed at nominal voltage, rad/s.
@@ -129,11 +111,7 @@ impl Model {
 
     /// Signed load fraction to the Present Load/Current encoding (used by the emulator).
     pub fn load_to_raw(self, load: f64) -> u32 {
-        let load = if load.is_nan() {
-            0.0
-        } else {
-            load.clamp(-1.0, 1.0)
-        };
+        let load = if load.is_nan() { 0.0 } else { load.clamp(-1.0, 1.0) };
         match self {
             Model::Xm430 => u32::from((load * XM_CURRENT_LIMIT).round() as i16 as u16),
             _ => to_sign_magnitude((load * 1023.0).round()),
@@ -147,11 +125,7 @@ impl Model {
 
     /// Volts to the Present Voltage encoding.
     pub fn voltage_to_raw(self, volts: f64) -> u32 {
-        if volts.is_nan() {
-            0
-        } else {
-            (volts * 10.0).round().clamp(0.0, 255.0) as u32
-        }
+        if volts.is_nan() { 0 } else { (volts * 10.0).round().clamp(0.0, 255.0) as u32 }
     }
 
     /// Present Temperature (°C) — the register is already in degrees.
@@ -166,20 +140,12 @@ const XM_CURRENT_LIMIT: f64 = 1193.0;
 /// Decodes the P1 sign-magnitude format: bits 0–9 magnitude, bit 10 set = clockwise.
 fn sign_magnitude(raw: u32) -> f64 {
     let magnitude = f64::from(raw & 0x3FF);
-    if raw & 0x400 != 0 {
-        -magnitude
-    } else {
-        magnitude
-    }
+    if raw & 0x400 != 0 { -magnitude } else { magnitude }
 }
 
 fn to_sign_magnitude(units: f64) -> u32 {
     let magnitude = units.abs().min(1023.0) as u32;
-    if units < 0.0 {
-        magnitude | 0x400
-    } else {
-        magnitude
-    }
+    if units < 0.0 { magnitude | 0x400 } else { magnitude }
 }
 
 /// The compliance register values of one servo, in the model's own terms.
@@ -204,11 +170,7 @@ pub struct ComplianceMapping {
 
 impl Default for ComplianceMapping {
     fn default() -> Self {
-        ComplianceMapping {
-            margin: 1,
-            mx_p_stiff: 32,
-            xm_p_stiff: 800,
-        }
+        ComplianceMapping { margin: 1, mx_p_stiff: 32, xm_p_stiff: 800 }
     }
 }
 
@@ -217,25 +179,16 @@ impl ComplianceMapping {
     /// RX/DX slopes step through 2, 4, …, 128 (a larger slope is softer); MX/X scale the
     /// P gain down linearly to 0 (limp).
     pub fn to_raw(&self, model: Model, compliance: f64) -> ComplianceRaw {
-        let c = if compliance.is_nan() {
-            0.0
-        } else {
-            compliance.clamp(0.0, 1.0)
-        };
+        let c = if compliance.is_nan() { 0.0 } else { compliance.clamp(0.0, 1.0) };
         match model {
             Model::Rx64 | Model::Dx117 => {
                 let step = (c * 6.0).round() as u32; // 0..=6 → 2^1..=2^7
-                ComplianceRaw::MarginSlope {
-                    margin: self.margin,
-                    slope: 1u8 << (step + 1),
-                }
+                ComplianceRaw::MarginSlope { margin: self.margin, slope: 1u8 << (step + 1) }
             }
-            Model::Mx28 | Model::Mx64 | Model::Mx106 => ComplianceRaw::PGain(
-                (f64::from(self.mx_p_stiff.min(254)) * (1.0 - c)).round() as u16,
-            ),
-            Model::Xm430 => ComplianceRaw::PGain(
-                (f64::from(self.xm_p_stiff.min(16383)) * (1.0 - c)).round() as u16,
-            ),
+            Model::Mx28 | Model::Mx64 | Model::Mx106 => {
+                ComplianceRaw::PGain((f64::from(self.mx_p_stiff.min(254)) * (1.0 - c)).round() as u16)
+            }
+            Model::Xm430 => ComplianceRaw::PGain((f64::from(self.xm_p_stiff.min(16383)) * (1.0 - c)).round() as u16),
         }
     }
 }
@@ -249,10 +202,7 @@ mod tests {
         for model in Model::ALL {
             for rad in [-2.0, -0.5, 0.0, 0.3, 1.9] {
                 let back = model.position_from_raw(model.position_to_raw(rad));
-                assert!(
-                    (back - rad).abs() <= model.position_scale().rad_per_unit / 2.0 + 1e-12,
-                    "{model} {rad}"
-                );
+                assert!((back - rad).abs() <= model.position_scale().rad_per_unit / 2.0 + 1e-12, "{model} {rad}");
             }
         }
         assert_eq!(Model::Rx64.position_to_raw(0.0), 512);
@@ -271,27 +221,9 @@ mod tests {
     #[test]
     fn compliance_maps_to_slopes_and_gains() {
         let m = ComplianceMapping::default();
-        assert_eq!(
-            m.to_raw(Model::Rx64, 0.0),
-            ComplianceRaw::MarginSlope {
-                margin: 1,
-                slope: 2
-            }
-        );
-        assert_eq!(
-            m.to_raw(Model::Rx64, 1.0),
-            ComplianceRaw::MarginSlope {
-                margin: 1,
-                slope: 128
-            }
-        );
-        assert_eq!(
-            m.to_raw(Model::Rx64, 0.5),
-            ComplianceRaw::MarginSlope {
-                margin: 1,
-                slope: 16
-            }
-        );
+        assert_eq!(m.to_raw(Model::Rx64, 0.0), ComplianceRaw::MarginSlope { margin: 1, slope: 2 });
+        assert_eq!(m.to_raw(Model::Rx64, 1.0), ComplianceRaw::MarginSlope { margin: 1, slope: 128 });
+        assert_eq!(m.to_raw(Model::Rx64, 0.5), ComplianceRaw::MarginSlope { margin: 1, slope: 16 });
         assert_eq!(m.to_raw(Model::Xm430, 0.25), ComplianceRaw::PGain(600));
         assert_eq!(m.to_raw(Model::Mx64, 2.0), ComplianceRaw::PGain(0));
     }

@@ -11,8 +11,8 @@
 use crate::dxl::control_table::{Model, Reg, register_of_baud};
 use crate::dxl::decoder::{DecodeEvent, Decoder};
 use crate::dxl::packet::{
-    BROADCAST_ID, Instruction, P1Error, P2ErrorCode, Protocol, bulk_read_entries,
-    bulk_write_entries, sync_write_entries,
+    BROADCAST_ID, Instruction, P1Error, P2ErrorCode, Protocol, bulk_read_entries, bulk_write_entries,
+    sync_write_entries,
 };
 use crate::dxl::transport::wire_nanos;
 use crate::dxl::{protocol1, protocol2};
@@ -84,10 +84,7 @@ impl ChainConfig {
                 return Err(format!("servo ID {} appears twice", s.id));
             }
             if register_of_baud(s.model, self.baud).is_none() {
-                return Err(format!(
-                    "{} cannot run at {} baud: use e.g. 57600 or 1000000",
-                    s.model, self.baud
-                ));
+                return Err(format!("{} cannot run at {} baud: use e.g. 57600 or 1000000", s.model, self.baud));
             }
         }
         Ok(())
@@ -255,11 +252,7 @@ impl Chain {
                 }
                 Some(DecodeEvent::Frame(f)) => (f.id, f.code, f.params.to_vec()),
             };
-            let frame = crate::dxl::packet::Frame {
-                id,
-                code,
-                params: &params,
-            };
+            let frame = crate::dxl::packet::Frame { id, code, params: &params };
             match Instruction::parse(self.protocol, &frame) {
                 Ok(instruction) => {
                     self.stats.instructions += 1;
@@ -281,9 +274,7 @@ impl Chain {
     }
 
     fn index_of(&self, id: u8) -> Option<usize> {
-        self.servos
-            .iter()
-            .position(|s| s.id() == id && self.listens(s))
+        self.servos.iter().position(|s| s.id() == id && self.listens(s))
     }
 
     /// A servo whose baud register no longer matches the bus cannot hear it.
@@ -341,19 +332,11 @@ impl Chain {
     }
 
     /// Runs one instruction addressed to `id`.
-    fn execute(
-        &mut self,
-        id: u8,
-        instruction: &Instruction<'_>,
-        wire_free: &mut u64,
-        replies: &mut Vec<Reply>,
-    ) {
+    fn execute(&mut self, id: u8, instruction: &Instruction<'_>, wire_free: &mut u64, replies: &mut Vec<Reply>) {
         let p = self.protocol;
         let broadcast = id == BROADCAST_ID;
         let targets: Vec<usize> = if broadcast {
-            (0..self.servos.len())
-                .filter(|&i| self.listens(&self.servos[i]))
-                .collect()
+            (0..self.servos.len()).filter(|&i| self.listens(&self.servos[i])).collect()
         } else {
             self.index_of(id).into_iter().collect()
         };
@@ -384,11 +367,7 @@ impl Chain {
                     // the packet changes the level itself.
                     let level = self.srl(i);
                     let servo = &mut self.servos[i];
-                    let result = if register {
-                        servo.reg_write(addr, data)
-                    } else {
-                        servo.write(addr, data)
-                    };
+                    let result = if register { servo.reg_write(addr, data) } else { servo.write(addr, data) };
                     let error = result.err().map(|e| e.status_byte(p)).unwrap_or(0);
                     if !broadcast && level >= 2 {
                         self.reply(i, error, None, wire_free, replies);
@@ -440,9 +419,7 @@ impl Chain {
                 self.group_read(ids.iter().map(|&sid| (sid, addr, len)), wire_free, replies);
             }
             Instruction::BulkRead { params } => {
-                let entries: Vec<_> = bulk_read_entries(p, params)
-                    .map(|e| (e.id, e.addr, e.len))
-                    .collect();
+                let entries: Vec<_> = bulk_read_entries(p, params).map(|e| (e.id, e.addr, e.len)).collect();
                 self.group_read(entries.into_iter(), wire_free, replies);
             }
             Instruction::BulkWrite { params } => {

@@ -39,14 +39,11 @@ impl FaultConfig {
     /// `voltage`, `overheating`, `overload`, `angle`), `seed=N`. Rates are in [0, 1] or a
     /// percentage (`1%`).
     pub fn parse(spec: &str) -> Result<FaultConfig, String> {
-        let mut config = FaultConfig {
-            seed: 1,
-            ..FaultConfig::default()
-        };
+        let mut config = FaultConfig { seed: 1, ..FaultConfig::default() };
         for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-            let (key, value) = item.split_once('=').ok_or_else(|| {
-                format!("fault `{item}` has no `=`: write e.g. `corrupt=0.01` or `silent=3`")
-            })?;
+            let (key, value) = item
+                .split_once('=')
+                .ok_or_else(|| format!("fault `{item}` has no `=`: write e.g. `corrupt=0.01` or `silent=3`"))?;
             match key.trim() {
                 "drop" => config.drop_reply_rate = parse_rate(item, value)?,
                 "corrupt" => config.corrupt_byte_rate = parse_rate(item, value)?,
@@ -56,9 +53,9 @@ impl FaultConfig {
                     }
                 }
                 "error" => {
-                    let (id, kinds) = value.split_once(':').ok_or_else(|| {
-                        format!("fault `{item}`: write `error=ID:KIND`, e.g. `error=5:overheating`")
-                    })?;
+                    let (id, kinds) = value
+                        .split_once(':')
+                        .ok_or_else(|| format!("fault `{item}`: write `error=ID:KIND`, e.g. `error=5:overheating`"))?;
                     let id = parse_id(item, id)?;
                     let mut bits = 0u8;
                     for kind in kinds.split('+') {
@@ -77,10 +74,8 @@ impl FaultConfig {
                     *config.error_bits.entry(id).or_default() |= bits;
                 }
                 "seed" => {
-                    config.seed = value
-                        .trim()
-                        .parse()
-                        .map_err(|_| format!("fault `{item}`: the seed must be a whole number"))?
+                    config.seed =
+                        value.trim().parse().map_err(|_| format!("fault `{item}`: the seed must be a whole number"))?
                 }
                 other => {
                     return Err(format!(
@@ -99,16 +94,9 @@ fn parse_rate(item: &str, value: &str) -> Result<f64, String> {
         Some(n) => (n, 0.01),
         None => (value, 1.0),
     };
-    let rate = number
-        .trim()
-        .parse::<f64>()
-        .ok()
-        .map(|r| r * scale)
-        .filter(|r| (0.0..=1.0).contains(r))
-        .ok_or_else(|| {
-            format!(
-                "fault `{item}`: the rate must be a number from 0 to 1 (or a percentage like 1%)"
-            )
+    let rate =
+        number.trim().parse::<f64>().ok().map(|r| r * scale).filter(|r| (0.0..=1.0).contains(r)).ok_or_else(|| {
+            format!("fault `{item}`: the rate must be a number from 0 to 1 (or a percentage like 1%)")
         })?;
     Ok(rate)
 }
@@ -119,12 +107,7 @@ fn parse_id(item: &str, value: &str) -> Result<u8, String> {
         .parse::<u8>()
         .ok()
         .filter(|id| *id <= 253)
-        .ok_or_else(|| {
-            format!(
-                "fault `{item}`: `{}` is not a servo ID (0–253)",
-                value.trim()
-            )
-        })
+        .ok_or_else(|| format!("fault `{item}`: `{}` is not a servo ID (0–253)", value.trim()))
 }
 
 /// SplitMix64: small, fast, seedable, and identical on every platform.
@@ -177,35 +160,20 @@ mod tests {
 
     #[test]
     fn parses_the_cli_form() {
-        let f = FaultConfig::parse(
-            "corrupt=1%,silent=3+4,error=5:overheating+overload,drop=0.1,seed=9",
-        )
-        .expect("parse");
+        let f =
+            FaultConfig::parse("corrupt=1%,silent=3+4,error=5:overheating+overload,drop=0.1,seed=9").expect("parse");
         assert_eq!(f.corrupt_byte_rate, 0.01);
         assert_eq!(f.drop_reply_rate, 0.1);
         assert_eq!(f.silent, vec![3, 4]);
-        assert_eq!(
-            f.error_bits.get(&5),
-            Some(&(P1Error::OVERHEATING | P1Error::OVERLOAD))
-        );
+        assert_eq!(f.error_bits.get(&5), Some(&(P1Error::OVERHEATING | P1Error::OVERLOAD)));
         assert_eq!(f.seed, 9);
     }
 
     #[test]
     fn rejects_nonsense_with_a_hint() {
-        for bad in [
-            "corrupt=2",
-            "silent=x",
-            "error=5",
-            "error=5:fire",
-            "bogus=1",
-            "drop",
-        ] {
+        for bad in ["corrupt=2", "silent=x", "error=5", "error=5:fire", "bogus=1", "drop"] {
             let err = FaultConfig::parse(bad).expect_err(bad);
-            assert!(
-                err.contains(bad.split('=').next().unwrap_or(bad)),
-                "{bad}: {err}"
-            );
+            assert!(err.contains(bad.split('=').next().unwrap_or(bad)), "{bad}: {err}");
         }
     }
 

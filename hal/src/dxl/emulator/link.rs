@@ -41,13 +41,7 @@ impl EmulatedLink {
     /// A link to an existing chain (its logical time continues).
     pub fn with_chain(chain: Chain) -> EmulatedLink {
         let now_ns = chain.time_ns();
-        EmulatedLink {
-            chain,
-            now_ns,
-            wire_free_ns: now_ns,
-            inbound: VecDeque::new(),
-            stats: LinkStats::default(),
-        }
+        EmulatedLink { chain, now_ns, wire_free_ns: now_ns, inbound: VecDeque::new(), stats: LinkStats::default() }
     }
 
     pub fn chain(&self) -> &Chain {
@@ -79,21 +73,16 @@ impl Transport for EmulatedLink {
         let byte_ns = wire_nanos(1, baud);
         for reply in self.chain.receive(bytes, end) {
             for (k, &b) in reply.bytes.iter().enumerate() {
-                self.inbound
-                    .push_back((reply.start_ns + (k as u64 + 1) * byte_ns, b));
+                self.inbound.push_back((reply.start_ns + (k as u64 + 1) * byte_ns, b));
             }
-            self.wire_free_ns = self
-                .wire_free_ns
-                .max(reply.start_ns + reply.bytes.len() as u64 * byte_ns);
+            self.wire_free_ns = self.wire_free_ns.max(reply.start_ns + reply.bytes.len() as u64 * byte_ns);
             self.stats.replied += reply.bytes.len() as u64;
         }
         Ok(())
     }
 
     fn receive(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
-        let deadline = self
-            .now_ns
-            .saturating_add(u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX));
+        let deadline = self.now_ns.saturating_add(u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX));
         let mut n = 0;
         while n < buf.len() {
             match self.inbound.front() {
@@ -113,11 +102,7 @@ impl Transport for EmulatedLink {
     }
 
     fn discard_input(&mut self) -> Result<(), TransportError> {
-        while self
-            .inbound
-            .front()
-            .is_some_and(|&(arrival, _)| arrival <= self.now_ns)
-        {
+        while self.inbound.front().is_some_and(|&(arrival, _)| arrival <= self.now_ns) {
             self.inbound.pop_front();
         }
         Ok(())
@@ -138,10 +123,6 @@ impl Transport for EmulatedLink {
     }
 
     fn describe(&self) -> String {
-        format!(
-            "emulated Protocol {} chain of {} servos",
-            self.chain.protocol(),
-            self.chain.servos().len()
-        )
+        format!("emulated Protocol {} chain of {} servos", self.chain.protocol(), self.chain.servos().len())
     }
 }

@@ -47,11 +47,7 @@ fn pace_until<T: Transport>(transport: &T, t_ns: u64) {
 
 /// Serves `chain` on `transport` until `stop` is set; logical chain time follows the
 /// transport's clock.
-pub fn serve<T: Transport>(
-    transport: &mut T,
-    chain: &mut Chain,
-    stop: &AtomicBool,
-) -> Result<(), TransportError> {
+pub fn serve<T: Transport>(transport: &mut T, chain: &mut Chain, stop: &AtomicBool) -> Result<(), TransportError> {
     let baud = chain.baud();
     let mut wire_free = 0u64;
     let mut buf = [0u8; 1024];
@@ -91,8 +87,7 @@ impl PtyEmulator {
     /// Creates the pty and starts serving `config`'s chain on it.
     pub fn spawn(config: &ChainConfig) -> Result<PtyEmulator, String> {
         let mut chain = Chain::new(config)?;
-        let (master, slave) =
-            TTYPort::pair().map_err(|e| format!("cannot create a pty pair: {e}"))?;
+        let (master, slave) = TTYPort::pair().map_err(|e| format!("cannot create a pty pair: {e}"))?;
         let path = slave.name().ok_or("the pty has no device path")?;
         let stop = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&stop);
@@ -104,17 +99,12 @@ impl PtyEmulator {
                 // Keep the slave open: otherwise the master side reads EIO whenever no client
                 // has the pty open (between two clients, or before the first).
                 let _slave = slave;
-                let mut transport =
-                    SerialTransport::from_port(master, format!("{name} (emulator side)"), baud);
+                let mut transport = SerialTransport::from_port(master, format!("{name} (emulator side)"), baud);
                 serve(&mut transport, &mut chain, &flag).map_err(|e| e.to_string())?;
                 Ok(chain.stats())
             })
             .map_err(|e| format!("cannot start the emulator thread: {e}"))?;
-        Ok(PtyEmulator {
-            path,
-            stop,
-            thread: Some(thread),
-        })
+        Ok(PtyEmulator { path, stop, thread: Some(thread) })
     }
 
     /// The device path clients open (e.g. `/dev/pts/7`).
@@ -135,9 +125,7 @@ impl PtyEmulator {
     fn shutdown(&mut self) -> Result<ChainStats, String> {
         self.stop.store(true, Ordering::Relaxed);
         match self.thread.take() {
-            Some(handle) => handle
-                .join()
-                .map_err(|_| "the emulator thread panicked".to_string())?,
+            Some(handle) => handle.join().map_err(|_| "the emulator thread panicked".to_string())?,
             None => Err("already stopped".into()),
         }
     }

@@ -11,8 +11,8 @@ use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
 use crate::dxl::control_table::{
-    Access, Area, Model, Reg, RegisterSpec, XM_INDIRECT_ADDRESS_1, XM_INDIRECT_COUNT,
-    XM_INDIRECT_DATA_1, hardware_error,
+    Access, Area, Model, Reg, RegisterSpec, XM_INDIRECT_ADDRESS_1, XM_INDIRECT_COUNT, XM_INDIRECT_DATA_1,
+    hardware_error,
 };
 use crate::dxl::packet::{P1Error, P2ErrorCode, Protocol};
 
@@ -34,10 +34,9 @@ impl AccessError {
     pub fn status_byte(self, protocol: Protocol) -> u8 {
         match protocol {
             Protocol::V1 => match self {
-                AccessError::OutOfTable
-                | AccessError::ReadOnly
-                | AccessError::Range
-                | AccessError::EepromLocked => P1Error::RANGE,
+                AccessError::OutOfTable | AccessError::ReadOnly | AccessError::Range | AccessError::EepromLocked => {
+                    P1Error::RANGE
+                }
             },
             Protocol::V2 => match self {
                 AccessError::OutOfTable | AccessError::ReadOnly | AccessError::EepromLocked => {
@@ -97,12 +96,8 @@ pub struct Servo {
 /// Register lookup, memoised per model: the physics reads a dozen registers per step.
 fn spec(model: Model, reg: Reg) -> RegisterSpec {
     static TABLES: OnceLock<BTreeMap<(Model, Reg), RegisterSpec>> = OnceLock::new();
-    let tables = TABLES.get_or_init(|| {
-        Model::ALL
-            .into_iter()
-            .flat_map(|m| m.registers().map(move |s| ((m, s.reg), s)))
-            .collect()
-    });
+    let tables = TABLES
+        .get_or_init(|| Model::ALL.into_iter().flat_map(|m| m.registers().map(move |s| ((m, s.reg), s))).collect());
     // A register the model lacks reads as 0 and ignores writes (size 0).
     tables.get(&(model, reg)).copied().unwrap_or(RegisterSpec {
         reg,
@@ -153,9 +148,8 @@ impl Servo {
     pub fn get(&self, reg: Reg) -> u32 {
         let s = spec(self.model, reg);
         let at = usize::from(s.addr);
-        (0..usize::from(s.size)).fold(0u32, |acc, i| {
-            acc | u32::from(self.table.get(at + i).copied().unwrap_or(0)) << (8 * i)
-        })
+        (0..usize::from(s.size))
+            .fold(0u32, |acc, i| acc | u32::from(self.table.get(at + i).copied().unwrap_or(0)) << (8 * i))
     }
 
     /// Sets a register without any access check (emulator-internal and for tests).
@@ -217,10 +211,7 @@ impl Servo {
         let first_data = usize::from(XM_INDIRECT_DATA_1);
         Ok((usize::from(addr)..end)
             .map(|a| {
-                if self.model == Model::Xm430
-                    && a >= first_data
-                    && a < first_data + usize::from(XM_INDIRECT_COUNT)
-                {
+                if self.model == Model::Xm430 && a >= first_data && a < first_data + usize::from(XM_INDIRECT_COUNT) {
                     let slot = usize::from(XM_INDIRECT_ADDRESS_1) + 2 * (a - first_data);
                     usize::from(u16::from_le_bytes([self.table[slot], self.table[slot + 1]]))
                 } else {
@@ -262,10 +253,7 @@ impl Servo {
             if matches!(s.reg, Reg::IndirectAddress(_)) && torque_on {
                 return Err(AccessError::EepromLocked);
             }
-            let value = span
-                .clone()
-                .rev()
-                .fold(0u32, |acc, a| acc << 8 | u32::from(scratch[a]));
+            let value = span.clone().rev().fold(0u32, |acc, a| acc << 8 | u32::from(scratch[a]));
             if value < s.min || value > s.max {
                 return Err(AccessError::Range);
             }
@@ -310,10 +298,7 @@ impl Servo {
     fn apply_angle_limits(&mut self) {
         let (lo, hi) = match self.model.protocol() {
             Protocol::V1 => (self.get(Reg::CwAngleLimit), self.get(Reg::CcwAngleLimit)),
-            Protocol::V2 => (
-                self.get(Reg::MinPositionLimit),
-                self.get(Reg::MaxPositionLimit),
-            ),
+            Protocol::V2 => (self.get(Reg::MinPositionLimit), self.get(Reg::MaxPositionLimit)),
         };
         let goal = self.get(Reg::GoalPosition);
         self.angle_limit_error = goal < lo || goal > hi;
@@ -329,10 +314,8 @@ impl Servo {
             bits |= P1Error::OVERHEATING;
         }
         let volts = self.voltage();
-        let (lo, hi) = (
-            f64::from(self.get(Reg::MinVoltageLimit)) / 10.0,
-            f64::from(self.get(Reg::MaxVoltageLimit)) / 10.0,
-        );
+        let (lo, hi) =
+            (f64::from(self.get(Reg::MinVoltageLimit)) / 10.0, f64::from(self.get(Reg::MaxVoltageLimit)) / 10.0);
         if volts < lo || volts > hi {
             bits |= P1Error::INPUT_VOLTAGE;
         }
@@ -351,11 +334,7 @@ impl Servo {
         match self.model.protocol() {
             Protocol::V1 => self.hardware_errors_p1() | instruction_error,
             Protocol::V2 => {
-                let alert = if self.get(Reg::HardwareErrorStatus) != 0 {
-                    0x80
-                } else {
-                    0
-                };
+                let alert = if self.get(Reg::HardwareErrorStatus) != 0 { 0x80 } else { 0 };
                 alert | instruction_error
             }
         }
@@ -409,8 +388,7 @@ impl Servo {
                 self.position += step.clamp(-speed_limit * dt, speed_limit * dt);
                 // Load follows the tracking error and the stiffness: half a radian of error at
                 // the default stiffness is full load.
-                self.load =
-                    (error * scale.rad_per_unit / 0.5 * (self.physics.tau / tau)).clamp(-1.0, 1.0);
+                self.load = (error * scale.rad_per_unit / 0.5 * (self.physics.tau / tau)).clamp(-1.0, 1.0);
             }
             _ => self.load = 0.0,
         }
@@ -441,10 +419,7 @@ impl Servo {
         self.set(Reg::PresentLoad, m.load_to_raw(self.load));
         self.set(Reg::PresentCurrent, m.load_to_raw(self.load));
         self.set(Reg::PresentVoltage, m.voltage_to_raw(self.voltage()));
-        self.set(
-            Reg::PresentTemperature,
-            self.temperature.round().clamp(0.0, 255.0) as u32,
-        );
+        self.set(Reg::PresentTemperature, self.temperature.round().clamp(0.0, 255.0) as u32);
         let moving = self.velocity.abs() > 1.0;
         self.set(Reg::Moving, u32::from(moving));
         if m == Model::Xm430 {
@@ -477,8 +452,7 @@ impl Servo {
 
     /// Continuous position in radians from centre (for tests and the simulator).
     pub fn position_rad(&self) -> f64 {
-        (self.position - f64::from(self.model.position_scale().centre))
-            * self.model.position_scale().rad_per_unit
+        (self.position - f64::from(self.model.position_scale().centre)) * self.model.position_scale().rad_per_unit
     }
 
     /// Temperature of the model, °C.
