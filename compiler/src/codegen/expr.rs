@@ -320,8 +320,7 @@ impl ExprGen<'_> {
                 | Builtin::Exp
                 | Builtin::Ln
                 | Builtin::Floor
-                | Builtin::Round
-                | Builtin::Sign,
+                | Builtin::Round,
                 [x],
             ) => {
                 let m = f(match b {
@@ -336,8 +335,7 @@ impl ExprGen<'_> {
                     Builtin::Exp => "exp",
                     Builtin::Ln => "ln",
                     Builtin::Floor => "floor",
-                    Builtin::Round => "round",
-                    _ => "signum",
+                    _ => "round",
                 });
                 quote!(#x.#m())
             }
