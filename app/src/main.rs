@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod dxl;
+mod run;
 
 #[derive(Parser)]
 #[command(name = "nbh", version, about = "Hierarchical reactive behavior control for humanoid soccer robots")]
@@ -18,6 +19,8 @@ struct Cli {
 enum Command {
     /// Dynamixel tools: emulate a servo chain, scan a bus, read, write and ping servos.
     Dxl(dxl::DxlArgs),
+    /// Run a compiled program on the virtual clock and write its trace (MCAP, CSV, plot).
+    Run(run::RunArgs),
 }
 
 fn main() -> ExitCode {
@@ -31,5 +34,6 @@ fn main() -> ExitCode {
     };
     match cli.command {
         Command::Dxl(args) => dxl::run(args),
+        Command::Run(args) => run::run(args),
     }
 }

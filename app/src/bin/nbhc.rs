@@ -39,6 +39,22 @@ enum Command {
         #[command(flatten)]
         output: OutputArgs,
     },
+    /// Plot the behavior activations of a trace (MCAP or CSV) to SVG or PNG, like the paper's Fig. 5.
+    Plot {
+        /// A trace written by `nbh run --mcap/--csv` (or any nbh program's recorder).
+        trace: PathBuf,
+        /// The image: `NAME.svg` or `NAME.png`.
+        #[arg(short = 'o', long = "output", value_name = "FILE")]
+        output: PathBuf,
+        /// Only this time span, in seconds: `--from 2.0 --to 5.0`.
+        #[arg(long)]
+        from: Option<f64>,
+        #[arg(long)]
+        to: Option<f64>,
+        /// Also draw the desired activations (before inhibition) as lines.
+        #[arg(long)]
+        desired: bool,
+    },
     /// Explain a diagnostic code, e.g. `nbhc explain E0401`.
     Explain {
         /// The code, like E0401 or W0501.
@@ -84,6 +100,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Check { files, output } => check(&files, &output),
         Command::Build { files, out_dir, output } => build(&files, &out_dir, &output),
+        Command::Plot { trace, output, from, to, desired } => plot(&trace, &output, from, to, desired),
         Command::Explain { code } => explain(&code),
     }
 }
@@ -153,6 +170,37 @@ fn report(checked: &nbh_compiler::Checked, output: &OutputArgs) -> ExitCode {
     }
     let failed = checked.has_errors() || (output.deny_warnings && !ds.is_empty());
     ExitCode::from(if failed { 1 } else { 0 })
+}
+
+fn plot(
+    trace: &std::path::Path,
+    output: &std::path::Path,
+    from: Option<f64>,
+    to: Option<f64>,
+    desired: bool,
+) -> ExitCode {
+    let table = match nbh_runtime::trace::read_trace(trace) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let time_range = match (from, to) {
+        (None, None) => None,
+        (f, t) => Some((f.unwrap_or(0.0), t.unwrap_or(f64::INFINITY))),
+    };
+    let options = nbh_runtime::plot::PlotOptions { time_range, show_desired: desired, ..Default::default() };
+    match nbh_runtime::plot::write_plot(&table, output, &options) {
+        Ok(()) => {
+            eprintln!("wrote {}", output.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
 }
 
 fn explain(code: &str) -> ExitCode {
