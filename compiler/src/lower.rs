@@ -257,5 +257,5 @@ fn bind_index(hir: &Hir, index: Option<&TExpr>, params: &[Value]) -> Result<Opti
 
 /// Which layer instances are due at `tick`, for tests and tools.
 pub fn due(ir: &Ir, tick: u64) -> BTreeMap<LayerInstId, bool> {
-    ir.layers.iter().enumerate().map(|(i, l)| (LayerInstId(i as u32), tick % l.period_ticks == 0)).collect()
+    ir.layers.iter().enumerate().map(|(i, l)| (LayerInstId(i as u32), tick.is_multiple_of(l.period_ticks))).collect()
 }

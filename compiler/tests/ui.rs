@@ -14,7 +14,8 @@ fn render(path: &std::path::Path) -> (String, usize) {
     // Paths relative to the crate, so snapshots do not depend on where the repository lives.
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let relative = path.strip_prefix(&root).unwrap_or(path).to_path_buf();
-    let checked = nbh_compiler::check_files(&[relative.clone()], &mut FsLoader).unwrap_or_else(|e| panic!("{e}"));
+    let checked =
+        nbh_compiler::check_files(std::slice::from_ref(&relative), &mut FsLoader).unwrap_or_else(|e| panic!("{e}"));
     let source = std::fs::read_to_string(path).unwrap_or_default();
     let mut text = format!("----- SOURCE\n{source}----- DIAGNOSTICS\n");
     text.push_str(&render_human(&checked.sources, &checked.diagnostics, Color::Never));

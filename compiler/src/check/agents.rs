@@ -361,7 +361,7 @@ fn period_pair(diags: &mut Diagnostics, upper: &ast::Layer, upper_name: &str, lo
 
 /// `12 ms`, `500 us`.
 pub fn show(micros: u64) -> String {
-    if micros % 1000 == 0 { format!("{} ms", micros / 1000) } else { format!("{micros} us") }
+    if micros.is_multiple_of(1000) { format!("{} ms", micros / 1000) } else { format!("{micros} us") }
 }
 
 /// Checks between parents and parts: periods, mirrors, masters and slaves.

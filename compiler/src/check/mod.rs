@@ -71,7 +71,6 @@ pub fn check(files: &[ast::File], diags: &mut Diagnostics) -> Hir {
     agents::hierarchy(&env, diags, &built);
     let programs = programs::check(&env, diags, &built, recursive);
     warnings::unused_sensors(diags, &built, &uses);
-    let mut hir = hir;
     hir.agents = built.into_iter().zip(&g.agents).map(|(a, ast)| a.unwrap_or_else(|| empty_agent(ast))).collect();
     hir.programs = programs;
     hir.const_values = const_values;

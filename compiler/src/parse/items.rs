@@ -207,7 +207,7 @@ impl Cx<'_> {
         };
         let value: f64 = number.as_str().replace('_', "").parse().ok()?;
         let micros = value * scale;
-        if !(micros.is_finite() && micros >= 1.0 && micros <= 1e12 && (micros - micros.round()).abs() < 1e-6) {
+        if !(micros.is_finite() && (1.0..=1e12).contains(&micros) && (micros - micros.round()).abs() < 1e-6) {
             self.report(
                 Diagnostic::error(
                     Code::BadDuration,

@@ -75,7 +75,7 @@ pub fn parse_file(file: FileId, text: &str) -> (ast::File, Vec<Diagnostic>) {
 fn split(len: usize, item_ends: &[usize]) -> Vec<Range<usize>> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(4);
     if len < PARALLEL_BYTES || threads < 2 {
-        return vec![0..len];
+        return std::iter::once(0..len).collect();
     }
     let mut groups = Vec::new();
     let mut start = 0;
