@@ -14,6 +14,7 @@
 
 pub mod check;
 pub mod diagnostics;
+pub mod graph;
 pub mod hir;
 pub mod loader;
 pub mod parse;
