@@ -45,8 +45,11 @@ fn draws_to_stdout_and_files() {
 #[test]
 fn errors_in_the_program_exit_1_with_diagnostics() {
     let bad = scratch("bad.nbh");
-    std::fs::write(&bad, "agent A { layer main period 12 ms { behavior B { activation = nope; } } }\nprogram P { root a: A; }\n")
-        .expect("write");
+    std::fs::write(
+        &bad,
+        "agent A { layer main period 12 ms { behavior B { activation = nope; } } }\nprogram P { root a: A; }\n",
+    )
+    .expect("write");
     let out = scratch("bad.svg");
     let o = nbhc(&["graph", &bad.to_string_lossy(), "-o", &out.to_string_lossy()]);
     assert_eq!(code(&o), 1);
@@ -95,8 +98,11 @@ fn picks_a_program_and_draws_definitions_without_one() {
     assert!(String::from_utf8_lossy(&q.stdout).contains("q: A"));
 
     let none = scratch("none.nbh");
-    std::fs::write(&none, "agent A { layer main period 12 ms { actuator a: real = 0.0; behavior B { activation = 1; a <- 1.0; } } }\n")
-        .expect("write");
+    std::fs::write(
+        &none,
+        "agent A { layer main period 12 ms { actuator a: real = 0.0; behavior B { activation = 1; a <- 1.0; } } }\n",
+    )
+    .expect("write");
     let o = nbhc(&["graph", &none.to_string_lossy(), "--format", "dot", "-o", "-"]);
     assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("agent definitions"));

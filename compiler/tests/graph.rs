@@ -295,3 +295,20 @@ fn check_text(s: &str) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// The library draws whatever the check could build, even next to errors: no panic on any UI
+/// case, valid or not (the command line refuses programs with errors before drawing).
+#[test]
+fn never_panics_on_programs_with_errors() {
+    insta::glob!("ui/**/*.nbh", |path| {
+        let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+        let relative = path.strip_prefix(&root).unwrap_or(path).to_path_buf();
+        let Ok(c) = nbh_compiler::check_files(std::slice::from_ref(&relative), &mut FsLoader) else { return };
+        let mut graphs = vec![Graph::definitions(&c.hir, &c.sources)];
+        graphs.extend((0..c.hir.programs.len()).map(|i| Graph::program(&c.hir, &c.sources, i)));
+        for g in graphs {
+            assert!(!dot::render(&g).is_empty());
+            assert!(well_formed(&svg::render(&layout(&g))).is_ok(), "{}", path.display());
+        }
+    });
+}

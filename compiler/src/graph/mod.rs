@@ -349,8 +349,9 @@ impl<'a> Builder<'a> {
         });
         self.parts.push((ai, Some(part), params.clone()));
         for child in &def.parts {
-            // Guard against recursive agents (an error the check reported).
-            if depth > 64 {
+            // A path through the tree visits each agent at most once unless an agent contains
+            // itself (an error the check reported): stop there instead of recursing forever.
+            if depth >= hir.agents.len() {
                 break;
             }
             let c = self.instance(child, &params, Some(idx), depth + 1);
