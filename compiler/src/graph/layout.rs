@@ -738,7 +738,7 @@ fn legend_entries() -> Vec<(Swatch, &'static str)> {
     ]
 }
 
-const LEGEND_COLS: usize = 3;
+const LEGEND_COLS: usize = 2;
 
 /// Width of one legend column: swatch, gap, the longest meaning.
 fn legend_col_w() -> f64 {

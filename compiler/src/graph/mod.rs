@@ -233,11 +233,12 @@ impl Graph {
         b.instance(&program.root, &[], None, 0);
         b.resolve_links();
         let leaves = b.agents.iter().filter(|a| a.children.is_empty()).count();
+        let count = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
         let subtitle = format!(
-            "base period {} · {} agent instances, {} leaves",
+            "base period {} · {}, {}",
             show_period(program.base_period_us),
-            b.agents.len(),
-            leaves
+            count(b.agents.len(), "agent instance", "agent instances"),
+            count(leaves, "leaf", "leaves")
         );
         let groups = b.compact();
         b.finish(format!("program {}", program.name), subtitle, groups)
