@@ -78,6 +78,7 @@ fn full_robot_model() {
     let waist = g.agents.iter().find(|a| a.path == "team.player.trunk.waist").expect("waist");
     assert_eq!(waist.args, ["id = 18"]);
     assert_eq!(waist.ports, ["in servo[18]", "out goal[18]", "out compliance[18]"]);
+    assert_eq!(waist.mirrors, ["target ← waist", "relax ← relax"], "bound and named mirrors");
     let hip_roll = g.agents.iter().find(|a| a.path == "team.player.right_leg.hip_roll").expect("hip_roll");
     assert_eq!(hip_roll.args, ["id = 7"]);
     // Every joint mirrors `target` (bound per part) and `relax`.

@@ -90,6 +90,7 @@ impl<'a> Builder<'a> {
             layers,
             group: None,
             ports,
+            mirrors: Vec::new(),
             parts: Vec::new(),
         });
         self.parts.push((ai, Some(part), params.clone()));
@@ -124,6 +125,7 @@ impl<'a> Builder<'a> {
             layers,
             group: None,
             ports: Vec::new(),
+            mirrors: Vec::new(),
             parts: def
                 .parts
                 .iter()
@@ -278,10 +280,11 @@ impl<'a> Builder<'a> {
             let from = Port { agent: parent, layer: 0, column: Column::Actuator, row };
             let to = Port { agent: idx, layer: top, column: Column::Sensor, row: si };
             self.links.push(Link { kind: LinkKind::Mirror, from, to, op: None });
+            let name = &lowest.actuators[row].name;
             if actuator.is_none() {
-                let name = &lowest.actuators[row].name;
                 self.agents[idx].layers[top].sensors[si].detail = format!("mirrors {name}");
             }
+            self.agents[idx].mirrors.push(format!("{} ← {name}", s.name));
         }
     }
 
@@ -347,6 +350,7 @@ impl<'a> Builder<'a> {
                 layers: def.layers.iter().map(|l| self.layer(def, l, &params)).collect(),
                 group: None,
                 ports: Vec::new(),
+                mirrors: Vec::new(),
                 parts: Vec::new(),
             });
             self.parts.push((ai, None, params));

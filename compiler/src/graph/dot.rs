@@ -232,7 +232,7 @@ fn chip(out: &mut String, i: usize, a: &AgentBox) {
     if !a.args.is_empty() {
         lines.push(html(&a.args.join(", ")));
     }
-    lines.extend(a.ports.iter().map(|p| html(p)));
+    lines.extend(a.ports.iter().chain(&a.mirrors).map(|p| html(p)));
     let _ = writeln!(
         out,
         "  c{i} [shape=box, style=\"rounded\", tooltip={}, label=<{}>];",

@@ -204,6 +204,7 @@ pub(super) fn chip_lines(a: &AgentBox) -> Vec<String> {
         lines.push(a.args.join(", "));
     }
     lines.extend(a.ports.iter().cloned());
+    lines.extend(a.mirrors.iter().cloned());
     lines
 }
 

@@ -66,6 +66,8 @@ pub struct AgentBox {
     pub group: Option<usize>,
     /// Bound hardware ports, `in servo[18]`, `out goal[18]`, for chips.
     pub ports: Vec<String>,
+    /// What the parent feeds this instance's top layer: `target ← waist`, per mirror.
+    pub mirrors: Vec<String>,
     /// Without a program: the parts this definition declares, `waist: Joint`.
     pub parts: Vec<String>,
 }
