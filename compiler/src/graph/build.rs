@@ -160,7 +160,8 @@ impl<'a> Builder<'a> {
                             }
                         });
                         if aggs.is_empty() {
-                            let phase = if s.phase == hir::Phase::Acted { "derived (act phase)" } else { "derived" };
+                            // The badge says "derived"; only the phase is worth a word.
+                            let phase = if s.phase == hir::Phase::Acted { "act phase" } else { "" };
                             (SensorKind::Derived, phase.to_string())
                         } else {
                             (SensorKind::Aggregated, aggs.join(" "))

@@ -10,7 +10,7 @@
 
 use std::fmt::Write;
 
-use super::{AgentBox, Column, Graph, LayerBox, LinkKind, Port, SensorKind, show_period};
+use super::{AgentBox, Column, Graph, LayerBox, LinkKind, Port, show_period};
 
 pub const MIRROR_COLOR: &str = "#1f6fb4";
 pub const AGGREGATE_COLOR: &str = "#c25e00";
@@ -181,9 +181,7 @@ fn columns(l: &LayerBox) -> [String; 3] {
         .enumerate()
         .map(|(i, s)| {
             let (b, c) = super::svg::sensor_badge(s.kind);
-            let detail =
-                if s.kind == SensorKind::Derived && s.detail == "derived" { String::new() } else { s.detail.clone() };
-            (format!("s{i}"), row_text(b, c, &format!("{}: {}", s.name, s.ty), &detail))
+            (format!("s{i}"), row_text(b, c, &format!("{}: {}", s.name, s.ty), &s.detail))
         })
         .collect();
     let behaviors = l

@@ -75,6 +75,9 @@ pub(super) fn draw_box(scene: &mut Scene, a: &AgentBox, x: f64, y: f64, s: &BoxS
 }
 
 fn text(scene: &mut Scene, x: f64, y: f64, size: f64, s: String, color: &'static str) {
+    if s.is_empty() {
+        return;
+    }
     scene.shapes.push(Shape::Text { x, y, size, text: s, color, bold: false, italic: false, middle: false });
 }
 

@@ -112,7 +112,8 @@ pub struct Sensor {
     pub name: String,
     pub ty: String,
     pub kind: SensorKind,
-    /// `servo[18]`, `any(waist.hot)`, `← target`, `derived (act phase)`.
+    /// `in servo[18]`, `any(waist.hot)`, `mirrors gait`; for derived sensors `act phase` when
+    /// computed in the top-down pass, else empty.
     pub detail: String,
 }
 
