@@ -1,7 +1,9 @@
 //! `nbhc`: the nbh compiler's command line.
 //!
 //! `nbhc check FILE...` checks a program: exit 0 when clean (warnings allowed), 1 when there
-//! are errors, 2 for usage or I/O problems.
+//! are errors, 2 for usage or I/O problems. `nbhc build FILE... -o DIR` also writes the
+//! generated Rust; `nbhc graph FILE... --format dot|svg -o OUT [--program NAME]` draws the
+//! agent and layer hierarchy (docs/graph.md); `nbhc plot TRACE -o OUT.svg|png` plots a trace.
 
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
