@@ -36,6 +36,14 @@ pub fn columns(hir: &Hir, layer: &LayerDef) -> Vec<(String, &'static str)> {
     for b in &layer.behaviors {
         cols.push((format!("desired.{}", b.name), "DesiredActivation"));
     }
+    for b in &layer.behaviors {
+        for t in &b.targets {
+            let a = &layer.actuators[t.actuator.index()];
+            for suffix in components(hir, a.ty) {
+                cols.push((format!("target.{}.{}{suffix}", b.name, a.name), "Target"));
+            }
+        }
+    }
     for a in &layer.actuators {
         for suffix in components(hir, a.ty) {
             cols.push((format!("{}{suffix}", a.name), "Actuator"));
@@ -147,6 +155,15 @@ pub fn generate(hir: &Hir, agent: &AgentDef, layer: &LayerDef) -> Result<TokenSt
             let m = prefixed("master", &b.name);
             fields.push(quote!(pub #m: f64));
             inits.push(quote!(#m: 0.0));
+        }
+    }
+    // The last target of each (behavior, actuator), for traces; valid while the behavior is active.
+    for (j, b) in layer.behaviors.iter().enumerate() {
+        for (k, t) in b.targets.iter().enumerate() {
+            let f = format_ident!("g{}_{}", j, k);
+            let t = ty(layer.actuators[t.actuator.index()].ty);
+            fields.push(quote!(pub #f: #t));
+            inits.push(quote!(#f: ::core::default::Default::default()));
         }
     }
     for (k, st) in layer.states.iter().enumerate() {
@@ -387,6 +404,19 @@ fn act_body(hir: &Hir, layer: &LayerDef, g: &ExprGen) -> Result<TokenStream, Str
     Ok(quote!(#(#out)*))
 }
 
+/// The numbers a value of type `ty` is traced as (one per column).
+fn numbers(value: TokenStream, ty: Ty) -> Vec<TokenStream> {
+    match ty {
+        Ty::Real => vec![value],
+        Ty::Int | Ty::Enum(_) => vec![quote!((#value as i64) as f64)],
+        Ty::Bool => vec![quote!(if #value { 1.0 } else { 0.0 })],
+        Ty::Vec2 => vec![quote!(#value.x), quote!(#value.y)],
+        Ty::Vec3 => vec![quote!(#value.x), quote!(#value.y), quote!(#value.z)],
+        Ty::Pose2 => vec![quote!(#value.x), quote!(#value.y), quote!(#value.theta)],
+        Ty::Struct(_) | Ty::Error => vec![],
+    }
+}
+
 fn record_body(hir: &Hir, layer: &LayerDef) -> TokenStream {
     let mut values = Vec::new();
     for b in &layer.behaviors {
@@ -397,28 +427,19 @@ fn record_body(hir: &Hir, layer: &LayerDef) -> TokenStream {
         let f = prefixed("desired", &b.name);
         values.push(quote!(self.#f));
     }
+    for (j, b) in layer.behaviors.iter().enumerate() {
+        let al = prefixed("alpha", &b.name);
+        for (k, t) in b.targets.iter().enumerate() {
+            let gf = format_ident!("g{}_{}", j, k);
+            // Targets of inactive behaviors were not evaluated: NaN leaves a gap in plots.
+            for n in numbers(quote!(self.#gf), layer.actuators[t.actuator.index()].ty) {
+                values.push(quote!(if self.#al > 0.0 { #n } else { f64::NAN }));
+            }
+        }
+    }
     for a in &layer.actuators {
         let f = prefixed("a", &a.name);
-        match a.ty {
-            Ty::Real => values.push(quote!(self.#f)),
-            Ty::Int | Ty::Enum(_) => values.push(quote!((self.#f as i64) as f64)),
-            Ty::Bool => values.push(quote!(if self.#f { 1.0 } else { 0.0 })),
-            Ty::Vec2 => {
-                values.push(quote!(self.#f.x));
-                values.push(quote!(self.#f.y));
-            }
-            Ty::Vec3 => {
-                values.push(quote!(self.#f.x));
-                values.push(quote!(self.#f.y));
-                values.push(quote!(self.#f.z));
-            }
-            Ty::Pose2 => {
-                values.push(quote!(self.#f.x));
-                values.push(quote!(self.#f.y));
-                values.push(quote!(self.#f.theta));
-            }
-            Ty::Struct(_) | Ty::Error => {}
-        }
+        values.extend(numbers(quote!(self.#f), a.ty));
     }
     let _ = hir;
     if values.is_empty() {
