@@ -130,14 +130,19 @@ fn main() -> ExitCode {
     }
 }
 
+/// Loads and checks `files`; a file that cannot be read is reported here (exit 2).
+fn load(files: &[PathBuf]) -> Result<nbh_compiler::Checked, ExitCode> {
+    nbh_compiler::check_files(files, &mut FsLoader).map_err(|e| {
+        eprintln!("error: {e}");
+        eprintln!("  = help: check the path; nbhc reads UTF-8 text files");
+        ExitCode::from(2)
+    })
+}
+
 fn check(files: &[PathBuf], output: &OutputArgs) -> ExitCode {
-    let checked = match nbh_compiler::check_files(files, &mut FsLoader) {
+    let checked = match load(files) {
         Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            eprintln!("  = help: check the path; nbhc reads UTF-8 text files");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     report(&checked, output)
 }
@@ -230,27 +235,14 @@ fn plot(
 
 /// `nbhc graph`: diagnostics like `check` (exit 1), usage and I/O problems exit 2.
 fn graph(files: &[PathBuf], format: GraphFormat, out: &std::path::Path, program: Option<&str>) -> ExitCode {
-    let checked = match nbh_compiler::check_files(files, &mut FsLoader) {
+    let checked = match load(files) {
         Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            eprintln!("  = help: check the path; nbhc reads UTF-8 text files");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     if checked.has_errors() {
-        let color = if std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none() {
-            Color::Always
-        } else {
-            Color::Never
-        };
-        let ds = &checked.diagnostics;
-        let mut err = std::io::stderr().lock();
-        let _ = err.write_all(diagnostics::render_human(&checked.sources, ds, color).as_bytes());
-        if let Some(summary) = diagnostics::summary(ds) {
-            let _ = writeln!(err, "error: {summary}");
-        }
-        let _ = writeln!(err, "error: no graph written: fix the errors above first");
+        let human = OutputArgs { message_format: MessageFormat::Human, color: ColorChoice::Auto, deny_warnings: false };
+        report(&checked, &human);
+        eprintln!("error: no graph written: fix the errors above first");
         return ExitCode::from(1);
     }
     let g = match nbh_compiler::graph::Graph::select(&checked.hir, &checked.sources, program) {

@@ -166,22 +166,7 @@ pub fn check_agent(
     agent: &ast::Agent,
     built: &[Option<AgentDef>],
 ) -> (AgentDef, SensorUse) {
-    let params: Vec<(String, Ty)> =
-        agent.params.iter().map(|p| (p.name.name.clone(), env.g.ty(&p.ty, diags))).collect();
-    let mut seen: BTreeMap<&str, Span> = BTreeMap::new();
-    for p in &agent.params {
-        if let Some(first) = seen.insert(&p.name.name, p.name.span) {
-            diags.push(
-                Diagnostic::error(
-                    Code::DuplicateName,
-                    format!("parameter `{}` declared twice", p.name.name),
-                    p.name.span,
-                    "again here",
-                )
-                .with_label(first, "first here"),
-            );
-        }
-    }
+    let params = crate::check::params(env.g, &agent.params, diags);
     if agent.layers.is_empty() {
         diags.push(
             Diagnostic::error(

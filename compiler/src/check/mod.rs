@@ -271,7 +271,7 @@ fn struct_cycles(g: &Globals, hir: &Hir, diags: &mut Diagnostics) {
     }
 }
 
-fn params(g: &Globals, ps: &[ast::Param], diags: &mut Diagnostics) -> Vec<(String, Ty)> {
+pub(crate) fn params(g: &Globals, ps: &[ast::Param], diags: &mut Diagnostics) -> Vec<(String, Ty)> {
     let mut seen = std::collections::BTreeMap::new();
     let mut out = Vec::new();
     for p in ps {
