@@ -85,7 +85,10 @@ fn start_emulator(nbh: &Path, protocol: u8, servos: u8) -> (Emulator, String) {
     (emulator, path.to_string())
 }
 
-fn run_script(port: &str, protocol: u8, servos: u8) {
+/// Runs the SDK script; `Err` only when the script could not open the pty at all (seen on
+/// sandboxes whose `/dev/pts` is remounted under running processes), which the caller retries
+/// with a new emulator. Every other failure panics.
+fn run_script(port: &str, protocol: u8, servos: u8) -> Result<(), String> {
     let script = workspace_root().join("tests/interop/dxl_sdk_interop.py");
     let mut child = Command::new("python3")
         .arg(&script)
@@ -108,9 +111,14 @@ fn run_script(port: &str, protocol: u8, servos: u8) {
     };
     let out = child.wait_with_output().expect("script output");
     let stdout = String::from_utf8_lossy(&out.stdout);
-    eprintln!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    eprintln!("{stdout}{stderr}");
+    if !status.success() && stderr.contains("could not open port") && !Path::new(port).exists() {
+        return Err(format!("the pty {port} vanished before the SDK could open it"));
+    }
     assert!(status.success(), "SDK interop on Protocol {protocol} failed:\n{stdout}");
     assert!(stdout.contains("all interop checks passed"));
+    Ok(())
 }
 
 #[test]
@@ -120,8 +128,19 @@ fn official_sdk_talks_to_the_emulator_on_protocol_1_and_2() {
     }
     let nbh = nbh_binary();
     for protocol in [1u8, 2] {
-        let (emulator, port) = start_emulator(&nbh, protocol, 3);
-        run_script(&port, protocol, 3);
-        drop(emulator);
+        let mut attempts = Vec::new();
+        loop {
+            let (emulator, port) = start_emulator(&nbh, protocol, 3);
+            let result = run_script(&port, protocol, 3);
+            drop(emulator);
+            match result {
+                Ok(()) => break,
+                Err(why) if attempts.len() < 4 => {
+                    eprintln!("retrying with a new pty: {why}");
+                    attempts.push(why);
+                }
+                Err(why) => panic!("the pty kept vanishing (an environment problem, not nbh): {attempts:?}, {why}"),
+            }
+        }
     }
 }
