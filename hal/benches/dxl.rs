@@ -13,7 +13,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group};
-use nbh_hal::dxl::emulator::{ChainConfig, EmulatedLink, PtyEmulator};
+use nbh_hal::dxl::emulator::{Chain, ChainConfig, EmulatedLink, PtyEmulator, serve};
 use nbh_hal::dxl::layout::{Layout, decode_state, encode_goal};
 use nbh_hal::dxl::packet::{BROADCAST_ID, BulkReadEntry, push_bulk_read};
 use nbh_hal::dxl::units::ComplianceMapping;
@@ -219,6 +219,24 @@ fn wire_time(c: &mut Criterion) {
         let link = EmulatedLink::new(&ChainConfig::uniform(protocol, model, N, 1_000_000)).expect("chain");
         let mut bus = BusMaster::start(link, config.clone()).expect("start");
         measure(&format!("logical time, {label}"), &mut bus, 200, true);
+
+        // Real time over the in-memory half-duplex pair: the emulator thread charges wire time
+        // as on the pty, without the kernel's pty hand-over per transaction.
+        {
+            let (master_end, servo_end) = nbh_hal::dxl::transport::memory_pair(1_000_000);
+            let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+            let flag = std::sync::Arc::clone(&stop);
+            let mut chain = Chain::new(&ChainConfig::uniform(protocol, model, N, 1_000_000)).expect("chain");
+            let server = std::thread::spawn(move || {
+                let mut servo_end = servo_end;
+                let _ = serve(&mut servo_end, &mut chain, &flag);
+            });
+            let mut bus = BusMaster::start(master_end, config.clone()).expect("start on the memory pair");
+            measure(&format!("memory pair real time, {label}"), &mut bus, 300, false);
+            drop(bus);
+            stop.store(true, std::sync::atomic::Ordering::Relaxed);
+            let _ = server.join();
+        }
 
         let emulator = PtyEmulator::spawn(&ChainConfig::uniform(protocol, model, N, 1_000_000)).expect("pty emulator");
         let port = SerialTransport::open(emulator.path(), 1_000_000).expect("open pty");
