@@ -5,8 +5,6 @@
 //! were skipped); agent parameters are evaluated per instance; sibling agents are ordered so
 //! that masters act before their slaves (declaration order otherwise).
 
-use std::collections::BTreeMap;
-
 use crate::check::consts::{Value, eval_with};
 use crate::hir::*;
 use crate::ir::*;
@@ -253,9 +251,4 @@ fn bind_index(hir: &Hir, index: Option<&TExpr>, params: &[Value]) -> Result<Opti
             _ => Err("a port index could not be evaluated".into()),
         },
     }
-}
-
-/// Which layer instances are due at `tick`, for tests and tools.
-pub fn due(ir: &Ir, tick: u64) -> BTreeMap<LayerInstId, bool> {
-    ir.layers.iter().enumerate().map(|(i, l)| (LayerInstId(i as u32), tick.is_multiple_of(l.period_ticks))).collect()
 }
