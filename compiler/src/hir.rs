@@ -22,6 +22,8 @@ macro_rules! ids {
         }
     )*};
 }
+/// Typed index types (also used by `ir.rs`).
+pub(crate) use ids;
 
 ids!(
     EnumId,

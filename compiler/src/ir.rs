@@ -13,17 +13,7 @@
 use crate::check::consts::Value;
 use crate::hir::{ActuatorId, AgentId, BehaviorId, Hir, PortId, SensorId, StateId};
 
-macro_rules! ids {
-    ($($name:ident),*) => {$(
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-        pub struct $name(pub u32);
-        impl $name {
-            pub fn index(self) -> usize { self.0 as usize }
-        }
-    )*};
-}
-
-ids!(InstanceId, LayerInstId);
+crate::hir::ids!(InstanceId, LayerInstId);
 
 #[derive(Clone, Debug)]
 pub struct Instance {
