@@ -83,7 +83,7 @@ pub fn build_files(
     }
     let names: Vec<String> = checked.sources.files().map(|(_, f)| f.name.clone()).collect();
     let hir = &checked.hir;
-    let code = on_big_stack(|| codegen::generate(hir, &names));
+    let code = codegen::generate(hir, &names);
     match code {
         Ok(code) => Ok((checked, Some(code))),
         Err(e) => {
@@ -119,7 +119,7 @@ pub fn check_sources(sources: &[(&str, &str)]) -> Checked {
     }
 }
 
-fn on_big_stack<T: Send>(f: impl FnOnce() -> T + Send) -> T {
+pub(crate) fn on_big_stack<T: Send>(f: impl FnOnce() -> T + Send) -> T {
     std::thread::scope(|scope| {
         match std::thread::Builder::new().name("nbh-compiler".into()).stack_size(STACK_BYTES).spawn_scoped(scope, f) {
             Ok(handle) => match handle.join() {

@@ -160,6 +160,22 @@ fn check_one(text: &str) {
     let json = render_json(&checked.sources, &checked.diagnostics);
     assert!(!human.contains("could not show source"), "bad span for input:\n{text}\n{human}");
     assert_eq!(json.lines().count(), checked.diagnostics.len());
+    // What checks clean goes through the rest of the pipeline: code generation and graphs.
+    if !checked.has_errors() {
+        let code = nbh_compiler::codegen::generate(&checked.hir, &["fuzz.nbh".to_string()]);
+        assert!(code.is_ok(), "codegen failed on a clean program: {:?}\n{text}", code.err());
+        let programs = checked.hir.programs.len();
+        let pick = checked.hir.programs.first().map(|p| p.name.clone());
+        let graph = nbh_compiler::graph::Graph::select(
+            &checked.hir,
+            &checked.sources,
+            if programs > 1 { pick.as_deref() } else { None },
+        );
+        if let Ok(g) = graph {
+            let _ = nbh_compiler::graph::dot::render(&g);
+            let _ = nbh_compiler::graph::svg::render(&nbh_compiler::graph::layout::layout(&g));
+        }
+    }
 }
 
 fn run(cases: usize, seed: u64) {

@@ -23,6 +23,11 @@ use names::ident;
 /// Generates the Rust for every program of `hir` (which must have checked without errors).
 /// `sources` are the file names shown in the header.
 pub fn generate(hir: &Hir, sources: &[String]) -> Result<String, String> {
+    // syn and prettyplease recurse once per `else if`: long chains need a big stack.
+    crate::on_big_stack(|| generate_here(hir, sources))
+}
+
+fn generate_here(hir: &Hir, sources: &[String]) -> Result<String, String> {
     let mut items = Vec::new();
     items.push(types(hir));
     let mut struct_names: BTreeMap<String, String> = BTreeMap::new();
