@@ -26,6 +26,18 @@ pub struct RunArgs {
     /// Plot the activations to FILE.svg or FILE.png.
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
+    /// Pace the ticks on the wall clock (absolute deadlines, SCHED_FIFO and locked memory when
+    /// permitted) and print the period jitter and overruns, as on the robot.
+    #[arg(long)]
+    realtime: bool,
+}
+
+/// Physical inputs at rest, outputs dropped: no simulator or robot is attached yet.
+struct Idle;
+
+impl<P: Program> nbh_runtime::program::Plant<P> for Idle {
+    fn sense(&mut self, _tick: nbh_runtime::clock::Tick, _inputs: &mut P::Inputs) {}
+    fn actuate(&mut self, _tick: nbh_runtime::clock::Tick, _outputs: &P::Outputs) {}
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -59,11 +71,23 @@ pub fn run(args: RunArgs) -> ExitCode {
 
 fn execute<P: Program + Default>(args: &RunArgs) -> Result<(), String> {
     let mut program = P::default();
-    let inputs = P::Inputs::default();
-    let mut outputs = P::Outputs::default();
     let mut recorder = TraceRecorder::new(P::SCHEMA, args.ticks).map_err(|e| e.to_string())?;
-    for _ in 0..args.ticks {
-        program.step(&inputs, &mut outputs, Some(&mut recorder));
+    if args.realtime {
+        let rt = nbh_runtime::clock::RtOptions::default();
+        let mut driver = nbh_runtime::clock::WallClockDriver::<P, _>::new(nbh_runtime::clock::SystemClock, &rt);
+        let status = driver.realtime();
+        println!("real time: SCHED_FIFO {}, memory locked {}", status.sched_fifo, status.memory_locked);
+        for warning in &status.warnings {
+            eprintln!("warning: {warning}");
+        }
+        driver.run(&mut program, &mut Idle, args.ticks, Some(&mut recorder));
+        println!("{}", driver.report());
+    } else {
+        let inputs = P::Inputs::default();
+        let mut outputs = P::Outputs::default();
+        for _ in 0..args.ticks {
+            program.step(&inputs, &mut outputs, Some(&mut recorder));
+        }
     }
     println!(
         "ran {} ticks of `{}` ({} layers), {} non-finite values held back",

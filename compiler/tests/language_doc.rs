@@ -33,7 +33,8 @@ fn every_example_of_the_language_reference_gives_what_it_claims() {
                 body.push('\n');
                 i += 1;
             }
-            let (kind, arg) = pending.take().unwrap_or_else(|| panic!("line {start}: an nbh block needs an expect or file comment"));
+            let (kind, arg) =
+                pending.take().unwrap_or_else(|| panic!("line {start}: an nbh block needs an expect or file comment"));
             if kind == "file:" {
                 support.push((arg, body));
             } else {
@@ -50,7 +51,11 @@ fn every_example_of_the_language_reference_gives_what_it_claims() {
         sources.insert(0, (name.as_str(), body.as_str()));
         // Support files are loaded through `use` only; check the example alone as the root.
         let checked = nbh_compiler::check_sources(&sources[..1]);
-        let checked = if checked.diagnostics.iter().any(|d| d.code.as_str() == "E0106") { nbh_compiler::check_sources(&sources) } else { checked };
+        let checked = if checked.diagnostics.iter().any(|d| d.code.as_str() == "E0106") {
+            nbh_compiler::check_sources(&sources)
+        } else {
+            checked
+        };
         let got: BTreeSet<&str> = checked.diagnostics.iter().map(|d| d.code.as_str()).collect();
         let want: BTreeSet<&str> = if expect.split(';').next().unwrap_or("").trim() == "clean" {
             BTreeSet::new()
