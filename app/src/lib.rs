@@ -1,0 +1,3 @@
+//! Library parts of the `nbh` application, shared by its binaries and tests.
+
+pub mod replay;
