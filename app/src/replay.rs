@@ -213,7 +213,7 @@ mod tests {
                             number: 1,
                             x: 4.0,
                             y: 0.0,
-                            theta: 3.14,
+                            theta: 3.0,
                             role: "goalie".into(),
                             fallen: i > 40,
                         },
