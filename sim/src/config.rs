@@ -1,0 +1,484 @@
+//! The simulator's parameters: one TOML file, every field optional with a documented default
+//! (the tables of docs/sim.md), units in the field docs (metres, seconds, radians, m/s).
+//!
+//! Guarantees: [`SimConfig::from_toml`] accepts exactly the files whose every value passes
+//! [`SimConfig::validate`]; an unknown key, a wrong type or an out-of-range value is an error that
+//! names the field (`ball.friction`), says what is wrong and what is accepted. Defaults are the
+//! RoboCup Humanoid KidSize field ([`SimConfig::kid_size`]); [`SimConfig::small`] is a 6 m × 4 m
+//! field like the one of the NimbRo 2007 paper.
+
+use std::fmt;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+/// Everything the simulator needs, by topic.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimConfig {
+    /// The fixed step (the programs' base period), s.
+    pub dt: f64,
+    pub field: FieldConfig,
+    pub ball: BallConfig,
+    pub robot: RobotConfig,
+    pub kick: KickConfig,
+    pub dive: DiveConfig,
+    pub contact: ContactConfig,
+    pub imu: ImuConfig,
+    pub camera: CameraConfig,
+    pub game: GameConfig,
+    pub network: NetworkConfig,
+}
+
+/// Field geometry. Lines are where the rules put them; goal posts stand on the goal line just
+/// outside the goal width (which is the inner distance between the posts).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FieldConfig {
+    /// Touch line length (goal line to goal line), m.
+    pub length: f64,
+    /// Goal line length, m.
+    pub width: f64,
+    /// Free strip around the lines that robots can walk on, m.
+    pub border: f64,
+    /// Inner distance between the goal posts, m.
+    pub goal_width: f64,
+    /// Depth of the goal behind the goal line, m.
+    pub goal_depth: f64,
+    /// Radius of goal posts, m.
+    pub post_radius: f64,
+    /// Distance of each penalty mark from its goal line, m.
+    pub penalty_mark_distance: f64,
+    /// Diameter of the centre circle, m.
+    pub centre_circle_diameter: f64,
+    /// Corner poles stand at the four corners.
+    pub corner_poles: bool,
+    /// Radius of corner poles and obstacle poles, m.
+    pub pole_radius: f64,
+    /// Obstacle poles (technical challenges), field coordinates [x, y] in m.
+    pub obstacles: Vec<[f64; 2]>,
+}
+
+/// The ball.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BallConfig {
+    /// Radius, m.
+    pub radius: f64,
+    /// Rolling friction: constant deceleration, m/s².
+    pub friction: f64,
+    /// Speed below which the ball stops, m/s.
+    pub stop_speed: f64,
+    /// Largest ball speed, m/s.
+    pub max_speed: f64,
+    /// Share of the normal speed kept in a bounce off a goal post, corner or obstacle pole.
+    pub post_restitution: f64,
+    /// Share of the normal (relative) speed kept in a bounce off a robot.
+    pub robot_restitution: f64,
+    /// A ball out of play is placed this far inside the line it crossed, m.
+    pub replace_inset: f64,
+}
+
+/// Robots: size and walking.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobotConfig {
+    /// Radius of the robot's footprint (collisions, occlusion), m.
+    pub radius: f64,
+    /// Relative odometry noise: each step's motion is scaled by 1 + N(0, σ) per axis.
+    pub odometry_noise: f64,
+    /// Extra heading noise per step, rad (σ).
+    pub heading_noise: f64,
+}
+
+/// Kicks: an impulse at the moment the foot meets the ball.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct KickConfig {
+    /// Duration of the whole kick motion (the `nbh_hal` kick: 2.8 s), s.
+    pub duration: f64,
+    /// Time from the start until the foot meets the ball (end of the swing keyframe), s.
+    pub contact_time: f64,
+    /// Ball speed of a kick with strength 0, m/s.
+    pub min_speed: f64,
+    /// Ball speed of a kick with strength 1, m/s.
+    pub max_speed: f64,
+    /// Relative speed noise (σ).
+    pub speed_noise: f64,
+    /// Direction noise (σ), rad.
+    pub angle_noise: f64,
+    /// The ball must be in front of the robot's centre by at most this, m.
+    pub reach: f64,
+    /// Lateral offset of each foot from the robot's centre line, m.
+    pub foot_offset: f64,
+    /// Largest lateral distance of the ball's centre from the kicking foot, m.
+    pub tolerance: f64,
+    /// Direction error of a ball hit at the edge of the tolerance, rad (it goes off to the side).
+    pub max_deflection: f64,
+}
+
+/// Goalie dives and the bend.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DiveConfig {
+    /// Duration of a side dive until the robot lies (the `nbh_hal` dive: 1.15 s), s.
+    pub duration: f64,
+    /// Duration of the bend (the `nbh_hal` bend: 2.5 s), s.
+    pub bend_duration: f64,
+    /// Time from the start until the body covers its region, s.
+    pub cover_delay: f64,
+    /// Sideways reach of a dive from the robot's centre, m.
+    pub reach: f64,
+    /// Half the depth (along the robot's x) of the covered region, m.
+    pub half_depth: f64,
+    /// Half the width of the region the bend covers, m.
+    pub bend_half_width: f64,
+    /// Share of the ball's speed kept when it bounces off the covering body.
+    pub restitution: f64,
+}
+
+/// Robot–robot contact, falls and getting up.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ContactConfig {
+    /// Closing speed below which a contact never makes a robot fall, m/s.
+    pub safe_speed: f64,
+    /// Fall probability per m/s of closing speed above `safe_speed`, at contact onset.
+    pub fall_per_speed: f64,
+    /// Time from losing balance to lying, s.
+    pub fall_time: f64,
+    /// Time lying before the get-up starts, s.
+    pub down_time: f64,
+    /// Duration of the get-up motion (the `nbh_hal` get-up from prone: 3.2 s), s.
+    pub getup_time: f64,
+}
+
+/// The inertial sensors.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImuConfig {
+    /// Accelerometer noise (σ), g.
+    pub accel_noise: f64,
+    /// Spread (σ) of the constant accelerometer bias drawn per robot, g.
+    pub accel_bias: f64,
+    /// Gyro noise (σ), rad/s.
+    pub gyro_noise: f64,
+    /// Spread (σ) of the constant gyro bias drawn per robot, rad/s.
+    pub gyro_bias: f64,
+}
+
+/// The three cameras and the percepts they give.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CameraConfig {
+    /// Yaw of each camera relative to the trunk, rad (paper: 0°, ±120°).
+    pub yaws: [f64; 3],
+    /// Horizontal field of view of each camera, rad (paper: 140°).
+    pub horizontal_fov: f64,
+    /// Vertical field of view, rad (paper: 90°).
+    pub vertical_fov: f64,
+    /// Camera height above the ground, m.
+    pub height: f64,
+    /// Downward tilt of the optical axes, rad. With the vertical field of view this sets the
+    /// nearest visible ground distance.
+    pub tilt: f64,
+    /// Largest ball range while standing, m.
+    pub ball_range: f64,
+    /// Largest ball range while walking (motion blur), m.
+    pub ball_range_walking: f64,
+    /// Largest range of goal posts, goals and corner poles, m.
+    pub landmark_range: f64,
+    /// Largest range of obstacles (robots, poles) and field markers, m.
+    pub obstacle_range: f64,
+    /// Range noise: σ = `noise_base` + `noise_per_m` · range, m.
+    pub noise_base: f64,
+    pub noise_per_m: f64,
+    /// Bearing noise (σ), rad.
+    pub bearing_noise: f64,
+    /// False negatives: miss probability = `miss_base` + `miss_per_m` · range.
+    pub miss_base: f64,
+    pub miss_per_m: f64,
+    /// Ball velocity estimate noise (σ), m/s.
+    pub velocity_noise: f64,
+}
+
+/// The GameController's timing and rules.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GameConfig {
+    /// Team numbers on the wire (home, away).
+    pub team_numbers: [u8; 2],
+    /// Length of one half of playing time, s.
+    pub half_duration: f64,
+    /// Time in initial before ready, s.
+    pub initial_time: f64,
+    /// Time in ready (robots walk to their kick-off positions), s.
+    pub ready_time: f64,
+    /// Time in set (nobody moves), s.
+    pub set_time: f64,
+    /// Half-time break (state finished between the halves), s.
+    pub half_time_break: f64,
+    /// Period of the GameController broadcast, s (real GC: 2 Hz).
+    pub broadcast_period: f64,
+    /// A robot whose centre leaves the field lines by more than this is removed, m.
+    pub leave_margin: f64,
+    /// Time a removed robot stays out before it re-enters at the touch line, s.
+    pub removal_time: f64,
+}
+
+/// The simulated WLAN between teammates.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NetworkConfig {
+    /// Mean latency, s.
+    pub latency: f64,
+    /// Uniform jitter added to the latency, s (latency + [0, jitter)).
+    pub jitter: f64,
+    /// Probability that one message to one teammate is lost.
+    pub loss: f64,
+    /// Largest message, bytes (HSL `TEAM_MESSAGE_MAX_SIZE`).
+    pub max_message: usize,
+    /// Largest number of messages in flight; more are dropped and counted.
+    pub capacity: usize,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig::kid_size()
+    }
+}
+
+impl SimConfig {
+    /// The current RoboCup Humanoid KidSize field (9 m × 6 m) and the defaults of docs/sim.md.
+    pub fn kid_size() -> SimConfig {
+        SimConfig {
+            dt: 0.012,
+            field: FieldConfig::default(),
+            ball: BallConfig::default(),
+            robot: RobotConfig::default(),
+            kick: KickConfig::default(),
+            dive: DiveConfig::default(),
+            contact: ContactConfig::default(),
+            imu: ImuConfig::default(),
+            camera: CameraConfig::default(),
+            game: GameConfig::default(),
+            network: NetworkConfig::default(),
+        }
+    }
+
+    /// A smaller field (6 m × 4 m, goals 1.5 m wide, the NimbRo 2007 paper's size), e.g. for
+    /// 2 v 2 and technical challenges; all other parameters as [`SimConfig::kid_size`].
+    pub fn small() -> SimConfig {
+        let mut config = SimConfig::kid_size();
+        config.field = FieldConfig {
+            length: 6.0,
+            width: 4.0,
+            border: 0.7,
+            goal_width: 1.5,
+            goal_depth: 0.5,
+            penalty_mark_distance: 1.5,
+            centre_circle_diameter: 1.2,
+            ..FieldConfig::default()
+        };
+        config
+    }
+
+    /// Parses a TOML document (missing keys take their defaults) and validates it.
+    pub fn from_toml(text: &str) -> Result<SimConfig, ConfigError> {
+        let config: SimConfig = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Reads, parses and validates a TOML file.
+    pub fn load(path: &Path) -> Result<SimConfig, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError::Read { path: path.display().to_string(), reason: e.to_string() })?;
+        SimConfig::from_toml(&text).map_err(|e| match e {
+            ConfigError::Parse(m) => ConfigError::Parse(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+
+    /// The configuration as TOML (every field, so it documents the defaults).
+    pub fn to_toml(&self) -> String {
+        // Serialising plain structs of numbers, bools and arrays cannot fail.
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Checks every value; the error names the first offending field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        use Rule::{NonNegative, Positive, Unit};
+        let f = &self.field;
+        let b = &self.ball;
+        let k = &self.kick;
+        let d = &self.dive;
+        let c = &self.contact;
+        let cam = &self.camera;
+        let g = &self.game;
+        let n = &self.network;
+        let checks: &[(&'static str, f64, Rule)] = &[
+            ("dt", self.dt, Positive),
+            ("field.length", f.length, Positive),
+            ("field.width", f.width, Positive),
+            ("field.border", f.border, NonNegative),
+            ("field.goal_width", f.goal_width, Positive),
+            ("field.goal_depth", f.goal_depth, Positive),
+            ("field.post_radius", f.post_radius, Positive),
+            ("field.penalty_mark_distance", f.penalty_mark_distance, Positive),
+            ("field.centre_circle_diameter", f.centre_circle_diameter, Positive),
+            ("field.pole_radius", f.pole_radius, Positive),
+            ("ball.radius", b.radius, Positive),
+            ("ball.friction", b.friction, Positive),
+            ("ball.stop_speed", b.stop_speed, NonNegative),
+            ("ball.max_speed", b.max_speed, Positive),
+            ("ball.post_restitution", b.post_restitution, Unit),
+            ("ball.robot_restitution", b.robot_restitution, Unit),
+            ("ball.replace_inset", b.replace_inset, NonNegative),
+            ("robot.radius", self.robot.radius, Positive),
+            ("robot.odometry_noise", self.robot.odometry_noise, NonNegative),
+            ("robot.heading_noise", self.robot.heading_noise, NonNegative),
+            ("kick.duration", k.duration, Positive),
+            ("kick.contact_time", k.contact_time, NonNegative),
+            ("kick.min_speed", k.min_speed, NonNegative),
+            ("kick.max_speed", k.max_speed, Positive),
+            ("kick.speed_noise", k.speed_noise, NonNegative),
+            ("kick.angle_noise", k.angle_noise, NonNegative),
+            ("kick.reach", k.reach, Positive),
+            ("kick.foot_offset", k.foot_offset, NonNegative),
+            ("kick.tolerance", k.tolerance, Positive),
+            ("kick.max_deflection", k.max_deflection, NonNegative),
+            ("dive.duration", d.duration, Positive),
+            ("dive.bend_duration", d.bend_duration, Positive),
+            ("dive.cover_delay", d.cover_delay, NonNegative),
+            ("dive.reach", d.reach, Positive),
+            ("dive.half_depth", d.half_depth, Positive),
+            ("dive.bend_half_width", d.bend_half_width, Positive),
+            ("dive.restitution", d.restitution, Unit),
+            ("contact.safe_speed", c.safe_speed, NonNegative),
+            ("contact.fall_per_speed", c.fall_per_speed, NonNegative),
+            ("contact.fall_time", c.fall_time, Positive),
+            ("contact.down_time", c.down_time, NonNegative),
+            ("contact.getup_time", c.getup_time, Positive),
+            ("imu.accel_noise", self.imu.accel_noise, NonNegative),
+            ("imu.accel_bias", self.imu.accel_bias, NonNegative),
+            ("imu.gyro_noise", self.imu.gyro_noise, NonNegative),
+            ("imu.gyro_bias", self.imu.gyro_bias, NonNegative),
+            ("camera.horizontal_fov", cam.horizontal_fov, Positive),
+            ("camera.vertical_fov", cam.vertical_fov, Positive),
+            ("camera.height", cam.height, Positive),
+            ("camera.tilt", cam.tilt, NonNegative),
+            ("camera.ball_range", cam.ball_range, Positive),
+            ("camera.ball_range_walking", cam.ball_range_walking, Positive),
+            ("camera.landmark_range", cam.landmark_range, Positive),
+            ("camera.obstacle_range", cam.obstacle_range, Positive),
+            ("camera.noise_base", cam.noise_base, NonNegative),
+            ("camera.noise_per_m", cam.noise_per_m, NonNegative),
+            ("camera.bearing_noise", cam.bearing_noise, NonNegative),
+            ("camera.miss_base", cam.miss_base, Unit),
+            ("camera.miss_per_m", cam.miss_per_m, NonNegative),
+            ("camera.velocity_noise", cam.velocity_noise, NonNegative),
+            ("game.half_duration", g.half_duration, Positive),
+            ("game.initial_time", g.initial_time, NonNegative),
+            ("game.ready_time", g.ready_time, NonNegative),
+            ("game.set_time", g.set_time, NonNegative),
+            ("game.half_time_break", g.half_time_break, NonNegative),
+            ("game.broadcast_period", g.broadcast_period, Positive),
+            ("game.leave_margin", g.leave_margin, NonNegative),
+            ("game.removal_time", g.removal_time, NonNegative),
+            ("network.latency", n.latency, NonNegative),
+            ("network.jitter", n.jitter, NonNegative),
+            ("network.loss", n.loss, Unit),
+        ];
+        for &(field, value, rule) in checks {
+            rule.check(field, value)?;
+        }
+        for (i, yaw) in cam.yaws.iter().enumerate() {
+            if !yaw.is_finite() {
+                return Err(ConfigError::invalid(
+                    "camera.yaws",
+                    format!("entry {i} is {yaw}"),
+                    "a finite angle in rad",
+                ));
+            }
+        }
+        for (i, [x, y]) in f.obstacles.iter().enumerate() {
+            if !x.is_finite() || !y.is_finite() {
+                return Err(ConfigError::invalid(
+                    "field.obstacles",
+                    format!("entry {i} is [{x}, {y}]"),
+                    "finite field coordinates in m",
+                ));
+            }
+        }
+        let relations: [(&'static str, bool, &'static str); 6] = [
+            ("field.goal_width", f.goal_width < f.width, "less than field.width"),
+            ("field.penalty_mark_distance", f.penalty_mark_distance < 0.5 * f.length, "less than half of field.length"),
+            ("kick.max_speed", k.max_speed >= k.min_speed, "at least kick.min_speed"),
+            ("kick.contact_time", k.contact_time < k.duration, "less than kick.duration"),
+            ("camera.ball_range_walking", cam.ball_range_walking <= cam.ball_range, "at most camera.ball_range"),
+            ("dive.cover_delay", d.cover_delay < d.duration, "less than dive.duration"),
+        ];
+        for (field, ok, what) in relations {
+            if !ok {
+                return Err(ConfigError::invalid(field, "out of range".to_string(), what));
+            }
+        }
+        if n.max_message == 0 || n.capacity == 0 {
+            let field = if n.max_message == 0 { "network.max_message" } else { "network.capacity" };
+            return Err(ConfigError::invalid(field, "0".to_string(), "a positive integer"));
+        }
+        Ok(())
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Rule {
+    Positive,
+    NonNegative,
+    Unit,
+}
+
+impl Rule {
+    fn check(self, field: &'static str, value: f64) -> Result<(), ConfigError> {
+        let (ok, what) = match self {
+            Rule::Positive => (value.is_finite() && value > 0.0, "a positive finite number"),
+            Rule::NonNegative => (value.is_finite() && value >= 0.0, "a finite number ≥ 0"),
+            Rule::Unit => (value.is_finite() && (0.0..=1.0).contains(&value), "a number in [0, 1]"),
+        };
+        if ok { Ok(()) } else { Err(ConfigError::invalid(field, value.to_string(), what)) }
+    }
+}
+
+/// Why a configuration was rejected.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConfigError {
+    /// The file could not be read.
+    Read { path: String, reason: String },
+    /// Not valid TOML, an unknown key or a wrong type (the message names the key and line).
+    Parse(String),
+    /// A value out of its range.
+    Invalid { field: &'static str, value: String, expected: &'static str },
+}
+
+impl ConfigError {
+    fn invalid(field: &'static str, value: String, expected: &'static str) -> ConfigError {
+        ConfigError::Invalid { field, value, expected }
+    }
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ConfigError::Read { path, reason } => {
+                write!(f, "cannot read simulator config {path}: {reason} (check the path)")
+            }
+            ConfigError::Parse(m) => write!(f, "bad simulator config: {m} (see docs/sim.md for the keys)"),
+            ConfigError::Invalid { field, value, expected } => {
+                write!(f, "bad simulator config: `{field}` is {value}, expected {expected} (see docs/sim.md)")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ConfigError {}

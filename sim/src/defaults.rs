@@ -1,0 +1,136 @@
+//! The documented defaults of every [`crate::config`] section (the tables of docs/sim.md).
+//!
+//! Guarantees: these values are the ones docs/sim.md lists; the motion durations equal those of
+//! the `nbh_hal` motions at the 12 ms base period (tested in `tests/config.rs`).
+
+use std::f64::consts::PI;
+
+use crate::config::{
+    BallConfig, CameraConfig, ContactConfig, DiveConfig, FieldConfig, GameConfig, ImuConfig, KickConfig, NetworkConfig,
+    RobotConfig,
+};
+
+impl Default for FieldConfig {
+    fn default() -> Self {
+        FieldConfig {
+            length: 9.0,
+            width: 6.0,
+            border: 1.0,
+            goal_width: 2.6,
+            goal_depth: 0.6,
+            post_radius: 0.05,
+            penalty_mark_distance: 1.5,
+            centre_circle_diameter: 1.5,
+            corner_poles: true,
+            pole_radius: 0.05,
+            obstacles: Vec::new(),
+        }
+    }
+}
+
+impl Default for BallConfig {
+    fn default() -> Self {
+        BallConfig {
+            radius: 0.075,
+            friction: 0.8,
+            stop_speed: 0.01,
+            max_speed: 6.0,
+            post_restitution: 0.6,
+            robot_restitution: 0.3,
+            replace_inset: 0.1,
+        }
+    }
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        RobotConfig { radius: 0.12, odometry_noise: 0.05, heading_noise: 0.0005 }
+    }
+}
+
+impl Default for KickConfig {
+    fn default() -> Self {
+        KickConfig {
+            duration: 2.8,
+            contact_time: 1.5,
+            min_speed: 0.5,
+            max_speed: 3.5,
+            speed_noise: 0.1,
+            angle_noise: 0.08,
+            reach: 0.32,
+            foot_offset: 0.055,
+            tolerance: 0.07,
+            max_deflection: 0.5,
+        }
+    }
+}
+
+impl Default for DiveConfig {
+    fn default() -> Self {
+        DiveConfig {
+            duration: 1.15,
+            bend_duration: 2.5,
+            cover_delay: 0.3,
+            reach: 0.6,
+            half_depth: 0.15,
+            bend_half_width: 0.3,
+            restitution: 0.3,
+        }
+    }
+}
+
+impl Default for ContactConfig {
+    fn default() -> Self {
+        ContactConfig { safe_speed: 0.15, fall_per_speed: 2.0, fall_time: 0.6, down_time: 1.0, getup_time: 3.2 }
+    }
+}
+
+impl Default for ImuConfig {
+    fn default() -> Self {
+        ImuConfig { accel_noise: 0.02, accel_bias: 0.02, gyro_noise: 0.02, gyro_bias: 0.03 }
+    }
+}
+
+impl Default for CameraConfig {
+    fn default() -> Self {
+        CameraConfig {
+            yaws: [0.0, 2.0 * PI / 3.0, -2.0 * PI / 3.0],
+            horizontal_fov: 140f64.to_radians(),
+            vertical_fov: 90f64.to_radians(),
+            height: 0.55,
+            tilt: 0.5,
+            ball_range: 4.5,
+            ball_range_walking: 2.5,
+            landmark_range: 9.0,
+            obstacle_range: 4.0,
+            noise_base: 0.02,
+            noise_per_m: 0.05,
+            bearing_noise: 0.02,
+            miss_base: 0.05,
+            miss_per_m: 0.05,
+            velocity_noise: 0.1,
+        }
+    }
+}
+
+impl Default for GameConfig {
+    fn default() -> Self {
+        GameConfig {
+            team_numbers: [1, 2],
+            half_duration: 600.0,
+            initial_time: 1.0,
+            ready_time: 30.0,
+            set_time: 5.0,
+            half_time_break: 10.0,
+            broadcast_period: 0.5,
+            leave_margin: 0.5,
+            removal_time: 30.0,
+        }
+    }
+}
+
+impl Default for NetworkConfig {
+    fn default() -> Self {
+        NetworkConfig { latency: 0.02, jitter: 0.02, loss: 0.05, max_message: 512, capacity: 1024 }
+    }
+}

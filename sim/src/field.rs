@@ -1,0 +1,110 @@
+//! Field geometry in field coordinates: origin at the centre mark, x along the touch lines
+//! towards the away team's goal (home defends −x), y to the left, metres.
+//!
+//! Guarantees: every landmark is computed once from a validated [`FieldConfig`]; posts stand on
+//! the goal lines just outside the goal width; [`Field::crossing`] classifies a ball position as
+//! in play, a goal for a team, or out over a touch line or a goal line.
+
+use nbh_runtime::Vec2;
+use serde::{Deserialize, Serialize};
+
+use crate::config::FieldConfig;
+use crate::gamecontroller::Team;
+
+/// A circular pole: goal post, corner pole or obstacle.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pole {
+    pub pos: Vec2,
+    pub radius: f64,
+}
+
+/// Where the ball is relative to the lines.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Crossing {
+    InPlay,
+    /// Wholly over the goal line between the posts: a goal scored by `Team`.
+    Goal(Team),
+    /// Wholly over a touch line.
+    TouchLine,
+    /// Wholly over a goal line outside the goal; the `Team` defends that goal line.
+    GoalLine(Team),
+}
+
+/// The field's landmarks.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Field {
+    pub half_length: f64,
+    pub half_width: f64,
+    pub border: f64,
+    pub half_goal_width: f64,
+    pub goal_depth: f64,
+    /// Goal posts: home left, home right, away left, away right (left/right as seen by the
+    /// goal's defender looking at the field).
+    pub posts: [Pole; 4],
+    /// Corner poles (if any), then obstacles: everything round the ball bounces off.
+    pub poles: Vec<Pole>,
+    /// Penalty marks: home (−x), away (+x).
+    pub penalty_marks: [Vec2; 2],
+    pub centre_circle_radius: f64,
+}
+
+impl Field {
+    /// The field of a validated configuration.
+    pub fn new(c: &FieldConfig) -> Field {
+        let (hl, hw) = (0.5 * c.length, 0.5 * c.width);
+        let py = 0.5 * c.goal_width + c.post_radius;
+        let post = |x: f64, y: f64| Pole { pos: Vec2::new(x, y), radius: c.post_radius };
+        let mut poles = Vec::new();
+        if c.corner_poles {
+            for (x, y) in [(-hl, -hw), (-hl, hw), (hl, -hw), (hl, hw)] {
+                poles.push(Pole { pos: Vec2::new(x, y), radius: c.pole_radius });
+            }
+        }
+        poles.extend(c.obstacles.iter().map(|&[x, y]| Pole { pos: Vec2::new(x, y), radius: c.pole_radius }));
+        Field {
+            half_length: hl,
+            half_width: hw,
+            border: c.border,
+            half_goal_width: 0.5 * c.goal_width,
+            goal_depth: c.goal_depth,
+            // The home goal's defender faces +x, so its left post is at +y; the away one's at −y.
+            posts: [post(-hl, py), post(-hl, -py), post(hl, -py), post(hl, py)],
+            poles,
+            penalty_marks: [
+                Vec2::new(-hl + c.penalty_mark_distance, 0.0),
+                Vec2::new(hl - c.penalty_mark_distance, 0.0),
+            ],
+            centre_circle_radius: 0.5 * c.centre_circle_diameter,
+        }
+    }
+
+    /// The centre of the goal `team` defends.
+    pub fn goal_centre(&self, team: Team) -> Vec2 {
+        Vec2::new(-team.attack_sign() * self.half_length, 0.0)
+    }
+
+    /// The posts of the goal `team` defends, (left, right) as seen by its defender.
+    pub fn goal_posts(&self, team: Team) -> [Pole; 2] {
+        match team {
+            Team::Home => [self.posts[0], self.posts[1]],
+            Team::Away => [self.posts[2], self.posts[3]],
+        }
+    }
+
+    /// Classifies a ball of radius `r` at `p`.
+    pub fn crossing(&self, p: Vec2, r: f64) -> Crossing {
+        let beyond_x = p.x.abs() > self.half_length + r;
+        if beyond_x {
+            // The goal that the ball is in (or behind) is defended by this team.
+            let defender = if p.x < 0.0 { Team::Home } else { Team::Away };
+            let in_goal = p.y.abs() < self.half_goal_width && p.x.abs() <= self.half_length + self.goal_depth;
+            return if in_goal { Crossing::Goal(defender.other()) } else { Crossing::GoalLine(defender) };
+        }
+        if p.y.abs() > self.half_width + r { Crossing::TouchLine } else { Crossing::InPlay }
+    }
+
+    /// True if `p` lies inside the lines extended by `margin`.
+    pub fn inside(&self, p: Vec2, margin: f64) -> bool {
+        p.x.abs() <= self.half_length + margin && p.y.abs() <= self.half_width + margin
+    }
+}
