@@ -360,7 +360,7 @@ impl World {
             let slot = usize::from(r.state.number.saturating_sub(1));
             let Some(p) = teams[r.state.team.index()].players.get_mut(slot) else { continue };
             if let Activity::Removed { left } = r.state.activity {
-                let secs = (f64::from(left) * self.config.dt).ceil().min(255.0) as u8;
+                let secs = (f64::from(left) * self.config.dt).round().min(255.0) as u8;
                 *p = RobotInfo { penalty: r.penalty, secs_till_unpenalised: secs, ..RobotInfo::default() };
             }
         }
