@@ -119,7 +119,7 @@ impl SimNetwork {
                 self.stats.lost += 1;
                 continue;
             }
-            let at = now + ((delay / self.dt).ceil().max(0.0) as u64).max(1);
+            let at = now.saturating_add(((delay / self.dt).ceil().max(0.0) as u64).max(1));
             self.seq += 1;
             self.queue.insert((to, at, self.seq), Message { from, sent: now, bytes: bytes.to_vec() });
             self.stats.queued += 1;

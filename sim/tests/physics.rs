@@ -270,3 +270,27 @@ fn a_robot_leaving_the_field_is_removed_and_re_enters() {
     assert_eq!(b - r, (1.0 / c.dt).round() as u64 + 1);
     assert!(w.field().inside(w.robot(0).unwrap().pose.position(), 0.01));
 }
+
+#[test]
+fn ball_bounces_off_a_standing_robot_with_the_robot_restitution() {
+    let c = quiet();
+    let mut w = playing(&c, 1, 0);
+    w.place_robot(0, Pose2::new(0.0, 0.0, 0.0));
+    w.place_ball(Vec2::new(1.0, 0.0), Vec2::new(-2.0, 0.0));
+    let mut before = 0.0;
+    let mut after = None;
+    for _ in 0..200 {
+        let v = w.ball().vel.x;
+        w.step(&[]);
+        if v < 0.0 && w.ball().vel.x > 0.0 && after.is_none() {
+            before = -v;
+            after = Some(w.ball().vel.x);
+        }
+    }
+    let after = after.expect("bounced");
+    // Friction of the impact step is applied before the bounce.
+    let expected = c.ball.robot_restitution * (before - c.ball.friction * c.dt);
+    assert!((after - expected).abs() < 1e-9, "{after} vs {expected}");
+    assert_eq!(w.last_touch(), Some(0));
+    assert!(w.ball().pos.x >= c.robot.radius + c.ball.radius - 1e-9);
+}

@@ -143,7 +143,7 @@ impl World {
             }
         }
         let dt = config.dt;
-        let t = |s: f64| to_ticks(s, dt) as u32;
+        let t = |s: f64| to_ticks(s, dt).min(u64::from(u32::MAX)) as u32;
         let timing = Timing {
             kick: t(config.kick.duration).max(1),
             kick_contact: t(config.kick.contact_time),
