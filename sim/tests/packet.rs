@@ -130,3 +130,73 @@ proptest! {
         prop_assert_eq!(Packet::decode(&p.encode()), Ok(p));
     }
 }
+
+mod legacy_hl12 {
+    use nbh_sim::gamecontroller::PacketError;
+    use nbh_sim::gamecontroller::hl12::{HL_PACKET_SIZE, HL_PICKUP_OR_INCAPABLE, HL_RETURN_SIZE, HlPacket, HlReturn};
+    use proptest::prelude::*;
+
+    fn sample() -> HlPacket {
+        let mut hsl = super::sample();
+        hsl.teams[0].players[10] =
+            nbh_sim::gamecontroller::RobotInfo { penalty: 7, secs_till_unpenalised: 30, warnings: 1, cautions: 0 };
+        let mut p = HlPacket::from_hsl(&hsl);
+        p.secondary_state_info = [1, 2, 3, 4];
+        p.teams[1].coach_message[252] = 0xAB;
+        p.teams[0].players[10].red_cards = 1;
+        p
+    }
+
+    #[test]
+    fn sizes_offsets_and_round_trip_follow_the_hl_v12_layout() {
+        assert_eq!((HL_PACKET_SIZE, HL_RETURN_SIZE), (688, 8));
+        let p = sample();
+        let b = p.encode();
+        assert_eq!(&b[0..6], &[b'R', b'G', b'm', b'e', 12, 0]);
+        assert_eq!((b[6], b[7], b[9], b[10], b[11]), (200, 4, 3, 1, 11));
+        assert_eq!(&b[13..17], &[1, 2, 3, 4]);
+        assert_eq!(u16::from_le_bytes([b[20], b[21]]), 0, "negative HSL time becomes 0");
+        assert_eq!(u16::from_le_bytes([b[22], b[23]]), 300);
+        assert_eq!((b[24], b[26], b[356], b[358]), (10, 3, 11, 2));
+        assert_eq!(b[356 + 7 + 252], 0xAB);
+        // Team 0's last player: penalty mapped to the HL code, 30 s, red card; team 0 keeper is 1.
+        let last = 24 + 266 + 6 * 10;
+        assert_eq!(&b[last..last + 6], &[HL_PICKUP_OR_INCAPABLE, 30, 1, 0, 1, 0]);
+        assert_eq!(b[24 + 266 + 5], 1, "goalkeeper flag of player 1");
+        assert_eq!(HlPacket::decode(&b), Ok(p));
+        let r = HlReturn { team: 10, player: 2, message: 2 };
+        assert_eq!(r.encode(), [b'R', b'G', b'r', b't', 2, 10, 2, 2]);
+        assert_eq!(HlReturn::decode(&r.encode()), Ok(r));
+    }
+
+    #[test]
+    fn bad_bytes_are_rejected() {
+        let b = sample().encode();
+        assert_eq!(HlPacket::decode(&b[..687]), Err(PacketError::Length { expected: 688, got: 687 }));
+        let mut x = b;
+        x[5] = 1;
+        assert_eq!(HlPacket::decode(&x), Err(PacketError::Version { expected: 12, got: 268 }));
+        let mut x = b;
+        x[24 + 266 + 5] = 7;
+        assert!(matches!(HlPacket::decode(&x), Err(PacketError::Value { field: "goalKeeper", .. })));
+        assert!(matches!(HlReturn::decode(b"RGrt\x02\x01\x01\x03"), Err(PacketError::Value { field: "message", .. })));
+    }
+
+    proptest! {
+        #[test]
+        fn decoding_any_bytes_never_panics(mut bytes in proptest::collection::vec(any::<u8>(), 0..700), fix in any::<bool>()) {
+            if fix && bytes.len() >= 12 {
+                bytes[0..6].copy_from_slice(&[b'R', b'G', b'm', b'e', 12, 0]);
+                bytes[9] %= 6;
+                bytes[10] %= 2;
+                bytes.resize(HL_PACKET_SIZE, 0);
+            }
+            if let Ok(p) = HlPacket::decode(&bytes) {
+                prop_assert_eq!(&p.encode()[..], &bytes[..]);
+            }
+            if let Ok(r) = HlReturn::decode(&bytes) {
+                prop_assert_eq!(&r.encode()[..], &bytes[..]);
+            }
+        }
+    }
+}

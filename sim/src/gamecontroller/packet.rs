@@ -104,7 +104,7 @@ pub enum PacketError {
     /// The first four bytes are not the expected magic.
     Header { expected: [u8; 4], got: [u8; 4] },
     /// An unsupported version.
-    Version { expected: u8, got: u8 },
+    Version { expected: u16, got: u16 },
     /// A field holds a value outside its range.
     Value { field: &'static str, offset: usize, value: u8 },
 }
@@ -179,7 +179,7 @@ fn check_frame(bytes: &[u8], size: usize, header: [u8; 4], version: u8) -> Resul
         return Err(PacketError::Header { expected: header, got });
     }
     if bytes[4] != version {
-        return Err(PacketError::Version { expected: version, got: bytes[4] });
+        return Err(PacketError::Version { expected: version.into(), got: bytes[4].into() });
     }
     Ok(())
 }
