@@ -294,3 +294,56 @@ fn ball_bounces_off_a_standing_robot_with_the_robot_restitution() {
     assert_eq!(w.last_touch(), Some(0));
     assert!(w.ball().pos.x >= c.robot.radius + c.ball.radius - 1e-9);
 }
+
+#[test]
+fn an_off_centre_kick_is_slower_and_goes_off_to_the_side() {
+    let c = quiet();
+    let kick_with_offset = |offset: f64| {
+        let mut w = playing(&c, 1, 0);
+        w.place_robot(0, Pose2::new(0.0, 0.0, 0.0));
+        let y = c.kick.foot_offset + offset;
+        let x = ((c.robot.radius + c.ball.radius + 0.01).powi(2) - y * y).max(0.0).sqrt() + 0.01;
+        w.place_ball(Vec2::new(x, y), Vec2::zeros());
+        let kick = Some(Kick { leg: Side::Left, strength: 1.0, yaw: 0.0 });
+        w.step(&[RobotCommand { kick, ..Default::default() }]);
+        for _ in 0..400 {
+            for e in w.step(&[]).iter() {
+                if let Event::Kick { speed, .. } = e {
+                    return Some((*speed, w.ball().vel.y.atan2(w.ball().vel.x)));
+                }
+            }
+        }
+        None
+    };
+    let (v0, a0) = kick_with_offset(0.0).unwrap();
+    let half = 0.5 * c.kick.tolerance;
+    let (v1, a1) = kick_with_offset(half).unwrap();
+    assert!((v1 - v0 * (1.0 - 0.5 * 0.25)).abs() < 1e-9, "{v1} vs {v0}");
+    assert!((a1 - a0 - 0.5 * c.kick.max_deflection).abs() < 1e-9, "{a1}");
+    let (_, a2) = kick_with_offset(-half).unwrap();
+    assert!((a2 + 0.5 * c.kick.max_deflection).abs() < 1e-9, "{a2}");
+    assert_eq!(kick_with_offset(1.5 * c.kick.tolerance), None, "outside the tolerance the kick misses");
+}
+
+#[test]
+fn a_ball_the_defenders_put_over_their_goal_line_gives_a_corner() {
+    let c = quiet();
+    let mut w = playing(&c, 1, 0);
+    // The home defender (robot 0) kicks the ball over its own goal line, beside the goal.
+    w.place_robot(0, Pose2::new(-3.0, 2.0, std::f64::consts::PI));
+    // Facing −x, the left foot is at −y.
+    w.place_ball(Vec2::new(-3.0 - 0.21, 2.0 - c.kick.foot_offset), Vec2::zeros());
+    let kick = Some(Kick { leg: Side::Left, strength: 1.0, yaw: 0.0 });
+    w.step(&[RobotCommand { kick, ..Default::default() }]);
+    let mut placed = None;
+    for _ in 0..400 {
+        for e in w.step(&[]).iter() {
+            if let Event::BallOut { placed: p, .. } = e {
+                placed = Some(*p);
+            }
+        }
+    }
+    let p = placed.expect("out");
+    let corner = Vec2::new(-(4.5 - c.ball.replace_inset), 3.0 - c.ball.replace_inset);
+    assert!((p - corner).norm() < 1e-9, "{p:?}");
+}
