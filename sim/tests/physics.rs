@@ -347,3 +347,24 @@ fn a_ball_the_defenders_put_over_their_goal_line_gives_a_corner() {
     let corner = Vec2::new(-(4.5 - c.ball.replace_inset), 3.0 - c.ball.replace_inset);
     assert!((p - corner).norm() < 1e-9, "{p:?}");
 }
+
+#[test]
+fn placing_with_non_finite_values_is_refused() {
+    let c = quiet();
+    let mut w = playing(&c, 1, 0);
+    let before = w.snapshot();
+    assert!(!w.place_ball(Vec2::new(f64::NAN, 0.0), Vec2::zeros()));
+    assert!(!w.place_ball(Vec2::zeros(), Vec2::new(0.0, f64::INFINITY)));
+    assert!(!w.place_robot(0, Pose2::new(0.0, f64::NAN, 0.0)));
+    assert!(!w.place_robot(5, Pose2::new(0.0, 0.0, 0.0)));
+    assert_eq!(w.snapshot(), before);
+    assert!(w.place_robot(0, Pose2::new(1.0, 0.0, 7.0)));
+    assert!((w.robot(0).unwrap().pose.theta - (7.0 - std::f64::consts::TAU)).abs() < 1e-12);
+    // Non-finite commands stand in for zero (the gait counts them), they do not poison the state.
+    let bad = RobotCommand { walk: Vec3::new(f64::NAN, 0.0, f64::INFINITY), gaze: f64::NAN, ..Default::default() };
+    for _ in 0..100 {
+        w.step(&[bad]);
+    }
+    let r = w.robot(0).unwrap();
+    assert!(r.pose.x.is_finite() && r.pose.y.is_finite() && r.pose.theta.is_finite() && r.gaze.is_finite());
+}

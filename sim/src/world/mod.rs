@@ -239,22 +239,31 @@ impl World {
     }
 
     /// Puts the ball at `pos` with velocity `vel` (set pieces, technical challenges, tests).
-    pub fn place_ball(&mut self, pos: Vec2, vel: Vec2) {
-        self.ball = BallState { pos, vel };
+    /// Returns false, and changes nothing, for a non-finite position or velocity.
+    pub fn place_ball(&mut self, pos: Vec2, vel: Vec2) -> bool {
+        let ok = pos.iter().chain(vel.iter()).all(|v| v.is_finite());
+        if ok {
+            self.ball = BallState { pos, vel };
+        }
+        ok
     }
 
-    /// Puts robot `robot` at `pose`, standing (ignored for an unknown index).
-    pub fn place_robot(&mut self, robot: usize, pose: Pose2) {
+    /// Puts robot `robot` at `pose`, standing. Returns false, and changes nothing, for an unknown
+    /// index or a non-finite pose.
+    pub fn place_robot(&mut self, robot: usize, pose: Pose2) -> bool {
         let template = self.gait_template;
-        if let Some(r) = self.robots.get_mut(robot) {
-            r.state.pose = pose;
-            r.state.velocity = Vec3::zeros();
-            r.state.activity = Activity::Walking;
-            r.state.tilt = Vec2::zeros();
-            r.gait = template;
-            r.gait_out = GaitOutput::default();
-            r.contacts = 0;
+        if ![pose.x, pose.y, pose.theta].iter().all(|v| v.is_finite()) {
+            return false;
         }
+        let Some(r) = self.robots.get_mut(robot) else { return false };
+        r.state.pose = Pose2::new(pose.x, pose.y, nbh_hal::body::gait::wrap_angle(pose.theta));
+        r.state.velocity = Vec3::zeros();
+        r.state.activity = Activity::Walking;
+        r.state.tilt = Vec2::zeros();
+        r.gait = template;
+        r.gait_out = GaitOutput::default();
+        r.contacts = 0;
+        true
     }
 
     /// Takes a robot off the field for `game.removal_time` (the referee's pick-up penalty); it

@@ -184,7 +184,8 @@ pub enum Event {
     GetUpDone {
         robot: usize,
     },
-    /// The robot was taken off the field (left the field, or removed by the referee).
+    /// The robot left the field and was taken off (`World::remove_robot` reports through its
+    /// return value instead).
     Removed {
         robot: usize,
     },
