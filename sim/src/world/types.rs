@@ -195,8 +195,10 @@ pub enum Event {
     },
 }
 
-/// Capacity of an [`Events`] list.
-pub const MAX_EVENTS: usize = 64;
+/// Capacity of an [`Events`] list: per robot at most one event of its own activity (dive started,
+/// kick or miss, got up, re-entered), one fall, one removal and one block; per tick at most two
+/// state changes, a goal or a ball out.
+pub const MAX_EVENTS: usize = 4 * 2 * crate::world::MAX_ROBOTS + 4;
 
 /// The events of one tick, in the order they happened.
 #[derive(Clone, Copy, Debug, PartialEq)]
