@@ -18,15 +18,25 @@ use serde::{Deserialize, Serialize};
 pub struct SimConfig {
     /// The fixed step (the programs' base period), s.
     pub dt: f64,
+    /// Field geometry.
     pub field: FieldConfig,
+    /// The ball.
     pub ball: BallConfig,
+    /// Robot size and walking noise.
     pub robot: RobotConfig,
+    /// Kicks.
     pub kick: KickConfig,
+    /// Goalie dives and the bend.
     pub dive: DiveConfig,
+    /// Robot–robot contact, falls and get-ups.
     pub contact: ContactConfig,
+    /// The inertial sensors.
     pub imu: ImuConfig,
+    /// The cameras and percepts.
     pub camera: CameraConfig,
+    /// GameController timing.
     pub game: GameConfig,
+    /// The team network.
     pub network: NetworkConfig,
 }
 
@@ -190,13 +200,15 @@ pub struct CameraConfig {
     pub landmark_range: f64,
     /// Largest range of obstacles (robots, poles) and field markers, m.
     pub obstacle_range: f64,
-    /// Range noise: σ = `noise_base` + `noise_per_m` · range, m.
+    /// Range noise: σ = `noise_base` + `noise_per_m` · range; the constant part, m.
     pub noise_base: f64,
+    /// Range noise: the part per metre of range.
     pub noise_per_m: f64,
     /// Bearing noise (σ), rad.
     pub bearing_noise: f64,
-    /// False negatives: miss probability = `miss_base` + `miss_per_m` · range.
+    /// False negatives: miss probability = `miss_base` + `miss_per_m` · range; the constant part.
     pub miss_base: f64,
+    /// False negatives: the part per metre of range, 1/m.
     pub miss_per_m: f64,
     /// Ball velocity estimate noise (σ), m/s.
     pub velocity_noise: f64,

@@ -290,14 +290,17 @@ impl World {
         self.tick as f64 * self.config.dt
     }
 
+    /// The configuration the world runs with.
     pub fn config(&self) -> &SimConfig {
         &self.config
     }
 
+    /// The field's landmarks.
     pub fn field(&self) -> &Field {
         &self.field
     }
 
+    /// The ball's true state.
     pub fn ball(&self) -> BallState {
         self.ball
     }
@@ -322,6 +325,7 @@ impl World {
         self.robots.get(robot).map(|r| r.gait_out)
     }
 
+    /// The GameController's state.
     pub fn game(&self) -> &Game {
         &self.game
     }

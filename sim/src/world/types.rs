@@ -230,10 +230,12 @@ impl Events {
         self.items[..self.len].iter().flatten()
     }
 
+    /// Number of events.
     pub fn len(&self) -> usize {
         self.len
     }
 
+    /// True if nothing happened.
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
