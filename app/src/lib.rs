@@ -1,3 +1,4 @@
 //! Library parts of the `nbh` application, shared by its binaries and tests.
 
+pub mod game;
 pub mod replay;

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod dxl;
+mod matches;
 mod run;
 
 #[derive(Parser)]
@@ -19,6 +20,8 @@ struct Cli {
 enum Command {
     /// Dynamixel tools: emulate a servo chain, scan a bus, read, write and ping servos.
     Dxl(dxl::DxlArgs),
+    /// Play a match in the simulator and print the result.
+    Match(matches::MatchArgs),
     /// Run a compiled program on the virtual clock and write its trace (MCAP, CSV, plot).
     Run(run::RunArgs),
 }
@@ -34,6 +37,7 @@ fn main() -> ExitCode {
     };
     match cli.command {
         Command::Dxl(args) => dxl::run(args),
+        Command::Match(args) => matches::run(args),
         Command::Run(args) => run::run(args),
     }
 }

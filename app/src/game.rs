@@ -1,0 +1,198 @@
+//! Playing a match: the simulator's world, one compiled team program per robot, the
+//! GameController of the world, and a replay of what happened.
+//!
+//! Guarantees: deterministic for a seed (logical time only); every robot runs its own instance
+//! of its team's program each base tick (12 ms); the match ends when the world's GameController
+//! says the game is over.
+
+use nbh_runtime::program::Program;
+use nbh_sim::{Activity, Event, GameState, Kick, RobotCommand, SimConfig, Team, World};
+
+use crate::replay::{Field, Frame, Replay, RobotFrame};
+
+/// The teams that can play (compiled from `behaviors/programs/`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TeamName {
+    Chaser,
+}
+
+impl TeamName {
+    pub const ALL: &'static [(&'static str, TeamName)] = &[("chaser", TeamName::Chaser)];
+
+    pub fn parse(name: &str) -> Result<TeamName, String> {
+        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, t)| *t).ok_or_else(|| {
+            let known: Vec<&str> = Self::ALL.iter().map(|(n, _)| *n).collect();
+            format!("unknown team `{name}`; the teams are: {}", known.join(", "))
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            TeamName::Chaser => "chaser",
+        }
+    }
+}
+
+pub struct MatchOptions {
+    pub players: usize,
+    pub seed: u64,
+    /// Length of a half in minutes; `None` keeps the configuration's.
+    pub half_minutes: Option<f64>,
+    /// Keep every n-th tick in the replay (`0`: no replay).
+    pub replay_every: u64,
+    /// Print events as they happen.
+    pub verbose: bool,
+}
+
+pub struct MatchOutcome {
+    pub score: [u32; 2],
+    pub ticks: u64,
+    pub falls: [u32; 2],
+    pub replay: Option<Replay>,
+}
+
+/// One robot's program, whatever its team.
+enum Brain {
+    Chaser(Box<nbh_behaviors::chaser::chaser::Robot>),
+}
+
+impl Brain {
+    fn new(team: TeamName) -> Self {
+        match team {
+            TeamName::Chaser => Brain::Chaser(Box::default()),
+        }
+    }
+
+    fn think(&mut self, world: &mut World, robot: usize) -> RobotCommand {
+        match self {
+            Brain::Chaser(program) => {
+                use nbh_behaviors::chaser::{Game, KickLeg, Percept};
+                let seen = world.percepts(robot);
+                let game = match world.game().state() {
+                    GameState::Initial => Game::Initial,
+                    GameState::Ready => Game::Ready,
+                    GameState::Set => Game::Set,
+                    GameState::Playing => Game::Playing,
+                    GameState::Finished => Game::Finished,
+                };
+                let inputs = nbh_behaviors::chaser::chaser::Inputs {
+                    ball: Percept { pos: seen.ball.pos, conf: seen.ball.conf },
+                    opponent_goal: Percept { pos: seen.opponent_goal.pos, conf: seen.opponent_goal.conf },
+                    game,
+                };
+                let mut out = nbh_behaviors::chaser::chaser::Outputs::default();
+                program.step(&inputs, &mut out, None);
+                let leg = match out.kick {
+                    KickLeg::None => None,
+                    KickLeg::Left => Some(nbh_hal::body::Side::Left),
+                    KickLeg::Right => Some(nbh_hal::body::Side::Right),
+                };
+                RobotCommand {
+                    walk: out.walk,
+                    kick: leg.map(|leg| Kick { leg, strength: 1.0, yaw: out.kick_yaw }),
+                    dive: None,
+                    gaze: 0.0,
+                }
+            }
+        }
+    }
+}
+
+fn fallen(activity: &Activity) -> bool {
+    matches!(activity, Activity::Falling { .. } | Activity::Down { .. } | Activity::GettingUp { .. })
+}
+
+/// Plays one match of `home` against `away`.
+pub fn play(
+    config: &SimConfig,
+    home: TeamName,
+    away: TeamName,
+    options: &MatchOptions,
+) -> Result<MatchOutcome, String> {
+    let mut config = config.clone();
+    if let Some(minutes) = options.half_minutes {
+        if !(minutes.is_finite() && minutes > 0.0 && minutes <= 60.0) {
+            return Err(format!("--half-minutes must be above 0 and at most 60, not {minutes}"));
+        }
+        config.game.half_duration = minutes * 60.0;
+    }
+    config.validate().map_err(|e| e.to_string())?;
+    let n = options.players;
+    let mut world = World::new(&config, options.seed, n, n).map_err(|e| e.to_string())?;
+    let mut brains: Vec<Brain> = (0..2 * n).map(|i| Brain::new(if i < n { home } else { away })).collect();
+    let names = [home.name(), away.name()];
+    let mut frames = Vec::new();
+    let mut falls = [0u32; 2];
+    let mut commands = vec![RobotCommand::default(); 2 * n];
+    // A generous bound: two halves, the break and stoppages many times over.
+    let limit = ((config.game.half_duration * 2.0 + config.game.half_time_break) / config.dt * 4.0) as u64 + 100_000;
+    let mut pending_events: Vec<String> = Vec::new();
+    while !world.game().over() {
+        if world.tick() > limit {
+            return Err(format!("the game did not end within {limit} ticks"));
+        }
+        for (i, brain) in brains.iter_mut().enumerate() {
+            commands[i] = brain.think(&mut world, i);
+        }
+        let events = world.step(&commands);
+        for event in events.iter() {
+            let text = match event {
+                Event::Goal { team } => {
+                    let s = world.game().score();
+                    Some(format!("goal: {} ({}:{})", names[usize::from(*team == Team::Away)], s[0], s[1]))
+                }
+                Event::Fall { robot } => {
+                    let team = usize::from(*robot >= n);
+                    falls[team] += 1;
+                    Some(format!("fall: {} robot {}", names[team], robot % n + 1))
+                }
+                Event::State(t) => Some(format!("{:?} → {:?}", t.from, t.to).to_uppercase()),
+                _ => None,
+            };
+            if let Some(text) = text {
+                if options.verbose {
+                    println!("[{:7.2} s] {text}", world.time());
+                }
+                pending_events.push(text);
+            }
+        }
+        if options.replay_every > 0 && world.tick() % options.replay_every == 0 {
+            let robots = (0..2 * n)
+                .filter_map(|i| world.robot(i).map(|r| (i, r)))
+                .map(|(i, r)| RobotFrame {
+                    team: u8::from(i >= n),
+                    number: r.number,
+                    x: r.pose.x,
+                    y: r.pose.y,
+                    theta: r.pose.theta,
+                    role: names[usize::from(i >= n)].to_string(),
+                    fallen: fallen(&r.activity),
+                })
+                .collect();
+            let s = world.game().score();
+            frames.push(Frame {
+                t: world.time(),
+                ball: [world.ball().pos.x, world.ball().pos.y],
+                robots,
+                score: [u32::from(s[0]), u32::from(s[1])],
+                state: format!("{:?}", world.game().state()).to_uppercase(),
+                events: std::mem::take(&mut pending_events),
+            });
+        }
+    }
+    let s = world.game().score();
+    let replay = (options.replay_every > 0).then(|| {
+        let f = &config.field;
+        let mut field = Field::kid_size();
+        field.length = f.length;
+        field.width = f.width;
+        field.goal_width = f.goal_width;
+        Replay {
+            title: format!("{} vs {} (seed {})", names[0], names[1], options.seed),
+            teams: [names[0].into(), names[1].into()],
+            field,
+            frames,
+        }
+    });
+    Ok(MatchOutcome { score: [u32::from(s[0]), u32::from(s[1])], ticks: world.tick(), falls, replay })
+}

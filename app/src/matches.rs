@@ -1,0 +1,82 @@
+//! `nbh match`: plays one game in the simulator and prints what happens, ending with
+//! `result: <home> <h>:<a> <away>`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+use nbh_app::game::{MatchOptions, TeamName, play};
+use nbh_sim::SimConfig;
+
+#[derive(Args)]
+pub struct MatchArgs {
+    /// Home team (defends −x).
+    #[arg(long, default_value = "chaser")]
+    home: String,
+    /// Away team.
+    #[arg(long, default_value = "chaser")]
+    away: String,
+    /// Players per team (1 to 11).
+    #[arg(long, default_value_t = 2)]
+    players: usize,
+    /// Seed of the simulator's noise; the same seed plays the same game.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Minutes per half (default: the configuration's, 10 minutes).
+    #[arg(long)]
+    half_minutes: Option<f64>,
+    /// Simulator configuration (TOML, every key optional; see docs/sim.md).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Write a self-contained HTML replay of the game.
+    #[arg(long, value_name = "FILE.html")]
+    replay: Option<PathBuf>,
+}
+
+pub fn run(args: MatchArgs) -> ExitCode {
+    let (home, away) = match (TeamName::parse(&args.home), TeamName::parse(&args.away)) {
+        (Ok(h), Ok(a)) => (h, a),
+        (Err(e), _) | (_, Err(e)) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if !(1..=11).contains(&args.players) {
+        eprintln!("error: --players must be between 1 and 11, not {}", args.players);
+        return ExitCode::from(2);
+    }
+    let config = match &args.config {
+        Some(path) => match SimConfig::load(path) {
+            Ok(c) => c,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        None => SimConfig::kid_size(),
+    };
+    let options = MatchOptions {
+        players: args.players,
+        seed: args.seed,
+        half_minutes: args.half_minutes,
+        replay_every: if args.replay.is_some() { 4 } else { 0 },
+        verbose: true,
+    };
+    println!("match: {} vs {}, {} v {}, seed {}", home.name(), away.name(), args.players, args.players, args.seed);
+    let outcome = match play(&config, home, away, &options) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if let (Some(path), Some(replay)) = (&args.replay, &outcome.replay) {
+        if let Err(e) = std::fs::write(path, nbh_app::replay::html(replay)) {
+            eprintln!("error: cannot write the replay `{}`: {e}", path.display());
+            return ExitCode::from(2);
+        }
+        println!("replay: {}", path.display());
+    }
+    println!("result: {} {}:{} {}", home.name(), outcome.score[0], outcome.score[1], away.name());
+    ExitCode::SUCCESS
+}

@@ -1,0 +1,54 @@
+//! `nbh match`: a short game of the compiled `chaser` team runs to its end with a valid score,
+//! follows the GameController's sequence, is the same for the same seed, and writes a replay.
+
+use std::process::Command;
+
+fn play(seed: &str, replay: Option<&std::path::Path>) -> (i32, String) {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_nbh"));
+    cmd.args(["match", "--players", "1", "--half-minutes", "0.5", "--seed", seed]);
+    if let Some(r) = replay {
+        cmd.arg("--replay").arg(r);
+    }
+    let out = cmd.output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+#[test]
+fn a_short_match_runs_to_the_end() {
+    let replay = std::env::temp_dir().join(format!("nbh-match-{}.html", std::process::id()));
+    let (code, out) = play("7", Some(&replay));
+    assert_eq!(code, 0, "{out}");
+    let last = out.lines().last().unwrap_or("");
+    let score = last
+        .strip_prefix("result: chaser ")
+        .and_then(|r| r.strip_suffix(" chaser"))
+        .unwrap_or_else(|| panic!("{last}"));
+    let (h, a) = score.split_once(':').unwrap();
+    assert!(h.parse::<u32>().is_ok() && a.parse::<u32>().is_ok(), "{last}");
+    // The GameController's sequence, in order, for both halves.
+    let mut at = 0;
+    for step in
+        ["INITIAL → READY", "READY → SET", "SET → PLAYING", "PLAYING → FINISHED", "SET → PLAYING", "PLAYING → FINISHED"]
+    {
+        at = out[at..]
+            .find(step)
+            .map(|i| at + i + step.len())
+            .unwrap_or_else(|| panic!("`{step}` missing or out of order:\n{out}"));
+    }
+    let html = std::fs::read_to_string(&replay).unwrap();
+    assert!(html.contains("replay-data") && html.contains("chaser vs chaser"));
+    assert_eq!(play("7", None).1.lines().last(), Some(last), "same seed, same game");
+}
+
+#[test]
+fn bad_arguments_exit_2() {
+    for args in [
+        &["match", "--home", "nosuchteam"][..],
+        &["match", "--players", "0"],
+        &["match", "--half-minutes", "-1"],
+        &["match", "--config", "/nonexistent.toml"],
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_nbh")).args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+}
