@@ -48,6 +48,10 @@ pub struct MatchOutcome {
     pub score: [u32; 2],
     pub ticks: u64,
     pub falls: [u32; 2],
+    /// Kicks that met the ball, per team.
+    pub kicks: [u32; 2],
+    /// Kick swings that found no ball.
+    pub missed: [u32; 2],
     pub replay: Option<Replay>,
 }
 
@@ -123,6 +127,7 @@ pub fn play(
     let names = [home.name(), away.name()];
     let mut frames = Vec::new();
     let mut falls = [0u32; 2];
+    let (mut kicks, mut missed) = ([0u32; 2], [0u32; 2]);
     let mut commands = vec![RobotCommand::default(); 2 * n];
     // A generous bound: two halves, the break and stoppages many times over.
     let limit = ((config.game.half_duration * 2.0 + config.game.half_time_break) / config.dt * 4.0) as u64 + 100_000;
@@ -147,6 +152,14 @@ pub fn play(
                     Some(format!("fall: {} robot {}", names[team], robot % n + 1))
                 }
                 Event::State(t) => Some(format!("{:?} → {:?}", t.from, t.to).to_uppercase()),
+                Event::Kick { robot, .. } => {
+                    kicks[usize::from(*robot >= n)] += 1;
+                    None
+                }
+                Event::KickMissed { robot } => {
+                    missed[usize::from(*robot >= n)] += 1;
+                    None
+                }
                 _ => None,
             };
             if let Some(text) = text {
@@ -194,5 +207,5 @@ pub fn play(
             frames,
         }
     });
-    Ok(MatchOutcome { score: [u32::from(s[0]), u32::from(s[1])], ticks: world.tick(), falls, replay })
+    Ok(MatchOutcome { score: [u32::from(s[0]), u32::from(s[1])], ticks: world.tick(), falls, kicks, missed, replay })
 }

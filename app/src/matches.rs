@@ -77,6 +77,12 @@ pub fn run(args: MatchArgs) -> ExitCode {
         }
         println!("replay: {}", path.display());
     }
+    for (team, name) in [(0, home.name()), (1, away.name())] {
+        println!(
+            "{name}: {} kicks ({} swings missed the ball), {} falls",
+            outcome.kicks[team], outcome.missed[team], outcome.falls[team]
+        );
+    }
     println!("result: {} {}:{} {}", home.name(), outcome.score[0], outcome.score[1], away.name());
     ExitCode::SUCCESS
 }
