@@ -203,8 +203,11 @@ fn emulate(a: EmulateArgs) -> Result<(), Failure> {
     };
     let interrupted = interrupt_flag();
     let emulator = PtyEmulator::spawn(&config).map_err(Failure::Usage)?;
-    println!("pty: {}", emulator.path());
-    println!(
+    // A client may close our stdout after reading the first line: never panic on that.
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "pty: {}", emulator.path());
+    let _ = writeln!(
+        out,
         "serving {} × {} (IDs {}) on Protocol {} at {} baud; Ctrl-C stops",
         config.servos.len(),
         model,
@@ -212,7 +215,8 @@ fn emulate(a: EmulateArgs) -> Result<(), Failure> {
         a.protocol,
         a.baud
     );
-    let _ = std::io::stdout().flush();
+    let _ = out.flush();
+    drop(out);
     while !interrupted.load(Ordering::SeqCst) && !emulator.is_finished() {
         std::thread::sleep(Duration::from_millis(50));
     }
