@@ -52,6 +52,10 @@ pub struct MatchOutcome {
     pub kicks: [u32; 2],
     /// Kick swings that found no ball.
     pub missed: [u32; 2],
+    /// Playing ticks on which each team touched the ball last.
+    pub possession: [u64; 2],
+    /// Seconds of play until each team first touched the ball (`None`: never).
+    pub first_touch: [Option<f64>; 2],
     pub replay: Option<Replay>,
 }
 
@@ -128,6 +132,9 @@ pub fn play(
     let mut frames = Vec::new();
     let mut falls = [0u32; 2];
     let (mut kicks, mut missed) = ([0u32; 2], [0u32; 2]);
+    let mut possession = [0u64; 2];
+    let mut first_touch: [Option<f64>; 2] = [None, None];
+    let mut played = 0u64;
     let mut commands = vec![RobotCommand::default(); 2 * n];
     // A generous bound: two halves, the break and stoppages many times over.
     let limit = ((config.game.half_duration * 2.0 + config.game.half_time_break) / config.dt * 4.0) as u64 + 100_000;
@@ -140,6 +147,14 @@ pub fn play(
             commands[i] = brain.think(&mut world, i);
         }
         let events = world.step(&commands);
+        if world.game().state() == GameState::Playing {
+            played += 1;
+            if let Some(robot) = world.last_touch() {
+                let team = usize::from(robot >= n);
+                possession[team] += 1;
+                first_touch[team].get_or_insert(played as f64 * config.dt);
+            }
+        }
         for event in events.iter() {
             let text = match event {
                 Event::Goal { team } => {
@@ -207,5 +222,14 @@ pub fn play(
             frames,
         }
     });
-    Ok(MatchOutcome { score: [u32::from(s[0]), u32::from(s[1])], ticks: world.tick(), falls, kicks, missed, replay })
+    Ok(MatchOutcome {
+        score: [u32::from(s[0]), u32::from(s[1])],
+        ticks: world.tick(),
+        falls,
+        kicks,
+        missed,
+        possession,
+        first_touch,
+        replay,
+    })
 }

@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 mod dxl;
 mod matches;
 mod run;
+mod tournament;
 
 #[derive(Parser)]
 #[command(name = "nbh", version, about = "Hierarchical reactive behavior control for humanoid soccer robots")]
@@ -22,6 +23,8 @@ enum Command {
     Dxl(dxl::DxlArgs),
     /// Play a match in the simulator and print the result.
     Match(matches::MatchArgs),
+    /// Play seeded games between two teams (sides swapped every other game) and print statistics.
+    Tournament(tournament::TournamentArgs),
     /// Run a compiled program on the virtual clock and write its trace (MCAP, CSV, plot).
     Run(run::RunArgs),
 }
@@ -39,5 +42,6 @@ fn main() -> ExitCode {
         Command::Dxl(args) => dxl::run(args),
         Command::Match(args) => matches::run(args),
         Command::Run(args) => run::run(args),
+        Command::Tournament(args) => tournament::run(args),
     }
 }

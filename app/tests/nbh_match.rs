@@ -52,3 +52,63 @@ fn bad_arguments_exit_2() {
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
     }
 }
+
+#[test]
+fn a_short_tournament_prints_its_statistics() {
+    let out = Command::new(env!("CARGO_BIN_EXE_nbh"))
+        .args([
+            "tournament",
+            "--home",
+            "chaser",
+            "--away",
+            "chaser",
+            "--games",
+            "4",
+            "--jobs",
+            "2",
+            "--players",
+            "1",
+            "--half-minutes",
+            "0.5",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    for line in [
+        "tournament: chaser vs chaser, 4 games",
+        "wins",
+        "goal difference: mean ",
+        "95% CI [",
+        "possession",
+        "falls per game",
+        "time to first touch",
+    ] {
+        assert!(text.contains(line), "missing `{line}`:\n{text}");
+    }
+    // Seeded: the same call gives the same statistics, whatever the number of jobs.
+    let again = Command::new(env!("CARGO_BIN_EXE_nbh"))
+        .args([
+            "tournament",
+            "--home",
+            "chaser",
+            "--away",
+            "chaser",
+            "--games",
+            "4",
+            "--jobs",
+            "1",
+            "--players",
+            "1",
+            "--half-minutes",
+            "0.5",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(String::from_utf8_lossy(&again.stdout), text);
+    let bad = Command::new(env!("CARGO_BIN_EXE_nbh"))
+        .args(["tournament", "--home", "chaser", "--away", "x"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
