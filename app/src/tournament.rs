@@ -76,7 +76,7 @@ pub fn run(args: TournamentArgs) -> ExitCode {
                             break;
                         }
                         // Sides swap every other game.
-                        let a_home = k % 2 == 0;
+                        let a_home = k.is_multiple_of(2);
                         let (home, away) = if a_home { (a, b) } else { (b, a) };
                         mine.push(play(&config, home, away, &options(k)).map(|o| (k, o, a_home)));
                         let d = done.fetch_add(1, Ordering::Relaxed) + 1;
