@@ -233,3 +233,51 @@ pub fn play(
         replay,
     })
 }
+
+/// How one penalty kick ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PenaltyResult {
+    Scored,
+    Saved,
+    Missed,
+}
+
+/// Longest time a penalty may take, s.
+pub const PENALTY_SECONDS: f64 = 40.0;
+
+/// One penalty kick: `striker`'s robot starts 1 m behind the ball on the penalty mark in front of
+/// the goal `keeper`'s robot defends. Scored when the ball enters that goal within
+/// [`PENALTY_SECONDS`]; saved when the keeper stops it; missed otherwise.
+pub fn penalty(config: &SimConfig, striker: TeamName, keeper: TeamName, seed: u64) -> Result<PenaltyResult, String> {
+    config.validate().map_err(|e| e.to_string())?;
+    let mut world = World::new(config, seed, 1, 1).map_err(|e| e.to_string())?;
+    let mark = world.field().penalty_marks[1];
+    let half_length = world.field().half_length;
+    world.set_game_state(GameState::Playing);
+    world.place_ball(mark, nbh_runtime::Vec2::zeros());
+    world.place_robot(0, nbh_runtime::Pose2::new(mark.x - 1.0, mark.y, 0.0));
+    world.place_robot(1, nbh_runtime::Pose2::new(half_length - 0.1, 0.0, std::f64::consts::PI));
+    let mut brains = [Brain::new(striker), Brain::new(keeper)];
+    let mut commands = [RobotCommand::default(); 2];
+    let ticks = (PENALTY_SECONDS / config.dt) as u64;
+    let mut saved = false;
+    for _ in 0..ticks {
+        for (i, brain) in brains.iter_mut().enumerate() {
+            commands[i] = brain.think(&mut world, i);
+        }
+        for event in world.step(&commands).iter() {
+            match event {
+                Event::Goal { team: Team::Home } => return Ok(PenaltyResult::Scored),
+                Event::Goal { team: Team::Away } | Event::BallOut { .. } => {
+                    return Ok(if saved { PenaltyResult::Saved } else { PenaltyResult::Missed });
+                }
+                Event::Blocked { robot: 1 } => saved = true,
+                _ => {}
+            }
+        }
+        if world.game().state() != GameState::Playing {
+            break;
+        }
+    }
+    Ok(if saved { PenaltyResult::Saved } else { PenaltyResult::Missed })
+}

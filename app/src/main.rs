@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 
 mod dxl;
 mod matches;
+mod penalty;
 mod run;
 mod tournament;
 
@@ -23,6 +24,8 @@ enum Command {
     Dxl(dxl::DxlArgs),
     /// Play a match in the simulator and print the result.
     Match(matches::MatchArgs),
+    /// Penalty kicks of the home striker against the away goalie.
+    Penalty(penalty::PenaltyArgs),
     /// Play seeded games between two teams (sides swapped every other game) and print statistics.
     Tournament(tournament::TournamentArgs),
     /// Run a compiled program on the virtual clock and write its trace (MCAP, CSV, plot).
@@ -41,6 +44,7 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Dxl(args) => dxl::run(args),
         Command::Match(args) => matches::run(args),
+        Command::Penalty(args) => penalty::run(args),
         Command::Run(args) => run::run(args),
         Command::Tournament(args) => tournament::run(args),
     }

@@ -112,3 +112,22 @@ fn a_short_tournament_prints_its_statistics() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
 }
+
+#[test]
+fn penalties_end_with_the_score_line() {
+    let run =
+        || Command::new(env!("CARGO_BIN_EXE_nbh")).args(["penalty", "--kicks", "5", "--seed", "3"]).output().unwrap();
+    let out = run();
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    let last = text.lines().last().unwrap_or("");
+    let counts =
+        last.strip_prefix("penalties: ").and_then(|r| r.strip_suffix(" scored")).unwrap_or_else(|| panic!("{last}"));
+    let (k, n) = counts.split_once('/').unwrap();
+    assert_eq!(n, "5");
+    assert!(k.parse::<u32>().unwrap() <= 5);
+    assert_eq!(text.lines().filter(|l| l.starts_with("kick ")).count(), 5);
+    assert_eq!(String::from_utf8_lossy(&run().stdout), text, "seeded");
+    let bad = Command::new(env!("CARGO_BIN_EXE_nbh")).args(["penalty", "--kicks", "0"]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}

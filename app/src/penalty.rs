@@ -1,0 +1,56 @@
+//! `nbh penalty`: penalty kicks of the home team's striker against the away team's goalie,
+//! ending with `penalties: <k>/<n> scored`.
+
+use std::process::ExitCode;
+
+use clap::Args;
+use nbh_app::game::{PenaltyResult, TeamName, penalty};
+use nbh_sim::SimConfig;
+
+#[derive(Args)]
+pub struct PenaltyArgs {
+    /// The striker's team.
+    #[arg(long, default_value = "chaser")]
+    home: String,
+    /// The goalie's team.
+    #[arg(long, default_value = "chaser")]
+    away: String,
+    /// Number of kicks (1 to 10,000).
+    #[arg(long, default_value_t = 10)]
+    kicks: usize,
+    /// Seed of the first kick; kick k uses seed + k.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+pub fn run(args: PenaltyArgs) -> ExitCode {
+    let (home, away) = match (TeamName::parse(&args.home), TeamName::parse(&args.away)) {
+        (Ok(h), Ok(a)) => (h, a),
+        (Err(e), _) | (_, Err(e)) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if !(1..=10_000).contains(&args.kicks) {
+        eprintln!("error: --kicks must be between 1 and 10000, not {}", args.kicks);
+        return ExitCode::from(2);
+    }
+    let config = SimConfig::kid_size();
+    let mut scored = 0;
+    for k in 0..args.kicks {
+        match penalty(&config, home, away, args.seed.wrapping_add(k as u64)) {
+            Ok(result) => {
+                if result == PenaltyResult::Scored {
+                    scored += 1;
+                }
+                println!("kick {}: {result:?}", k + 1);
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    println!("penalties: {scored}/{} scored", args.kicks);
+    ExitCode::SUCCESS
+}
