@@ -42,6 +42,8 @@ pub struct MatchOptions {
     pub replay_every: u64,
     /// Print events as they happen.
     pub verbose: bool,
+    /// Pace the game at wall-clock speed (absolute deadlines), to watch it live.
+    pub realtime: bool,
 }
 
 pub struct MatchOutcome {
@@ -139,7 +141,15 @@ pub fn play(
     // A generous bound: two halves, the break and stoppages many times over.
     let limit = ((config.game.half_duration * 2.0 + config.game.half_time_break) / config.dt * 4.0) as u64 + 100_000;
     let mut pending_events: Vec<String> = Vec::new();
+    let started = std::time::Instant::now();
     while !world.game().over() {
+        if options.realtime {
+            // Absolute deadlines: a late tick does not push the later ones back.
+            let due = started + std::time::Duration::from_secs_f64(world.tick() as f64 * config.dt);
+            if let Some(wait) = due.checked_duration_since(std::time::Instant::now()) {
+                std::thread::sleep(wait);
+            }
+        }
         if world.tick() > limit {
             return Err(format!("the game did not end within {limit} ticks"));
         }

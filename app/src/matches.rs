@@ -28,6 +28,9 @@ pub struct MatchArgs {
     /// Simulator configuration (TOML, every key optional; see docs/sim.md).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
+    /// Play at wall-clock speed instead of as fast as possible.
+    #[arg(long)]
+    realtime: bool,
     /// Write a self-contained HTML replay of the game.
     #[arg(long, value_name = "FILE.html")]
     replay: Option<PathBuf>,
@@ -61,6 +64,7 @@ pub fn run(args: MatchArgs) -> ExitCode {
         half_minutes: args.half_minutes,
         replay_every: if args.replay.is_some() { 4 } else { 0 },
         verbose: true,
+        realtime: args.realtime,
     };
     println!("match: {} vs {}, {} v {}, seed {}", home.name(), away.name(), args.players, args.players, args.seed);
     let outcome = match play(&config, home, away, &options) {

@@ -63,6 +63,7 @@ pub fn run(args: TournamentArgs) -> ExitCode {
         half_minutes: args.half_minutes,
         replay_every: 0,
         verbose: false,
+        realtime: false,
     };
     // Each game: (index, A's goals, B's goals, outcome seen from A).
     let results: Vec<Result<(usize, MatchOutcome, bool), String>> = std::thread::scope(|scope| {
