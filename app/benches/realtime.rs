@@ -27,6 +27,7 @@ fn main() {
                 replay_every: 0,
                 verbose: false,
                 realtime: false,
+                record: false,
             };
             let start = Instant::now();
             let outcome = play(&config, TeamName::Chaser, TeamName::Chaser, &options).expect("game");

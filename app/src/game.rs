@@ -6,6 +6,7 @@
 //! says the game is over.
 
 use nbh_runtime::program::Program;
+use nbh_runtime::trace::{ColumnKind, TraceRecorder, TraceTable};
 use nbh_sim::{Activity, Event, GameState, Kick, RobotCommand, SimConfig, Team, World};
 
 use crate::replay::{Field, Frame, Replay, RobotFrame};
@@ -44,6 +45,8 @@ pub struct MatchOptions {
     pub verbose: bool,
     /// Pace the game at wall-clock speed (absolute deadlines), to watch it live.
     pub realtime: bool,
+    /// Record the world state and every robot's program trace (for `--mcap`).
+    pub record: bool,
 }
 
 pub struct MatchOutcome {
@@ -58,24 +61,41 @@ pub struct MatchOutcome {
     pub possession: [u64; 2],
     /// Seconds of play until each team first touched the ball (`None`: never).
     pub first_touch: [Option<f64>; 2],
+    /// The world and every robot's traces, when recorded.
+    pub traces: Option<MatchTraces>,
     pub replay: Option<Replay>,
 }
 
-/// One robot's program, whatever its team.
-enum Brain {
+/// One robot's program, whatever its team, and its trace when the match records one.
+struct Brain {
+    program: Program_,
+    trace: Option<TraceRecorder>,
+}
+
+enum Program_ {
     Chaser(Box<nbh_behaviors::chaser::chaser::Robot>),
 }
 
 impl Brain {
     fn new(team: TeamName) -> Self {
-        match team {
-            TeamName::Chaser => Brain::Chaser(Box::default()),
-        }
+        let program = match team {
+            TeamName::Chaser => Program_::Chaser(Box::default()),
+        };
+        Brain { program, trace: None }
+    }
+
+    /// Starts recording every layer step (the newest `ticks` ticks are kept).
+    fn record(&mut self, ticks: u64) -> Result<(), String> {
+        let schema = match self.program {
+            Program_::Chaser(_) => <nbh_behaviors::chaser::chaser::Robot as Program>::SCHEMA,
+        };
+        self.trace = Some(TraceRecorder::new(schema, ticks).map_err(|e| e.to_string())?);
+        Ok(())
     }
 
     fn think(&mut self, world: &mut World, robot: usize) -> RobotCommand {
-        match self {
-            Brain::Chaser(program) => {
+        match &mut self.program {
+            Program_::Chaser(program) => {
                 use nbh_behaviors::chaser::{Game, KickLeg, Percept};
                 let seen = world.percepts(robot);
                 let game = match world.game().state() {
@@ -91,7 +111,7 @@ impl Brain {
                     game,
                 };
                 let mut out = nbh_behaviors::chaser::chaser::Outputs::default();
-                program.step(&inputs, &mut out, None);
+                program.step(&inputs, &mut out, self.trace.as_mut());
                 let leg = match out.kick {
                     KickLeg::None => None,
                     KickLeg::Left => Some(nbh_hal::body::Side::Left),
@@ -130,6 +150,13 @@ pub fn play(
     let n = options.players;
     let mut world = World::new(&config, options.seed, n, n).map_err(|e| e.to_string())?;
     let mut brains: Vec<Brain> = (0..2 * n).map(|i| Brain::new(if i < n { home } else { away })).collect();
+    let capacity = ((config.game.half_duration * 2.0 + config.game.half_time_break) / config.dt * 1.5) as u64 + 20_000;
+    let mut world_rows: Vec<(u64, Vec<f64>)> = Vec::new();
+    if options.record {
+        for brain in &mut brains {
+            brain.record(capacity)?;
+        }
+    }
     let names = [home.name(), away.name()];
     let mut frames = Vec::new();
     let mut falls = [0u32; 2];
@@ -194,6 +221,28 @@ pub fn play(
                 pending_events.push(text);
             }
         }
+        if options.record {
+            let ball = world.ball();
+            let s = world.game().score();
+            let mut row = vec![
+                ball.pos.x,
+                ball.pos.y,
+                ball.vel.x,
+                ball.vel.y,
+                f64::from(s[0]),
+                f64::from(s[1]),
+                world.game().state() as u8 as f64,
+            ];
+            for i in 0..2 * n {
+                match world.robot(i) {
+                    Some(r) => {
+                        row.extend([r.pose.x, r.pose.y, r.pose.theta, if fallen(&r.activity) { 1.0 } else { 0.0 }])
+                    }
+                    None => row.extend([f64::NAN; 4]),
+                }
+            }
+            world_rows.push((world.tick(), row));
+        }
         if options.replay_every > 0 && world.tick() % options.replay_every == 0 {
             let robots = (0..2 * n)
                 .filter_map(|i| world.robot(i).map(|r| (i, r)))
@@ -232,7 +281,29 @@ pub fn play(
             frames,
         }
     });
+    let traces = options.record.then(|| {
+        let mut columns = ["ball.x", "ball.y", "ball.vx", "ball.vy", "score.home", "score.away", "game_state"]
+            .map(String::from)
+            .to_vec();
+        let mut layers = Vec::new();
+        for (i, brain) in brains.into_iter().enumerate() {
+            let team = if i < n { "home" } else { "away" };
+            let name = format!("{team}{}", i % n + 1);
+            columns.extend(["x", "y", "theta", "fallen"].map(|c| format!("{name}.{c}")));
+            if let Some(trace) = brain.trace {
+                layers.push((name, trace));
+            }
+        }
+        MatchTraces {
+            program: format!("{} vs {}", names[0], names[1]),
+            base_period_us: (config.dt * 1e6).round() as u64,
+            columns,
+            world: world_rows,
+            robots: layers,
+        }
+    });
     Ok(MatchOutcome {
+        traces,
         score: [u32::from(s[0]), u32::from(s[1])],
         ticks: world.tick(),
         falls,
@@ -290,4 +361,100 @@ pub fn penalty(config: &SimConfig, striker: TeamName, keeper: TeamName, seed: u6
         }
     }
     Ok(if saved { PenaltyResult::Saved } else { PenaltyResult::Missed })
+}
+
+/// The world state of every tick and every robot's program trace, as one [`TraceTable`] whose
+/// first layer is `world` and whose other layers are the robots' layers under `home1/`, ...
+pub struct MatchTraces {
+    program: String,
+    base_period_us: u64,
+    columns: Vec<String>,
+    world: Vec<(u64, Vec<f64>)>,
+    robots: Vec<(String, TraceRecorder)>,
+}
+
+impl MatchTraces {
+    /// (robot, layer in its recorder) of a combined layer index ≥ 1, and the layer's path.
+    fn locate(&self, layer: usize) -> Option<(&TraceRecorder, usize)> {
+        let mut left = layer.checked_sub(1)?;
+        for (_, rec) in &self.robots {
+            if left < rec.layer_count() {
+                return Some((rec, left));
+            }
+            left -= rec.layer_count();
+        }
+        None
+    }
+
+    /// Paths of all layers, in order.
+    pub fn paths(&self) -> Vec<String> {
+        let mut out = vec!["world".to_string()];
+        for (name, rec) in &self.robots {
+            out.extend((0..rec.layer_count()).map(|l| format!("{name}/{}", rec.layer_path(l))));
+        }
+        out
+    }
+}
+
+/// A [`MatchTraces`] with its layer paths computed once (the trait returns `&str`).
+pub struct MatchTable<'a> {
+    traces: &'a MatchTraces,
+    paths: Vec<String>,
+}
+
+impl<'a> MatchTable<'a> {
+    pub fn new(traces: &'a MatchTraces) -> Self {
+        Self { traces, paths: traces.paths() }
+    }
+}
+
+impl TraceTable for MatchTable<'_> {
+    fn program(&self) -> &str {
+        &self.traces.program
+    }
+    fn base_period_us(&self) -> u64 {
+        self.traces.base_period_us
+    }
+    fn layer_count(&self) -> usize {
+        self.paths.len()
+    }
+    fn layer_path(&self, layer: usize) -> &str {
+        self.paths.get(layer).map_or("", String::as_str)
+    }
+    fn layer_period_ticks(&self, layer: usize) -> u32 {
+        match self.traces.locate(layer) {
+            Some((rec, l)) => rec.layer_period_ticks(l),
+            None => 1,
+        }
+    }
+    fn column_count(&self, layer: usize) -> usize {
+        match self.traces.locate(layer) {
+            Some((rec, l)) => rec.column_count(l),
+            None => self.traces.columns.len(),
+        }
+    }
+    fn column(&self, layer: usize, column: usize) -> (&str, ColumnKind) {
+        match self.traces.locate(layer) {
+            Some((rec, l)) => rec.column(l, column),
+            None => (self.traces.columns.get(column).map_or("", String::as_str), ColumnKind::Sensor),
+        }
+    }
+    fn row_count(&self, layer: usize) -> usize {
+        match self.traces.locate(layer) {
+            Some((rec, l)) => rec.row_count(l),
+            None => self.traces.world.len(),
+        }
+    }
+    fn row_at(&self, layer: usize, row: usize) -> (u64, &[f64]) {
+        match self.traces.locate(layer) {
+            Some((rec, l)) => rec.row_at(l, row),
+            None => self.traces.world.get(row).map_or((0, &[][..]), |(t, v)| (*t, v.as_slice())),
+        }
+    }
+    fn dropped_rows(&self, layer: usize) -> u64 {
+        match self.traces.locate(layer) {
+            Some((rec, l)) => rec.dropped_rows(l),
+            None => 0,
+        }
+    }
 }

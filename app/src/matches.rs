@@ -31,6 +31,9 @@ pub struct MatchArgs {
     /// Play at wall-clock speed instead of as fast as possible.
     #[arg(long)]
     realtime: bool,
+    /// Write the world state and every robot's behavior traces as MCAP (Foxglove, PlotJuggler).
+    #[arg(long, value_name = "FILE.mcap")]
+    mcap: Option<PathBuf>,
     /// Write a self-contained HTML replay of the game.
     #[arg(long, value_name = "FILE.html")]
     replay: Option<PathBuf>,
@@ -65,6 +68,7 @@ pub fn run(args: MatchArgs) -> ExitCode {
         replay_every: if args.replay.is_some() { 4 } else { 0 },
         verbose: true,
         realtime: args.realtime,
+        record: args.mcap.is_some(),
     };
     println!("match: {} vs {}, {} v {}, seed {}", home.name(), away.name(), args.players, args.players, args.seed);
     let outcome = match play(&config, home, away, &options) {
@@ -86,6 +90,17 @@ pub fn run(args: MatchArgs) -> ExitCode {
             "{name}: {} kicks ({} swings missed the ball), {} falls",
             outcome.kicks[team], outcome.missed[team], outcome.falls[team]
         );
+    }
+    if let (Some(path), Some(traces)) = (&args.mcap, &outcome.traces) {
+        let table = nbh_app::game::MatchTable::new(traces);
+        let written = std::fs::File::create(path).map_err(|e| e.to_string()).and_then(|f| {
+            nbh_runtime::trace::write_mcap(&table, std::io::BufWriter::new(f)).map_err(|e| e.to_string())
+        });
+        if let Err(e) = written {
+            eprintln!("error: cannot write the MCAP `{}`: {e}", path.display());
+            return ExitCode::from(2);
+        }
+        println!("mcap: {}", path.display());
     }
     println!("result: {} {}:{} {}", home.name(), outcome.score[0], outcome.score[1], away.name());
     ExitCode::SUCCESS

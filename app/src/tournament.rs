@@ -64,6 +64,7 @@ pub fn run(args: TournamentArgs) -> ExitCode {
         replay_every: 0,
         verbose: false,
         realtime: false,
+        record: false,
     };
     // Each game: (index, A's goals, B's goals, outcome seen from A).
     let results: Vec<Result<(usize, MatchOutcome, bool), String>> = std::thread::scope(|scope| {

@@ -41,6 +41,23 @@ fn a_short_match_runs_to_the_end() {
 }
 
 #[test]
+fn mcap_holds_the_world_and_every_robots_traces() {
+    let path = std::env::temp_dir().join(format!("nbh-match-{}.mcap", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_nbh"))
+        .args(["match", "--players", "1", "--half-minutes", "0.2", "--mcap"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let trace = nbh_runtime::trace::read_trace(&path).expect("the MCAP reads back");
+    use nbh_runtime::trace::TraceTable;
+    let paths: Vec<&str> = (0..trace.layer_count()).map(|l| trace.layer_path(l)).collect();
+    assert_eq!(paths, ["world", "home1/player/soccer", "away1/player/soccer"]);
+    assert!(trace.row_count(0) > 1000, "one world row per tick");
+    assert_eq!(trace.column(0, 0).0, "ball.x");
+}
+
+#[test]
 fn bad_arguments_exit_2() {
     for args in [
         &["match", "--home", "nosuchteam"][..],
