@@ -46,60 +46,33 @@ pub const BUILTIN_TYPES: &[&str] = &["bool", "int", "real", "vec2", "vec3", "pos
 impl<'a> Globals<'a> {
     pub fn collect(files: &'a [ast::File], diags: &mut Diagnostics) -> Self {
         let mut g = Globals::default();
+        // Each item kind: the next id is the length of its vector; a rejected duplicate is left out.
+        macro_rules! register {
+            ($list:ident, $item:expr, $kind:expr, $what:literal) => {{
+                let id = $kind(g.$list.len() as u32);
+                if g.define(&$item.name, id, $what, diags) {
+                    g.$list.push($item);
+                }
+            }};
+        }
         for file in files {
             for item in &file.items {
                 match item {
                     ast::Item::Use(_) => {}
-                    ast::Item::Enum(e) => {
-                        let id = Global::Enum(EnumId(g.enums.len() as u32));
-                        if g.define(&e.name, id, "enum", diags) {
-                            g.enums.push(e);
-                        }
-                    }
-                    ast::Item::Struct(s) => {
-                        let id = Global::Struct(StructId(g.structs.len() as u32));
-                        if g.define(&s.name, id, "struct", diags) {
-                            g.structs.push(s);
-                        }
-                    }
-                    ast::Item::Const(c) => {
-                        let id = Global::Const(ConstId(g.consts.len() as u32));
-                        if g.define(&c.name, id, "constant", diags) {
-                            g.consts.push(c);
-                        }
-                    }
-                    ast::Item::ExternFn(f) => {
-                        let id = Global::Fn(FnId(g.fns.len() as u32));
-                        if g.define(&f.name, id, "function", diags) {
-                            g.fns.push(f);
-                        }
-                    }
+                    ast::Item::Enum(e) => register!(enums, e, |i| Global::Enum(EnumId(i)), "enum"),
+                    ast::Item::Struct(s) => register!(structs, s, |i| Global::Struct(StructId(i)), "struct"),
+                    ast::Item::Const(c) => register!(consts, c, |i| Global::Const(ConstId(i)), "constant"),
+                    ast::Item::ExternFn(f) => register!(fns, f, |i| Global::Fn(FnId(i)), "function"),
                     ast::Item::Component(c) => {
-                        let id = Global::Component(ComponentId(g.components.len() as u32));
-                        if g.define(&c.name, id, "component", diags) {
-                            g.components.push(c);
-                        }
+                        register!(components, c, |i| Global::Component(ComponentId(i)), "component")
                     }
                     ast::Item::Hardware(h) => {
                         for p in &h.ports {
-                            let id = Global::Port(PortId(g.ports.len() as u32));
-                            if g.define(&p.name, id, "hardware port", diags) {
-                                g.ports.push(p);
-                            }
+                            register!(ports, p, |i| Global::Port(PortId(i)), "hardware port");
                         }
                     }
-                    ast::Item::Agent(a) => {
-                        let id = Global::Agent(AgentId(g.agents.len() as u32));
-                        if g.define(&a.name, id, "agent", diags) {
-                            g.agents.push(a);
-                        }
-                    }
-                    ast::Item::Program(p) => {
-                        let id = Global::Program(g.programs.len() as u32);
-                        if g.define(&p.name, id, "program", diags) {
-                            g.programs.push(p);
-                        }
-                    }
+                    ast::Item::Agent(a) => register!(agents, a, |i| Global::Agent(AgentId(i)), "agent"),
+                    ast::Item::Program(p) => register!(programs, p, Global::Program, "program"),
                 }
             }
         }
