@@ -5,34 +5,12 @@
 //! of its team's program each base tick (12 ms); the match ends when the world's GameController
 //! says the game is over.
 
-use nbh_runtime::program::Program;
 use nbh_runtime::trace::{ColumnKind, TraceRecorder, TraceTable};
-use nbh_sim::{Activity, Event, GameState, Kick, RobotCommand, SimConfig, Team, World};
+use nbh_sim::{Activity, Event, GameState, Packet, RobotCommand, SimConfig, SimNetwork, Team, World};
 
 use crate::replay::{Field, Frame, Replay, RobotFrame};
-
-/// The teams that can play (compiled from `behaviors/programs/`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TeamName {
-    Chaser,
-}
-
-impl TeamName {
-    pub const ALL: &'static [(&'static str, TeamName)] = &[("chaser", TeamName::Chaser)];
-
-    pub fn parse(name: &str) -> Result<TeamName, String> {
-        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, t)| *t).ok_or_else(|| {
-            let known: Vec<&str> = Self::ALL.iter().map(|(n, _)| *n).collect();
-            format!("unknown team `{name}`; the teams are: {}", known.join(", "))
-        })
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            TeamName::Chaser => "chaser",
-        }
-    }
-}
+pub use crate::teams::{BusMode, TeamName};
+use crate::teams::{Brain, BrainSetup, Hardware};
 
 pub struct MatchOptions {
     pub players: usize,
@@ -47,6 +25,8 @@ pub struct MatchOptions {
     pub realtime: bool,
     /// Record the world state and every robot's program trace (for `--mcap`).
     pub record: bool,
+    /// How programs with joints get their servo states.
+    pub bus: BusMode,
 }
 
 pub struct MatchOutcome {
@@ -66,64 +46,50 @@ pub struct MatchOutcome {
     pub replay: Option<Replay>,
 }
 
-/// One robot's program, whatever its team, and its trace when the match records one.
-struct Brain {
-    program: Program_,
+
+/// One robot's brain and its trace when the match records one.
+struct Seat {
+    brain: Box<dyn Brain>,
     trace: Option<TraceRecorder>,
 }
 
-enum Program_ {
-    Chaser(Box<nbh_behaviors::chaser::chaser::Robot>),
+fn seats(config: &SimConfig, teams: &[TeamName], seed: u64, bus: BusMode) -> Result<Vec<Seat>, String> {
+    teams
+        .iter()
+        .enumerate()
+        .map(|(robot, team)| {
+            let brain = team.brain(&BrainSetup { robot, seed, bus, dt: config.dt })?;
+            Ok(Seat { brain, trace: None })
+        })
+        .collect()
 }
 
-impl Brain {
-    fn new(team: TeamName) -> Self {
-        let program = match team {
-            TeamName::Chaser => Program_::Chaser(Box::default()),
-        };
-        Brain { program, trace: None }
+/// The robots' programs of one match, the team network and the GameController's broadcasts.
+struct Robots {
+    seats: Vec<Seat>,
+    network: SimNetwork,
+    packet: Option<Packet>,
+}
+
+impl Robots {
+    fn new(config: &SimConfig, teams: &[TeamName], seed: u64, bus: BusMode, home: usize) -> Result<Robots, String> {
+        Ok(Robots {
+            seats: seats(config, teams, seed, bus)?,
+            network: SimNetwork::new(&config.network, config.dt, seed, home, teams.len() - home),
+            packet: None,
+        })
     }
 
-    /// Starts recording every layer step (the newest `ticks` ticks are kept).
-    fn record(&mut self, ticks: u64) -> Result<(), String> {
-        let schema = match self.program {
-            Program_::Chaser(_) => <nbh_behaviors::chaser::chaser::Robot as Program>::SCHEMA,
-        };
-        self.trace = Some(TraceRecorder::new(schema, ticks).map_err(|e| e.to_string())?);
-        Ok(())
-    }
-
-    fn think(&mut self, world: &mut World, robot: usize) -> RobotCommand {
-        match &mut self.program {
-            Program_::Chaser(program) => {
-                use nbh_behaviors::chaser::{Game, KickLeg, Percept};
-                let seen = world.percepts(robot);
-                let game = match world.game().state() {
-                    GameState::Initial => Game::Initial,
-                    GameState::Ready => Game::Ready,
-                    GameState::Set => Game::Set,
-                    GameState::Playing => Game::Playing,
-                    GameState::Finished => Game::Finished,
-                };
-                let inputs = nbh_behaviors::chaser::chaser::Inputs {
-                    ball: Percept { pos: seen.ball.pos, conf: seen.ball.conf },
-                    opponent_goal: Percept { pos: seen.opponent_goal.pos, conf: seen.opponent_goal.conf },
-                    game,
-                };
-                let mut out = nbh_behaviors::chaser::chaser::Outputs::default();
-                program.step(&inputs, &mut out, self.trace.as_mut());
-                let leg = match out.kick {
-                    KickLeg::None => None,
-                    KickLeg::Left => Some(nbh_hal::body::Side::Left),
-                    KickLeg::Right => Some(nbh_hal::body::Side::Right),
-                };
-                RobotCommand {
-                    walk: out.walk,
-                    kick: leg.map(|leg| Kick { leg, strength: 1.0, yaw: out.kick_yaw }),
-                    dive: None,
-                    gaze: 0.0,
-                }
-            }
+    /// Every robot thinks once: the GameController's broadcast (when due, and before the first
+    /// tick) reaches all of them, then each program runs one base tick.
+    fn think(&mut self, world: &mut World, commands: &mut [RobotCommand]) {
+        if world.gc_broadcast_due() || self.packet.is_none() {
+            // The bytes a real GameController sends, decoded as a robot decodes them.
+            self.packet = Packet::decode(&world.gc_packet().encode()).ok();
+        }
+        let mut hw = Hardware { world, packet: self.packet.as_ref(), network: &mut self.network };
+        for (i, seat) in self.seats.iter_mut().enumerate() {
+            commands[i] = seat.brain.think(&mut hw, i, seat.trace.as_mut());
         }
     }
 }
@@ -149,12 +115,13 @@ pub fn play(
     config.validate().map_err(|e| e.to_string())?;
     let n = options.players;
     let mut world = World::new(&config, options.seed, n, n).map_err(|e| e.to_string())?;
-    let mut brains: Vec<Brain> = (0..2 * n).map(|i| Brain::new(if i < n { home } else { away })).collect();
+    let teams: Vec<TeamName> = (0..2 * n).map(|i| if i < n { home } else { away }).collect();
+    let mut robots = Robots::new(&config, &teams, options.seed, options.bus, n)?;
     let capacity = ((config.game.half_duration * 2.0 + config.game.half_time_break) / config.dt * 1.5) as u64 + 20_000;
     let mut world_rows: Vec<(u64, Vec<f64>)> = Vec::new();
     if options.record {
-        for brain in &mut brains {
-            brain.record(capacity)?;
+        for seat in &mut robots.seats {
+            seat.trace = Some(TraceRecorder::new(seat.brain.schema(), capacity).map_err(|e| e.to_string())?);
         }
     }
     let names = [home.name(), away.name()];
@@ -180,9 +147,7 @@ pub fn play(
         if world.tick() > limit {
             return Err(format!("the game did not end within {limit} ticks"));
         }
-        for (i, brain) in brains.iter_mut().enumerate() {
-            commands[i] = brain.think(&mut world, i);
-        }
+        robots.think(&mut world, &mut commands);
         let events = world.step(&commands);
         if world.game().state() == GameState::Playing {
             played += 1;
@@ -252,7 +217,7 @@ pub fn play(
                     x: r.pose.x,
                     y: r.pose.y,
                     theta: r.pose.theta,
-                    role: names[usize::from(i >= n)].to_string(),
+                    role: robots.seats[i].brain.role().to_string(),
                     fallen: fallen(&r.activity),
                 })
                 .collect();
@@ -286,11 +251,11 @@ pub fn play(
             .map(String::from)
             .to_vec();
         let mut layers = Vec::new();
-        for (i, brain) in brains.into_iter().enumerate() {
+        for (i, seat) in robots.seats.into_iter().enumerate() {
             let team = if i < n { "home" } else { "away" };
             let name = format!("{team}{}", i % n + 1);
             columns.extend(["x", "y", "theta", "fallen"].map(|c| format!("{name}.{c}")));
-            if let Some(trace) = brain.trace {
+            if let Some(trace) = seat.trace {
                 layers.push((name, trace));
             }
         }
@@ -326,33 +291,40 @@ pub enum PenaltyResult {
 /// Longest time a penalty may take, s.
 pub const PENALTY_SECONDS: f64 = 40.0;
 
-/// One penalty kick: `striker`'s robot starts 1 m behind the ball on the penalty mark in front of
-/// the goal `keeper`'s robot defends. Scored when the ball enters that goal within
+/// One penalty kick: `striker`'s robot (player 2) starts 1 m behind the ball on the penalty mark
+/// in front of the goal `keeper`'s robot (player 1) defends. Scored when the ball enters that goal within
 /// [`PENALTY_SECONDS`]; saved when the keeper stops it; missed otherwise.
-pub fn penalty(config: &SimConfig, striker: TeamName, keeper: TeamName, seed: u64) -> Result<PenaltyResult, String> {
+pub fn penalty(
+    config: &SimConfig,
+    striker: TeamName,
+    keeper: TeamName,
+    seed: u64,
+    bus: BusMode,
+) -> Result<PenaltyResult, String> {
     config.validate().map_err(|e| e.to_string())?;
-    let mut world = World::new(config, seed, 1, 1).map_err(|e| e.to_string())?;
+    // The striker is a field player (number 2): its team's goalie (number 1) is taken off the
+    // field for the shoot-out, as the other players are in a real one.
+    let mut world = World::new(config, seed, 2, 1).map_err(|e| e.to_string())?;
     let mark = world.field().penalty_marks[1];
     let half_length = world.field().half_length;
     world.set_game_state(GameState::Playing);
+    world.remove_robot(0);
     world.place_ball(mark, nbh_runtime::Vec2::zeros());
-    world.place_robot(0, nbh_runtime::Pose2::new(mark.x - 1.0, mark.y, 0.0));
-    world.place_robot(1, nbh_runtime::Pose2::new(half_length - 0.1, 0.0, std::f64::consts::PI));
-    let mut brains = [Brain::new(striker), Brain::new(keeper)];
-    let mut commands = [RobotCommand::default(); 2];
+    world.place_robot(1, nbh_runtime::Pose2::new(mark.x - 1.0, mark.y, 0.0));
+    world.place_robot(2, nbh_runtime::Pose2::new(half_length - 0.1, 0.0, std::f64::consts::PI));
+    let mut robots = Robots::new(config, &[striker, striker, keeper], seed, bus, 2)?;
+    let mut commands = [RobotCommand::default(); 3];
     let ticks = (PENALTY_SECONDS / config.dt) as u64;
     let mut saved = false;
     for _ in 0..ticks {
-        for (i, brain) in brains.iter_mut().enumerate() {
-            commands[i] = brain.think(&mut world, i);
-        }
+        robots.think(&mut world, &mut commands);
         for event in world.step(&commands).iter() {
             match event {
                 Event::Goal { team: Team::Home } => return Ok(PenaltyResult::Scored),
                 Event::Goal { team: Team::Away } | Event::BallOut { .. } => {
                     return Ok(if saved { PenaltyResult::Saved } else { PenaltyResult::Missed });
                 }
-                Event::Blocked { robot: 1 } => saved = true,
+                Event::Blocked { robot: 2 } => saved = true,
                 _ => {}
             }
         }

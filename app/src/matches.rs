@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use nbh_app::game::{MatchOptions, TeamName, play};
+use nbh_app::game::{BusMode, MatchOptions, TeamName, play};
 use nbh_sim::SimConfig;
 
 #[derive(Args)]
@@ -37,6 +37,10 @@ pub struct MatchArgs {
     /// Write a self-contained HTML replay of the game.
     #[arg(long, value_name = "FILE.html")]
     replay: Option<PathBuf>,
+    /// Servo states of programs with joints: `direct` (from the targets) or `emulated` (through
+    /// the Dynamixel bus master and emulator, byte by byte).
+    #[arg(long, default_value = "direct")]
+    bus: String,
 }
 
 pub fn run(args: MatchArgs) -> ExitCode {
@@ -44,6 +48,13 @@ pub fn run(args: MatchArgs) -> ExitCode {
         (Ok(h), Ok(a)) => (h, a),
         (Err(e), _) | (_, Err(e)) => {
             eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let bus = match BusMode::parse(&args.bus) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("error: --bus: {e}");
             return ExitCode::from(2);
         }
     };
@@ -69,6 +80,7 @@ pub fn run(args: MatchArgs) -> ExitCode {
         verbose: true,
         realtime: args.realtime,
         record: args.mcap.is_some(),
+        bus,
     };
     println!("match: {} vs {}, {} v {}, seed {}", home.name(), away.name(), args.players, args.players, args.seed);
     let outcome = match play(&config, home, away, &options) {

@@ -4,7 +4,7 @@
 use std::process::ExitCode;
 
 use clap::Args;
-use nbh_app::game::{PenaltyResult, TeamName, penalty};
+use nbh_app::game::{BusMode, PenaltyResult, TeamName, penalty};
 use nbh_sim::SimConfig;
 
 #[derive(Args)]
@@ -21,6 +21,10 @@ pub struct PenaltyArgs {
     /// Seed of the first kick; kick k uses seed + k.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Servo states of programs with joints: `direct` (from the targets) or `emulated` (through
+    /// the Dynamixel bus master and emulator, byte by byte).
+    #[arg(long, default_value = "direct")]
+    bus: String,
 }
 
 pub fn run(args: PenaltyArgs) -> ExitCode {
@@ -31,6 +35,13 @@ pub fn run(args: PenaltyArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    let bus = match BusMode::parse(&args.bus) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("error: --bus: {e}");
+            return ExitCode::from(2);
+        }
+    };
     if !(1..=10_000).contains(&args.kicks) {
         eprintln!("error: --kicks must be between 1 and 10000, not {}", args.kicks);
         return ExitCode::from(2);
@@ -38,7 +49,7 @@ pub fn run(args: PenaltyArgs) -> ExitCode {
     let config = SimConfig::kid_size();
     let mut scored = 0;
     for k in 0..args.kicks {
-        match penalty(&config, home, away, args.seed.wrapping_add(k as u64)) {
+        match penalty(&config, home, away, args.seed.wrapping_add(k as u64), bus) {
             Ok(result) => {
                 if result == PenaltyResult::Scored {
                     scored += 1;

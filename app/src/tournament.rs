@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clap::Args;
-use nbh_app::game::{MatchOptions, MatchOutcome, TeamName, play};
+use nbh_app::game::{BusMode, MatchOptions, MatchOutcome, TeamName, play};
 use nbh_sim::SimConfig;
 
 #[derive(Args)]
@@ -31,6 +31,10 @@ pub struct TournamentArgs {
     /// Minutes per half.
     #[arg(long)]
     half_minutes: Option<f64>,
+    /// Servo states of programs with joints: `direct` (from the targets) or `emulated` (through
+    /// the Dynamixel bus master and emulator, byte by byte).
+    #[arg(long, default_value = "direct")]
+    bus: String,
 }
 
 /// Student's t quantile for a two-sided 95 % interval (normal beyond 30 degrees of freedom).
@@ -50,6 +54,13 @@ pub fn run(args: TournamentArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    let bus = match BusMode::parse(&args.bus) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("error: --bus: {e}");
+            return ExitCode::from(2);
+        }
+    };
     if !(2..=100_000).contains(&args.games) || !(1..=64).contains(&args.jobs) || !(1..=11).contains(&args.players) {
         eprintln!("error: --games must be 2 to 100000, --jobs 1 to 64, --players 1 to 11");
         return ExitCode::from(2);
@@ -65,6 +76,7 @@ pub fn run(args: TournamentArgs) -> ExitCode {
         verbose: false,
         realtime: false,
         record: false,
+        bus,
     };
     // Each game: (index, A's goals, B's goals, outcome seen from A).
     let results: Vec<Result<(usize, MatchOutcome, bool), String>> = std::thread::scope(|scope| {

@@ -1,0 +1,56 @@
+//! The `chaser` team's adapter: percepts and the game state in; gait target and kick out (the
+//! simulator runs the gait itself).
+
+use nbh_behaviors::chaser::chaser::{Inputs, Outputs, Robot};
+use nbh_behaviors::chaser::{Game, KickLeg, Percept};
+use nbh_runtime::program::Program;
+use nbh_runtime::trace::{TraceRecorder, TraceSchema};
+use nbh_sim::{GameState, Kick, RobotCommand};
+
+use super::{Brain, Hardware};
+
+#[derive(Default)]
+pub struct ChaserBrain {
+    program: Box<Robot>,
+}
+
+impl Brain for ChaserBrain {
+    fn think(&mut self, hw: &mut Hardware<'_>, robot: usize, trace: Option<&mut TraceRecorder>) -> RobotCommand {
+        let seen = hw.world.percepts(robot);
+        // chaser reads the referee's state directly (it was written before the packets were
+        // fed to programs, and its tests rely on reacting in the very tick of a transition).
+        let game = match hw.world.game().state() {
+            GameState::Initial => Game::Initial,
+            GameState::Ready => Game::Ready,
+            GameState::Set => Game::Set,
+            GameState::Playing => Game::Playing,
+            GameState::Finished => Game::Finished,
+        };
+        let inputs = Inputs {
+            ball: Percept { pos: seen.ball.pos, conf: seen.ball.conf },
+            opponent_goal: Percept { pos: seen.opponent_goal.pos, conf: seen.opponent_goal.conf },
+            game,
+        };
+        let mut out = Outputs::default();
+        self.program.step(&inputs, &mut out, trace);
+        let leg = match out.kick {
+            KickLeg::None => None,
+            KickLeg::Left => Some(nbh_hal::body::Side::Left),
+            KickLeg::Right => Some(nbh_hal::body::Side::Right),
+        };
+        RobotCommand {
+            walk: out.walk,
+            kick: leg.map(|leg| Kick { leg, strength: 1.0, yaw: out.kick_yaw }),
+            dive: None,
+            gaze: 0.0,
+        }
+    }
+
+    fn schema(&self) -> &'static TraceSchema {
+        <Robot as Program>::SCHEMA
+    }
+
+    fn role(&self) -> &'static str {
+        "chaser"
+    }
+}

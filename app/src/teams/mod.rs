@@ -1,0 +1,98 @@
+//! The teams that can play in the simulator, and the simulated hardware their programs run on.
+//!
+//! Each team is a `.nbh` program compiled by `nbh-behaviors`; a [`Brain`] is one robot's
+//! instance of it plus the adapter from the simulator to the program's `hardware` block
+//! (inputs) and back (outputs → [`RobotCommand`]). Guarantees: a brain is a deterministic
+//! function of the seed, the world and the packets and messages it received; it never reads a
+//! clock.
+
+mod chaser;
+mod message;
+mod nimbro;
+mod osaka;
+mod servos;
+
+use nbh_runtime::trace::{TraceRecorder, TraceSchema};
+use nbh_sim::{Packet, RobotCommand, SimNetwork, World};
+
+pub use message::{MESSAGE_SIZE, TeamMessage};
+pub use servos::{BusMode, ServoBank, ServoReading};
+
+/// The teams that can play (compiled from `behaviors/programs/`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TeamName {
+    /// The paper's behavior hierarchy: joints, body parts, player, team (`behaviors/programs/nimbro`).
+    Nimbro,
+    /// Baseline: every player chases the ball and kicks it toward the goal.
+    Chaser,
+    /// Baseline: a dedicated goalie and a fast striker that kicks hard.
+    Osaka,
+}
+
+impl TeamName {
+    pub const ALL: &'static [(&'static str, TeamName)] =
+        &[("nimbro", TeamName::Nimbro), ("chaser", TeamName::Chaser), ("osaka", TeamName::Osaka)];
+
+    pub fn parse(name: &str) -> Result<TeamName, String> {
+        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, t)| *t).ok_or_else(|| {
+            let known: Vec<&str> = Self::ALL.iter().map(|(n, _)| *n).collect();
+            format!("unknown team `{name}`; the teams are: {}", known.join(", "))
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            TeamName::Nimbro => "nimbro",
+            TeamName::Chaser => "chaser",
+            TeamName::Osaka => "osaka",
+        }
+    }
+
+    /// A new brain for robot `robot` of the world (its team's program in its initial state).
+    pub fn brain(self, setup: &BrainSetup) -> Result<Box<dyn Brain>, String> {
+        Ok(match self {
+            TeamName::Nimbro => Box::new(nimbro::NimbroBrain::new(setup)?),
+            TeamName::Chaser => Box::new(chaser::ChaserBrain::default()),
+            TeamName::Osaka => Box::new(osaka::OsakaBrain::default()),
+        })
+    }
+}
+
+/// What a brain is built from.
+#[derive(Clone, Copy, Debug)]
+pub struct BrainSetup {
+    /// The robot's index in the world.
+    pub robot: usize,
+    /// The match seed (each brain derives its own noise stream from it).
+    pub seed: u64,
+    /// How servo states are produced for programs with joints.
+    pub bus: BusMode,
+    /// Base period, s.
+    pub dt: f64,
+}
+
+/// The simulated hardware of one tick, shared by all robots.
+pub struct Hardware<'a> {
+    pub world: &'a mut World,
+    /// The GameController broadcast the robots received last (`None` before the first).
+    pub packet: Option<&'a Packet>,
+    pub network: &'a mut SimNetwork,
+}
+
+/// One robot's program and its adapter to the simulator.
+pub trait Brain {
+    /// Fills the program's inputs from the simulated hardware, runs one base tick and turns the
+    /// outputs into the robot's command.
+    fn think(&mut self, hw: &mut Hardware<'_>, robot: usize, trace: Option<&mut TraceRecorder>) -> RobotCommand;
+
+    /// The program's trace layout.
+    fn schema(&self) -> &'static TraceSchema;
+
+    /// A short label of what the robot does now (its role), for the replay.
+    fn role(&self) -> &'static str;
+}
+
+/// The game state of the newest GameController packet, in the programs' terms.
+fn packet_state(packet: Option<&Packet>) -> nbh_sim::GameState {
+    packet.map_or(nbh_sim::GameState::Initial, |p| p.state)
+}

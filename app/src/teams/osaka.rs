@@ -1,0 +1,65 @@
+//! The `osaka` team's adapter: percepts, the game state and the player number in; gait target,
+//! kick (always at full strength: it kicks hard) and goalie dives out.
+
+use nbh_behaviors::osaka::osaka::{Inputs, Outputs, Robot};
+use nbh_behaviors::osaka::{Dive, Game, KickLeg, Percept};
+use nbh_runtime::program::Program;
+use nbh_runtime::trace::{TraceRecorder, TraceSchema};
+use nbh_sim::{GameState, Kick, RobotCommand};
+
+use super::{Brain, Hardware};
+
+#[derive(Default)]
+pub struct OsakaBrain {
+    program: Box<Robot>,
+    goalie: bool,
+}
+
+impl Brain for OsakaBrain {
+    fn think(&mut self, hw: &mut Hardware<'_>, robot: usize, trace: Option<&mut TraceRecorder>) -> RobotCommand {
+        let number = hw.world.robot(robot).map_or(0, |r| r.number);
+        self.goalie = number == 1;
+        let seen = hw.world.percepts(robot);
+        let game = match hw.world.game().state() {
+            GameState::Initial => Game::Initial,
+            GameState::Ready => Game::Ready,
+            GameState::Set => Game::Set,
+            GameState::Playing => Game::Playing,
+            GameState::Finished => Game::Finished,
+        };
+        let inputs = Inputs {
+            ball: Percept { pos: seen.ball.pos, conf: seen.ball.conf },
+            ball_velocity: seen.ball_velocity,
+            own_goal: Percept { pos: seen.own_goal.pos, conf: seen.own_goal.conf },
+            opponent_goal: Percept { pos: seen.opponent_goal.pos, conf: seen.opponent_goal.conf },
+            game,
+            player_number: i64::from(number),
+        };
+        let mut out = Outputs::default();
+        self.program.step(&inputs, &mut out, trace);
+        let leg = match out.kick {
+            KickLeg::None => None,
+            KickLeg::Left => Some(nbh_hal::body::Side::Left),
+            KickLeg::Right => Some(nbh_hal::body::Side::Right),
+        };
+        RobotCommand {
+            walk: out.walk,
+            kick: leg.map(|leg| Kick { leg, strength: 1.0, yaw: out.kick_yaw }),
+            dive: match out.dive {
+                Dive::None => None,
+                Dive::Left => Some(nbh_sim::Dive::Left),
+                Dive::Right => Some(nbh_sim::Dive::Right),
+                Dive::Bend => Some(nbh_sim::Dive::Bend),
+            },
+            gaze: 0.0,
+        }
+    }
+
+    fn schema(&self) -> &'static TraceSchema {
+        <Robot as Program>::SCHEMA
+    }
+
+    fn role(&self) -> &'static str {
+        if self.goalie { "goalie" } else { "striker" }
+    }
+}
