@@ -93,6 +93,7 @@ codes! {
     UnboundMirror = "E0423", "mirror without a source";
     CodegenFailed = "E0424", "code generation failed";
     AgentWithoutLayers = "E0425", "agent without layers";
+    SiblingPeriodMismatch = "E0426", "mirror of a sibling layer of a different period";
     // W05xx: warnings
     ActuatorNeverWritten = "W0501", "actuator that no behavior writes";
     SensorNeverRead = "W0502", "sensor that nothing reads";

@@ -173,9 +173,21 @@ pub struct PartDef {
     /// One constant expression per parameter of the child, in parameter order (over this
     /// agent's parameters).
     pub args: Vec<TExpr>,
-    /// Unbound mirrors of the child's top layer → actuators of this agent's lowest layer.
-    pub bindings: Vec<(String, String)>,
+    /// Unbound mirrors of the child's top layer → the actuators that feed them, in the order
+    /// written.
+    pub bindings: Vec<(String, BindingSource)>,
     pub span: Span,
+}
+
+/// The actuator a part declaration binds a parent-bound mirror to.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum BindingSource {
+    /// `x = act`: an actuator of the parent's lowest layer (the layer directly above).
+    Parent(String),
+    /// `x = part.act` or `x = part.layer.act`: an actuator of a layer of a sibling part (another
+    /// part of the same parent), which acts before the mirroring part in the same tick. Without
+    /// `layer`, the sibling's top layer.
+    Sibling { part: String, layer: Option<String>, actuator: String, span: Span },
 }
 
 #[derive(Clone, Debug)]

@@ -4,9 +4,10 @@
 //! Guarantees to codegen (built by `lower.rs` from a [`Hir`] without errors): ids index the
 //! arenas; `sense_order` lists every layer instance children before parents and, inside an
 //! agent, bottom to top; `act_order` is its reverse except that among siblings a master's agent
-//! comes before its slaves' agents; each link connects layer instances that step together as
+//! comes before its slaves' agents and a mirrored sibling before the siblings mirroring it; each link connects layer instances that step together as
 //! `semantics.md` requires (aggregates from the layer directly below, mirrors from the layer
-//! directly above, masters in a sibling layer of the same period); physical bindings have their
+//! directly above or, into a top layer, from a sibling's layer of the same period, masters in a
+//! sibling layer of the same period); physical bindings have their
 //! array index evaluated per instance and in range. [`Ir::validate`] re-checks these in debug
 //! builds.
 
@@ -48,7 +49,8 @@ pub struct AggregateLink {
     pub state: StateId,
 }
 
-/// An actuator of the layer above sampled into a mirror sensor before each step of the layer below.
+/// An actuator of the layer above (or of a sibling's layer of the same period) sampled into a
+/// mirror sensor before each step of the mirroring layer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MirrorLink {
     pub from: LayerInstId,
@@ -126,11 +128,25 @@ impl Ir {
             }
         }
         for m in &self.mirrors {
+            let (from, to) = (&self.layers[m.from.index()], &self.layers[m.to.index()]);
             if act[m.from.index()] >= act[m.to.index()] {
+                return Err(format!("mirror source {} does not act before {}", from.path, to.path));
+            }
+            let (fi, ti) = (&self.instances[from.instance.index()], &self.instances[to.instance.index()]);
+            let above = if from.instance == to.instance {
+                from.layer == to.layer + 1
+            } else {
+                ti.parent == Some(from.instance) && from.layer == 0 && to.layer as usize + 1 == ti.layers.len()
+            };
+            let sibling = from.instance != to.instance
+                && fi.parent.is_some()
+                && fi.parent == ti.parent
+                && to.layer as usize + 1 == ti.layers.len()
+                && from.period_ticks == to.period_ticks;
+            if !above && !sibling {
                 return Err(format!(
-                    "mirror source {} does not act before {}",
-                    self.layers[m.from.index()].path,
-                    self.layers[m.to.index()].path
+                    "mirror source {} is neither the layer above {} nor a sibling's layer of the same period",
+                    from.path, to.path
                 ));
             }
         }

@@ -3,7 +3,8 @@
 //! Guarantees: the result satisfies [`Ir::validate`] whenever the check reported no error (this
 //! pass trusts the checks and returns `Err` with an explanation instead of panicking if they
 //! were skipped); agent parameters are evaluated per instance; sibling agents are ordered so
-//! that masters act before their slaves (declaration order otherwise).
+//! that masters act before their slaves and a sibling whose actuator is mirrored before the
+//! parts that mirror it (declaration order otherwise).
 
 use crate::check::consts::{Value, eval_with};
 use crate::hir::*;
@@ -107,7 +108,8 @@ fn sense_order(ir: &mut Ir, root: InstanceId) {
     }
 }
 
-/// Parents before children, inside an agent top to bottom, masters' agents before slaves'.
+/// Parents before children, inside an agent top to bottom, masters' agents before slaves' and
+/// mirrored siblings before the siblings that mirror them.
 fn act_order(hir: &Hir, ir: &mut Ir, root: InstanceId) -> Result<(), String> {
     let mut stack = vec![root];
     while let Some(id) = stack.pop() {
@@ -115,9 +117,20 @@ fn act_order(hir: &Hir, ir: &mut Ir, root: InstanceId) -> Result<(), String> {
         ir.act_order.extend(inst.layers.iter().rev().copied());
         let children = inst.children.clone();
         let def = &hir.agents[inst.agent.index()];
-        // Sibling edges master → slave, by part name.
+        // Sibling edges master → slave and mirrored → mirroring, by part name.
         let n = children.len();
         let mut before = vec![Vec::new(); n];
+        for (ci, part) in def.parts.iter().enumerate().take(n) {
+            for (_, source) in &part.bindings {
+                if let BindingSource::Sibling { part: sibling, .. } = source
+                    && let Some(si) = def.parts.iter().position(|p| p.name == *sibling)
+                    && si != ci
+                    && !before[ci].contains(&si)
+                {
+                    before[ci].push(si);
+                }
+            }
+        }
         for (ci, &child) in children.iter().enumerate() {
             let child_def = &hir.agents[ir.instances[child.index()].agent.index()];
             for layer in &child_def.layers {
@@ -137,7 +150,7 @@ fn act_order(hir: &Hir, ir: &mut Ir, root: InstanceId) -> Result<(), String> {
         let mut ordered = Vec::with_capacity(n);
         while ordered.len() < n {
             let Some(next) = (0..n).find(|&i| !placed[i] && before[i].iter().all(|&b| placed[b])) else {
-                return Err(format!("master/slave cycle among the parts of `{}`", def.name));
+                return Err(format!("master/slave or sibling mirror cycle among the parts of `{}`", def.name));
             };
             placed[next] = true;
             ordered.push(children[next]);
@@ -177,17 +190,27 @@ fn links(hir: &Hir, ir: &mut Ir, lid: LayerInstId) -> Result<(), String> {
                     let parent = inst.parent.ok_or_else(|| format!("mirror `{}` in the root agent", sensor.name))?;
                     let p = &ir.instances[parent.index()];
                     let part_index = p.children.iter().position(|&c| c == l.instance).ok_or("orphan instance")?;
-                    let part = &hir.agents[p.agent.index()].parts[part_index];
-                    let name = match actuator {
-                        Some(a) => a.clone(),
-                        None => part
-                            .bindings
-                            .iter()
-                            .find(|(m, _)| *m == sensor.name)
-                            .map(|(_, a)| a.clone())
-                            .ok_or("unbound mirror")?,
-                    };
-                    (*p.layers.first().ok_or("parent without layers")?, name)
+                    let pdef = &hir.agents[p.agent.index()];
+                    let part = &pdef.parts[part_index];
+                    let lowest = *p.layers.first().ok_or("parent without layers")?;
+                    match actuator {
+                        Some(a) => (lowest, a.clone()),
+                        None => match part.bindings.iter().find(|(m, _)| *m == sensor.name).map(|(_, b)| b) {
+                            Some(BindingSource::Parent(a)) => (lowest, a.clone()),
+                            Some(BindingSource::Sibling { part, layer, actuator, .. }) => {
+                                let si = pdef.parts.iter().position(|x| x.name == *part).ok_or("unknown sibling")?;
+                                let sibling = &ir.instances[p.children[si].index()];
+                                let sdef = &hir.agents[sibling.agent.index()];
+                                let li = match layer {
+                                    Some(n) => sdef.layers.iter().position(|x| x.name == *n),
+                                    None => sdef.layers.len().checked_sub(1),
+                                };
+                                let li = li.ok_or("unknown sibling layer")?;
+                                (sibling.layers[li], actuator.clone())
+                            }
+                            None => return Err("unbound mirror".into()),
+                        },
+                    }
                 };
                 let above_def = ir.layer_def(hir, above);
                 let actuator = above_def

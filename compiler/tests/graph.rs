@@ -127,6 +127,38 @@ fn full_robot_model() {
 }
 
 #[test]
+fn mirrors_bound_to_a_sibling_are_drawn_from_the_sibling() {
+    let c = checked(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/ui/valid/sibling_mirror.nbh"));
+    let g = Graph::select(&c.hir, &c.sources, None).expect("one program");
+    let name = |p: nbh_compiler::graph::Port| {
+        let a = &g.agents[p.agent];
+        let l = &a.layers[p.layer];
+        let item = match p.column {
+            Column::Actuator => &l.actuators[p.row].name,
+            _ => &l.sensors[p.row].name,
+        };
+        format!("{}.{}", a.path, item)
+    };
+    let mirrors: Vec<(String, String)> =
+        g.links.iter().filter(|l| l.kind == LinkKind::Mirror).map(|l| (name(l.from), name(l.to))).collect();
+    for (from, to) in [
+        ("body.trunk.legs", "body.left_leg.pose"),
+        ("body.trunk.legs", "body.right_leg.pose"),
+        ("body.trunk.arms", "body.arm.swing"),
+        ("body.relax", "body.left_leg.relax"),
+        ("body.speed", "body.trunk.speed"),
+    ] {
+        assert!(mirrors.contains(&(from.into(), to.into())), "missing mirror {from} → {to}: {mirrors:?}");
+    }
+    assert_eq!(mirrors.len(), 6, "{mirrors:?}");
+    let left = g.agents.iter().find(|a| a.path == "body.left_leg").expect("left leg");
+    assert_eq!(left.mirrors, ["pose ← trunk.legs", "relax ← relax"]);
+    let right = g.agents.iter().find(|a| a.path == "body.right_leg").expect("right leg");
+    assert_eq!(right.mirrors, ["pose ← trunk.skills.legs", "relax ← relax"]);
+    assert_eq!(left.layers[0].sensors[0].detail, "mirrors trunk.legs");
+}
+
+#[test]
 fn dot_is_complete() {
     let (_, g) = full_robot();
     let text = dot::render(&g);

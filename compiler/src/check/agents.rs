@@ -5,14 +5,16 @@
 //! (E0210); within an agent, and from a parent's lowest layer to each part's top layer, every
 //! period is an integer multiple (f ≥ 1) of the one below; every mirror names an actuator of
 //! the layer directly above with the same type, for every parent that uses the agent; every
-//! slave follows an existing behavior of a sibling, in a layer of the same period, and masters
-//! and slaves among siblings are acyclic.
+//! slave follows an existing behavior of a sibling, in a layer of the same period; mirrors bound
+//! to a sibling's actuator are checked by `siblings.rs`; masters, slaves and sibling mirrors
+//! among siblings are acyclic (one "acts before" relation between parts).
 
 use std::collections::BTreeMap;
 
 use crate::check::Env;
 use crate::check::inhibition::{shortest_cycle, strongly_connected};
 use crate::check::layer::{Below, LayerCx, PartBelow, check_layer};
+use crate::check::siblings::{SiblingSource, SiblingTarget};
 use crate::diagnostics::{Code, Diagnostic, Diagnostics};
 use crate::hir::*;
 use crate::parse::ast;
@@ -236,8 +238,18 @@ pub fn check_agent(
             .partition(|a| unbound.contains(&a.name.name) && !child_params.iter().any(|(n, _)| *n == a.name.name));
         let mut bindings = Vec::new();
         for b in binding_args {
-            match &b.value.kind {
-                ast::ExprKind::Name(actuator) => bindings.push((b.name.name.clone(), actuator.name.clone())),
+            let name = b.name.name.clone();
+            let sibling =
+                |part: &ast::Ident, layer: Option<&ast::Ident>, actuator: &ast::Ident| BindingSource::Sibling {
+                    part: part.name.clone(),
+                    layer: layer.map(|l| l.name.clone()),
+                    actuator: actuator.name.clone(),
+                    span: b.value.span,
+                };
+            match binding_path(&b.value).as_deref() {
+                Some([actuator]) => bindings.push((name, BindingSource::Parent(actuator.name.clone()))),
+                Some([part, actuator]) => bindings.push((name, sibling(part, None, actuator))),
+                Some([part, layer, actuator]) => bindings.push((name, sibling(part, Some(layer), actuator))),
                 _ => diags.push(
                     Diagnostic::error(
                         Code::BadArguments,
@@ -246,7 +258,8 @@ pub fn check_agent(
                         "not an actuator name",
                     )
                     .with_help(format!(
-                        "bind a mirror to an actuator of this agent's lowest layer: `{} = actuator_name`",
+                        "bind a mirror to an actuator of this agent's lowest layer (`{0} = actuator`) or of a \
+                         sibling part (`{0} = part.actuator`, `{0} = part.layer.actuator`)",
                         b.name.name
                     )),
                 ),
@@ -308,6 +321,23 @@ pub fn check_agent(
         uses.push(used);
     }
     (AgentDef { name: agent.name.name.clone(), params, parts, layers, span: agent.span }, uses)
+}
+
+/// The names of a mirror binding: `[actuator]`, `[part, actuator]` or `[part, layer, actuator]`;
+/// `None` for any other expression.
+pub fn binding_path(e: &ast::Expr) -> Option<Vec<&ast::Ident>> {
+    match &e.kind {
+        ast::ExprKind::Name(n) => Some(vec![n]),
+        ast::ExprKind::Field(inner, field) => {
+            let mut path = binding_path(inner)?;
+            if path.len() >= 3 {
+                return None;
+            }
+            path.push(field);
+            Some(path)
+        }
+        _ => None,
+    }
 }
 
 /// `upper` must run at an integer multiple (≥ 1) of `lower`'s period.
@@ -378,11 +408,22 @@ pub fn hierarchy(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>]
                     match &m.actuator {
                         Some(source) => mirror(env, diags, m, source, m.layer.as_ref(), above, &parent.name, &nearby),
                         None => match part_ast.and_then(|p| p.args.iter().find(|a| a.name.name == m.name.name)) {
-                            Some(arg) => {
-                                if let ast::ExprKind::Name(source) = &arg.value.kind {
-                                    mirror(env, diags, m, source, None, above, &parent.name, &nearby);
+                            Some(arg) => match binding_path(&arg.value).as_deref() {
+                                Some([source]) => mirror(env, diags, m, source, None, above, &parent.name, &nearby),
+                                Some([sibling, rest @ ..]) => {
+                                    let (layer, actuator) = match rest {
+                                        [layer, actuator] => (Some(*layer), *actuator),
+                                        [actuator] => (None, *actuator),
+                                        _ => continue,
+                                    };
+                                    let top = child.layers.last();
+                                    let target = SiblingTarget { part, parent, top, agents };
+                                    let source = SiblingSource { part: sibling, layer, actuator, span: arg.value.span };
+                                    crate::check::siblings::mirror(env, diags, m, &target, &source);
                                 }
-                            }
+                                // Reported by `check_agent` (E0209).
+                                _ => {}
+                            },
                             None => diags.push(
                                 Diagnostic::error(
                                     Code::UnboundMirror,
@@ -537,7 +578,8 @@ fn m_ty(env: &Env, m: &ast::Mirror) -> Ty {
 fn masters(diags: &mut Diagnostics, parent: &AgentDef, parent_ast: &ast::Agent, agents: &[Option<AgentDef>]) {
     let n = parent.parts.len();
     let mut adjacency = vec![Vec::new(); n];
-    let mut edge_span: BTreeMap<(usize, usize), Span> = BTreeMap::new();
+    // The first relation found for each pair of parts: its span, its label, whether it is a mirror.
+    let mut edge_span: BTreeMap<(usize, usize), (Span, String, bool)> = BTreeMap::new();
     for (ci, part) in parent.parts.iter().enumerate() {
         let Some(child) = &agents[part.agent.index()] else {
             continue;
@@ -620,7 +662,8 @@ fn masters(diags: &mut Diagnostics, parent: &AgentDef, parent_ast: &ast::Agent, 
                         }
                         if !adjacency[si].contains(&ci) {
                             adjacency[si].push(ci);
-                            edge_span.insert((si, ci), m.span);
+                            let label = format!("`{}` follows `{}`", part.name, parent.parts[si].name);
+                            edge_span.insert((si, ci), (m.span, label, false));
                         }
                     }
                     _ => {
@@ -641,6 +684,13 @@ fn masters(diags: &mut Diagnostics, parent: &AgentDef, parent_ast: &ast::Agent, 
             }
         }
     }
+    // Sibling mirror bindings: the mirrored part acts before the mirroring one.
+    for e in crate::check::siblings::edges(parent) {
+        if !adjacency[e.from].contains(&e.to) {
+            adjacency[e.from].push(e.to);
+            edge_span.insert((e.from, e.to), (e.span, e.label, true));
+        }
+    }
     for component in strongly_connected(&adjacency) {
         let start = component[0];
         if component.len() == 1 && !adjacency[start].contains(&start) {
@@ -649,24 +699,33 @@ fn masters(diags: &mut Diagnostics, parent: &AgentDef, parent_ast: &ast::Agent, 
         let cycle = shortest_cycle(&adjacency, &component, start);
         let part = |i: usize| parent.parts[i].name.as_str();
         let path = cycle.iter().map(|&i| part(i)).collect::<Vec<_>>().join(" → ");
-        let spans: Vec<(usize, usize, Span)> =
-            cycle.windows(2).filter_map(|w| edge_span.get(&(w[0], w[1])).map(|s| (w[0], w[1], *s))).collect();
-        let Some(&(m0, s0, sp0)) = spans.first() else {
+        let edges: Vec<&(Span, String, bool)> = cycle.windows(2).filter_map(|w| edge_span.get(&(w[0], w[1]))).collect();
+        let Some(((sp0, label0, _), rest)) = edges.split_first().map(|(f, r)| (*f, r)) else {
             continue;
         };
-        let mut d = Diagnostic::error(
-            Code::MasterSlaveCycle,
-            format!("masters and slaves of the parts of `{}` form a cycle", parent.name),
-            sp0,
-            format!("`{}` follows `{}`", part(s0), part(m0)),
-        );
-        for &(m, s, sp) in &spans[1..] {
-            d = d.with_label(sp, format!("`{}` follows `{}`", part(s), part(m)));
+        let mirrors = edges.iter().any(|(_, _, is_mirror)| *is_mirror);
+        let (message, order, help) = if mirrors {
+            (
+                format!("masters, slaves and sibling mirrors of the parts of `{}` form a cycle", parent.name),
+                "acts first → acts next",
+                "a part acts after the masters it follows and the siblings it mirrors, in the same tick, \
+                 so these relations must be acyclic",
+            )
+        } else {
+            (
+                format!("masters and slaves of the parts of `{}` form a cycle", parent.name),
+                "master → slave",
+                "masters run before their slaves in the same tick, so the relation must be acyclic",
+            )
+        };
+        let mut d = Diagnostic::error(Code::MasterSlaveCycle, message, *sp0, label0.clone());
+        for (sp, label, _) in rest {
+            d = d.with_label(*sp, label.clone());
         }
         d = d
-            .with_note(format!("cycle (master → slave): {path}"))
+            .with_note(format!("cycle ({order}): {path}"))
             .with_note(format!("in agent `{}`", parent_ast.name.name))
-            .with_help("masters run before their slaves in the same tick, so the relation must be acyclic");
+            .with_help(help);
         diags.push(d);
     }
 }

@@ -14,6 +14,7 @@ pub mod inhibition;
 pub mod layer;
 pub mod programs;
 pub mod sensors;
+pub mod siblings;
 pub mod warnings;
 
 use crate::diagnostics::{Code, Diagnostic, Diagnostics};

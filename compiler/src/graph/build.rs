@@ -2,7 +2,8 @@
 //! master/slave relations between instances, and the grouping of repeated leaves.
 //!
 //! Guarantees: instances, layers and declarations are visited in source order; every mirror
-//! is linked to the actuator that feeds it (named in the mirror, or bound by the part), every
+//! is linked to the actuator that feeds it (named in the mirror, or bound by the part to one of
+//! the parent or of a sibling), every
 //! aggregate to the sensor it reads, every slave to its master in a sibling instance; indices
 //! that an erroneous program leaves unresolved are skipped, never followed.
 
@@ -10,7 +11,7 @@ use std::collections::BTreeMap;
 
 use super::eval::{self, Val};
 use super::*;
-use crate::hir::{self, Hir, LowerSource, PartDef, StateSlot, TExprKind};
+use crate::hir::{self, BindingSource, Hir, LowerSource, PartDef, StateSlot, TExprKind};
 use crate::span::SourceMap;
 
 /// Height of each agent in the part graph: 0 for agents without parts.
@@ -264,29 +265,60 @@ impl<'a> Builder<'a> {
         }
     }
 
-    /// Links from the parent's lowest layer to the mirrors of this instance's top layer.
+    /// Links from the parent's lowest layer, or from a sibling's layer for mirrors bound to a
+    /// sibling's actuator, to the mirrors of this instance's top layer.
     fn mirrors_from_parent(&mut self, idx: usize, ai: usize, parent: usize, part: &PartDef) {
         let hir = self.hir;
         let def = &hir.agents[ai];
         let Some(top) = def.layers.len().checked_sub(1) else { return };
-        let pai = self.parts[parent].0;
-        let Some(lowest) = hir.agents[pai].layers.first() else { return };
         for (si, s) in def.layers[top].sensors.iter().enumerate() {
             let hir::SensorKind::Mirror { actuator } = &s.kind else { continue };
             let source = match actuator {
-                Some(a) => Some(a.as_str()),
-                None => part.bindings.iter().find(|(m, _)| *m == s.name).map(|(_, a)| a.as_str()),
+                Some(a) => Some((parent, 0, a.as_str(), a.clone())),
+                None => match part.bindings.iter().find(|(m, _)| *m == s.name).map(|(_, b)| b) {
+                    Some(BindingSource::Parent(a)) => Some((parent, 0, a.as_str(), a.clone())),
+                    Some(BindingSource::Sibling { part: sibling, layer, actuator, .. }) => {
+                        self.sibling_layer(parent, sibling, layer.as_deref()).map(|(sib, li)| {
+                            let shown = match layer {
+                                Some(l) => format!("{sibling}.{l}.{actuator}"),
+                                None => format!("{sibling}.{actuator}"),
+                            };
+                            (sib, li, actuator.as_str(), shown)
+                        })
+                    }
+                    None => None,
+                },
             };
-            let Some(row) = source.and_then(|a| lowest.actuators.iter().position(|x| x.name == a)) else { continue };
-            let from = Port { agent: parent, layer: 0, column: Column::Actuator, row };
+            let Some((from_box, from_layer, name, shown)) = source else { continue };
+            let from_ai = self.parts[from_box].0;
+            let Some(row) = hir.agents[from_ai]
+                .layers
+                .get(from_layer)
+                .and_then(|l| l.actuators.iter().position(|x| x.name == name))
+            else {
+                continue;
+            };
+            let from = Port { agent: from_box, layer: from_layer, column: Column::Actuator, row };
             let to = Port { agent: idx, layer: top, column: Column::Sensor, row: si };
             self.links.push(Link { kind: LinkKind::Mirror, from, to, op: None });
-            let name = &lowest.actuators[row].name;
             if actuator.is_none() {
-                self.agents[idx].layers[top].sensors[si].detail = format!("mirrors {name}");
+                self.agents[idx].layers[top].sensors[si].detail = format!("mirrors {shown}");
             }
-            self.agents[idx].mirrors.push(format!("{} ← {name}", s.name));
+            self.agents[idx].mirrors.push(format!("{} ← {shown}", s.name));
         }
+    }
+
+    /// The box of sibling part `name` of box `parent`'s children and the index of its layer
+    /// `layer` (its top layer without a name).
+    fn sibling_layer(&self, parent: usize, name: &str, layer: Option<&str>) -> Option<(usize, usize)> {
+        let sib =
+            *self.agents[parent].children.iter().find(|&&c| self.agents[c].path.rsplit('.').next() == Some(name))?;
+        let layers = &self.hir.agents.get(self.parts[sib].0)?.layers;
+        let li = match layer {
+            Some(n) => layers.iter().position(|l| l.name == n)?,
+            None => layers.len().checked_sub(1)?,
+        };
+        Some((sib, li))
     }
 
     /// Master links for the slaves of box `idx`: masters are behaviors of sibling instances.

@@ -58,7 +58,11 @@ pub fn render(graph: &Graph) -> String {
         let (from, to) = (endpoint(graph, link.from), endpoint(graph, link.to));
         match link.kind {
             LinkKind::Mirror => {
-                let _ = writeln!(out, "  {from} -> {to} [style=dashed, color=\"{MIRROR_COLOR}\"];");
+                // A mirror of a sibling's actuator must not rank one sibling above the other.
+                let sideways = link.from.agent != link.to.agent
+                    && graph.agents.get(link.to.agent).is_some_and(|a| a.parent != Some(link.from.agent));
+                let extra = if sideways { ", constraint=false" } else { "" };
+                let _ = writeln!(out, "  {from} -> {to} [style=dashed, color=\"{MIRROR_COLOR}\"{extra}];");
             }
             LinkKind::Aggregate => {
                 let op = link.op.unwrap_or("");
@@ -85,12 +89,12 @@ fn legend(out: &mut String) {
     let rows = [
         row(badge("IN", super::svg::INPUT_COLOR), "physical sensor, with its port"),
         row(badge("AGG", AGGREGATE_COLOR), "aggregated from the layer below"),
-        row(badge("MIR", MIRROR_COLOR), "mirror of an actuator of the layer above"),
+        row(badge("MIR", MIRROR_COLOR), "mirror of an actuator of the layer above or of a sibling"),
         row(badge("DER", super::svg::DERIVED_COLOR), "derived from this layer's sensors"),
         row(badge("CON", super::svg::CONTINUOUS_COLOR), "continuous actuator, with its gain τ"),
         row(badge("DIS", super::svg::DISCRETE_COLOR), "discrete actuator (strongest writer wins)"),
         row(badge("→ port", super::svg::OUTPUT_COLOR), "physical output"),
-        row(badge("⇢", MIRROR_COLOR), "dashed: actuator → mirror sensor below"),
+        row(badge("⇢", MIRROR_COLOR), "dashed: actuator → mirror sensor below or beside"),
         row(badge("→", AGGREGATE_COLOR), "aggregate: lower sensor → sensor above"),
         row(badge("→", INHIBIT_COLOR), "inhibitor → inhibited; every edge, chains expanded"),
         row(badge("⇢", MASTER_COLOR), "dotted: master → slave (slave uses the master's activation)"),

@@ -237,11 +237,11 @@ fn legend_entries() -> Vec<(Swatch, &'static str)> {
     vec![
         (Swatch::Badge("IN", super::svg::INPUT_COLOR), "physical sensor, with its port"),
         (Swatch::Badge("AGG", dot::AGGREGATE_COLOR), "sensor aggregated from the layer below"),
-        (Swatch::Badge("MIR", dot::MIRROR_COLOR), "sensor mirroring an actuator above"),
+        (Swatch::Badge("MIR", dot::MIRROR_COLOR), "sensor mirroring an actuator above or of a sibling"),
         (Swatch::Badge("DER", DERIVED_COLOR), "sensor derived within the layer"),
         (Swatch::Badge("CON", super::svg::CONTINUOUS_COLOR), "continuous actuator, gain τ"),
         (Swatch::Badge("DIS", super::svg::DISCRETE_COLOR), "discrete actuator; → port: physical output"),
-        (Swatch::Line(dot::MIRROR_COLOR, 1), "mirror: actuator ⇢ mirror sensor below"),
+        (Swatch::Line(dot::MIRROR_COLOR, 1), "mirror: actuator ⇢ mirror sensor below or beside"),
         (Swatch::Line(dot::AGGREGATE_COLOR, 0), "aggregate: lower sensor → sensor above"),
         (Swatch::Ladder, "inhibition: ● inhibitor, ◀ inhibited; all edges, chains expanded"),
         (Swatch::Badge("S", dot::MASTER_COLOR), "slave: uses its master's activation"),
