@@ -28,6 +28,7 @@ fn main() {
                 verbose: false,
                 realtime: false,
                 record: false,
+                bus: nbh_app::game::BusMode::Direct,
             };
             let start = Instant::now();
             let outcome = play(&config, TeamName::Chaser, TeamName::Chaser, &options).expect("game");

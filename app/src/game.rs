@@ -64,15 +64,17 @@ fn seats(config: &SimConfig, teams: &[TeamName], seed: u64, bus: BusMode) -> Res
         .collect()
 }
 
-/// The robots' programs of one match, the team network and the GameController's broadcasts.
-struct Robots {
+/// The robots' programs of one match, the team network and the GameController's broadcasts
+/// (what a match, a penalty or a scenario test runs the world with).
+pub struct Robots {
     seats: Vec<Seat>,
     network: SimNetwork,
     packet: Option<Packet>,
 }
 
 impl Robots {
-    fn new(config: &SimConfig, teams: &[TeamName], seed: u64, bus: BusMode, home: usize) -> Result<Robots, String> {
+    /// One brain per entry of `teams` (world robot order: the first `home` are the home team).
+    pub fn new(config: &SimConfig, teams: &[TeamName], seed: u64, bus: BusMode, home: usize) -> Result<Robots, String> {
         Ok(Robots {
             seats: seats(config, teams, seed, bus)?,
             network: SimNetwork::new(&config.network, config.dt, seed, home, teams.len() - home),
@@ -82,7 +84,7 @@ impl Robots {
 
     /// Every robot thinks once: the GameController's broadcast (when due, and before the first
     /// tick) reaches all of them, then each program runs one base tick.
-    fn think(&mut self, world: &mut World, commands: &mut [RobotCommand]) {
+    pub fn think(&mut self, world: &mut World, commands: &mut [RobotCommand]) {
         if world.gc_broadcast_due() || self.packet.is_none() {
             // The bytes a real GameController sends, decoded as a robot decodes them.
             self.packet = Packet::decode(&world.gc_packet().encode()).ok();
@@ -91,6 +93,23 @@ impl Robots {
         for (i, seat) in self.seats.iter_mut().enumerate() {
             commands[i] = seat.brain.think(&mut hw, i, seat.trace.as_mut());
         }
+    }
+
+    /// Starts recording robot `robot`'s program (the newest `ticks` ticks are kept).
+    pub fn record(&mut self, robot: usize, ticks: u64) -> Result<(), String> {
+        let seat = self.seats.get_mut(robot).ok_or_else(|| format!("no robot {robot}"))?;
+        seat.trace = Some(TraceRecorder::new(seat.brain.schema(), ticks).map_err(|e| e.to_string())?);
+        Ok(())
+    }
+
+    /// Robot `robot`'s trace, when recorded.
+    pub fn trace(&self, robot: usize) -> Option<&TraceRecorder> {
+        self.seats.get(robot)?.trace.as_ref()
+    }
+
+    /// Robot `robot`'s role label.
+    pub fn role(&self, robot: usize) -> &'static str {
+        self.seats.get(robot).map_or("", |s| s.brain.role())
     }
 }
 

@@ -11,7 +11,7 @@ use nbh_sim::SimConfig;
 #[derive(Args)]
 pub struct MatchArgs {
     /// Home team (defends −x).
-    #[arg(long, default_value = "chaser")]
+    #[arg(long, default_value = "nimbro")]
     home: String,
     /// Away team.
     #[arg(long, default_value = "chaser")]

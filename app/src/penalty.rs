@@ -10,10 +10,10 @@ use nbh_sim::SimConfig;
 #[derive(Args)]
 pub struct PenaltyArgs {
     /// The striker's team.
-    #[arg(long, default_value = "chaser")]
+    #[arg(long, default_value = "nimbro")]
     home: String,
     /// The goalie's team.
-    #[arg(long, default_value = "chaser")]
+    #[arg(long, default_value = "osaka")]
     away: String,
     /// Number of kicks (1 to 10,000).
     #[arg(long, default_value_t = 10)]

@@ -1,4 +1,4 @@
-//! `nbh match`: a short game of the compiled `chaser` team runs to its end with a valid score,
+//! `nbh match`: a short game of the compiled `nimbro` team against `chaser` runs to its end with a valid score,
 //! follows the GameController's sequence, is the same for the same seed, and writes a replay.
 
 use std::process::Command;
@@ -20,7 +20,7 @@ fn a_short_match_runs_to_the_end() {
     assert_eq!(code, 0, "{out}");
     let last = out.lines().last().unwrap_or("");
     let score = last
-        .strip_prefix("result: chaser ")
+        .strip_prefix("result: nimbro ")
         .and_then(|r| r.strip_suffix(" chaser"))
         .unwrap_or_else(|| panic!("{last}"));
     let (h, a) = score.split_once(':').unwrap();
@@ -36,7 +36,7 @@ fn a_short_match_runs_to_the_end() {
             .unwrap_or_else(|| panic!("`{step}` missing or out of order:\n{out}"));
     }
     let html = std::fs::read_to_string(&replay).unwrap();
-    assert!(html.contains("replay-data") && html.contains("chaser vs chaser"));
+    assert!(html.contains("replay-data") && html.contains("nimbro vs chaser"));
     assert_eq!(play("7", None).1.lines().last(), Some(last), "same seed, same game");
 }
 

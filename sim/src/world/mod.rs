@@ -280,6 +280,21 @@ impl World {
         }
     }
 
+    /// Pushes an upright robot over toward `towards` (field frame), as a hard contact would: it
+    /// falls, lies, and gets up as after any fall. False, with nothing changed, for an unknown
+    /// robot, one that is not upright, or a non-finite or zero direction.
+    pub fn push_over(&mut self, robot: usize, towards: Vec2) -> bool {
+        let ok = towards.iter().all(|v| v.is_finite()) && towards.norm() > 0.0;
+        match self.robots.get(robot) {
+            Some(r) if ok && r.state.activity.upright() => {
+                let mut events = Events::default();
+                self.fall(robot, towards, &mut events);
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// Ticks simulated so far.
     pub fn tick(&self) -> u64 {
         self.tick
