@@ -1,45 +1,63 @@
 //! Simulated time per wall time of whole games (issue 6's performance target: at least 1000x
-//! real time for 2 v 2 with every robot's full compiled program, on one core), and how the
-//! cost grows from 1 v 1 to 4 v 4. Prints the median over a few seeded games per size.
+//! real time for 2 v 2 with every robot's full compiled program, on one core; at least 200x with
+//! `--bus emulated`), and how the cost grows from 1 v 1 to 4 v 4. The game is the default match:
+//! `nimbro` (the full robot: 20 joints, 5 body parts, player and team levels) against `chaser`.
+//! Prints the median over a few seeded games per size.
 //!
 //! Run: `cargo bench -p nbh --bench realtime` (pin to one core with `taskset -c 0` for the
 //! one-core figure).
 
 use std::time::Instant;
 
-use nbh_app::game::{MatchOptions, TeamName, play};
+use nbh_app::game::{BusMode, MatchOptions, TeamName, play};
 use nbh_sim::SimConfig;
+
+/// Median wall time and the simulated seconds of `games` seeded games.
+fn measure(config: &SimConfig, players: usize, bus: BusMode, games: u64, half_minutes: f64) -> (f64, f64) {
+    let mut walls = Vec::new();
+    let mut sim_seconds = Vec::new();
+    for seed in 0..games {
+        let options = MatchOptions {
+            players,
+            seed,
+            half_minutes: Some(half_minutes),
+            replay_every: 0,
+            verbose: false,
+            realtime: false,
+            record: false,
+            bus,
+        };
+        let start = Instant::now();
+        let outcome = play(config, TeamName::Nimbro, TeamName::Chaser, &options).expect("game");
+        walls.push(start.elapsed().as_secs_f64());
+        sim_seconds.push(outcome.ticks as f64 * config.dt);
+    }
+    // Factor per game, then the median game.
+    let mut factors: Vec<(f64, f64, f64)> =
+        walls.iter().zip(&sim_seconds).map(|(&w, &s)| (s / w, w, s)).collect();
+    factors.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (_, wall, sim) = factors[factors.len() / 2];
+    (wall, sim)
+}
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--test");
     let config = SimConfig::kid_size();
     let (games, half_minutes) = if quick { (1, 0.2) } else { (5, 2.0) };
-    println!("{:>6} {:>12} {:>12} {:>14}", "size", "game time", "wall (median)", "real-time factor");
+    println!("nimbro vs chaser, {games} games of 2 x {half_minutes} min per row (median game)");
+    println!("{:>6} {:>9} {:>12} {:>12} {:>16}", "size", "bus", "game time", "wall", "real-time factor");
     let mut base = None;
-    for players in 1..=4 {
-        let mut walls = Vec::new();
-        let mut sim_seconds = 0.0;
-        for seed in 0..games {
-            let options = MatchOptions {
-                players,
-                seed,
-                half_minutes: Some(half_minutes),
-                replay_every: 0,
-                verbose: false,
-                realtime: false,
-                record: false,
-                bus: nbh_app::game::BusMode::Direct,
-            };
-            let start = Instant::now();
-            let outcome = play(&config, TeamName::Chaser, TeamName::Chaser, &options).expect("game");
-            walls.push(start.elapsed().as_secs_f64());
-            sim_seconds = outcome.ticks as f64 * config.dt;
+    for (players, bus) in [(1, BusMode::Direct), (2, BusMode::Direct), (3, BusMode::Direct), (4, BusMode::Direct), (2, BusMode::Emulated)] {
+        let (wall, sim) = measure(&config, players, bus, games, half_minutes);
+        let factor = sim / wall;
+        let growth = match (bus, base) {
+            (BusMode::Direct, Some(b)) => format!("cost {:.2}x of 1 v 1", b / factor),
+            _ => String::new(),
+        };
+        let name = if bus == BusMode::Direct { "direct" } else { "emulated" };
+        println!("{players} v {players} {name:>9} {sim:>10.1} s {wall:>10.3} s {factor:>14.0}x   {growth}");
+        if bus == BusMode::Direct {
+            base.get_or_insert(factor);
         }
-        walls.sort_by(f64::total_cmp);
-        let wall = walls[walls.len() / 2];
-        let factor = sim_seconds / wall;
-        let growth = base.map_or(String::from("-"), |b: f64| format!("cost {:.2}x of 1 v 1", b / factor));
-        println!("{players} v {players} {sim_seconds:>10.1} s {wall:>10.3} s {factor:>10.0}x   {growth}");
-        base.get_or_insert(factor);
     }
 }

@@ -52,7 +52,13 @@ fn mcap_holds_the_world_and_every_robots_traces() {
     let trace = nbh_runtime::trace::read_trace(&path).expect("the MCAP reads back");
     use nbh_runtime::trace::TraceTable;
     let paths: Vec<&str> = (0..trace.layer_count()).map(|l| trace.layer_path(l)).collect();
-    assert_eq!(paths, ["world", "home1/player/soccer", "away1/player/soccer"]);
+    // The world, then nimbro's 27 layers (team, player, 5 body parts, 20 joints), then chaser's one.
+    assert_eq!(paths.len(), 1 + 27 + 1, "{paths:?}");
+    assert_eq!(paths[0], "world");
+    for layer in ["home1/team/tactics", "home1/team/player/soccer", "home1/team/player/trunk/skills", "home1/team/player/left_leg/knee/servo"] {
+        assert!(paths.contains(&layer), "{layer} missing: {paths:?}");
+    }
+    assert_eq!(paths.last(), Some(&"away1/player/soccer"));
     assert!(trace.row_count(0) > 1000, "one world row per tick");
     assert_eq!(trace.column(0, 0).0, "ball.x");
 }

@@ -12,11 +12,16 @@ use super::{Brain, Hardware};
 #[derive(Default)]
 pub struct ChaserBrain {
     program: Box<Robot>,
+    /// The camera frame the soccer layer reads (taken every second tick, when the layer runs).
+    seen: nbh_sim::Percepts,
 }
 
 impl Brain for ChaserBrain {
     fn think(&mut self, hw: &mut Hardware<'_>, robot: usize, trace: Option<&mut TraceRecorder>) -> RobotCommand {
-        let seen = hw.world.percepts(robot);
+        if self.program.tick() % 2 == 0 {
+            self.seen = hw.world.percepts(robot);
+        }
+        let seen = self.seen;
         // chaser reads the referee's state directly (it was written before the packets were
         // fed to programs, and its tests rely on reacting in the very tick of a transition).
         let game = match hw.world.game().state() {

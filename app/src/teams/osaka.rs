@@ -12,6 +12,8 @@ use super::{Brain, Hardware};
 #[derive(Default)]
 pub struct OsakaBrain {
     program: Box<Robot>,
+    /// The camera frame the soccer layer reads (taken every second tick, when the layer runs).
+    seen: nbh_sim::Percepts,
     goalie: bool,
 }
 
@@ -19,7 +21,10 @@ impl Brain for OsakaBrain {
     fn think(&mut self, hw: &mut Hardware<'_>, robot: usize, trace: Option<&mut TraceRecorder>) -> RobotCommand {
         let number = hw.world.robot(robot).map_or(0, |r| r.number);
         self.goalie = number == 1;
-        let seen = hw.world.percepts(robot);
+        if self.program.tick() % 2 == 0 {
+            self.seen = hw.world.percepts(robot);
+        }
+        let seen = self.seen;
         let game = match hw.world.game().state() {
             GameState::Initial => Game::Initial,
             GameState::Ready => Game::Ready,

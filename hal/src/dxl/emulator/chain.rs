@@ -125,14 +125,22 @@ pub struct Chain {
     faults: FaultConfig,
     rng: Rng,
     time_ns: u64,
+    /// Time up to which the servos' physics has been stepped (at most one
+    /// [`MIN_PHYSICS_STEP_NS`] behind `time_ns`).
+    physics_ns: u64,
     stats: ChainStats,
     scratch: Vec<u8>,
     packet_timeout_ns: u64,
     last_byte_ns: u64,
+    /// The Baud Rate register value that gives the chain's baud, per model (in `Model::ALL`
+    /// order): a servo listens only while its register holds it.
+    baud_registers: [Option<u8>; 6],
 }
 
 /// Physics sub-step: keeps the first-order response accurate over long idle gaps.
 const PHYSICS_STEP_NS: u64 = 2_000_000;
+/// Shortest physics step.
+const MIN_PHYSICS_STEP_NS: u64 = 2_000_000;
 
 impl Chain {
     /// Builds the chain; the configuration must be valid ([`ChainConfig::validate`]).
@@ -160,10 +168,12 @@ impl Chain {
             faults: config.faults.clone(),
             rng: Rng::new(config.faults.seed),
             time_ns: 0,
+            physics_ns: 0,
             stats: ChainStats::default(),
             scratch: Vec::with_capacity(64),
             packet_timeout_ns: config.packet_timeout_us.saturating_mul(1_000),
             last_byte_ns: 0,
+            baud_registers: Model::ALL.map(|m| register_of_baud(m, config.baud)),
         })
     }
 
@@ -212,12 +222,16 @@ impl Chain {
 
     /// Advances the physics of every servo to `t_ns` (never backwards).
     pub fn advance_to(&mut self, t_ns: u64) {
-        while self.time_ns < t_ns {
-            let dt = (t_ns - self.time_ns).min(PHYSICS_STEP_NS);
+        self.time_ns = self.time_ns.max(t_ns);
+        // The physics lags by less than two milliseconds (a servo's present registers are that old,
+        // as a real servo's internal sampling makes them): stepping it on every byte would cost
+        // more than the rest of the bus.
+        while self.time_ns - self.physics_ns >= MIN_PHYSICS_STEP_NS {
+            let dt = (self.time_ns - self.physics_ns).min(PHYSICS_STEP_NS);
             for servo in &mut self.servos {
                 servo.step(dt as f64 * 1e-9);
             }
-            self.time_ns += dt;
+            self.physics_ns += dt;
         }
     }
 
@@ -279,7 +293,8 @@ impl Chain {
 
     /// A servo whose baud register no longer matches the bus cannot hear it.
     fn listens(&self, servo: &Servo) -> bool {
-        register_of_baud(servo.model(), self.baud) == Some(servo.get(Reg::BaudRate) as u8)
+        let model = Model::ALL.iter().position(|&m| m == servo.model()).unwrap_or(0);
+        self.baud_registers[model] == Some(servo.get(Reg::BaudRate) as u8)
     }
 
     fn srl(&self, index: usize) -> u32 {

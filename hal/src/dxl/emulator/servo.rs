@@ -93,22 +93,112 @@ pub struct Servo {
     physics: Physics,
 }
 
-/// Register lookup, memoised per model: the physics reads a dozen registers per step.
+/// Register lookup, memoised per model: a flat table for the fixed registers (the physics reads
+/// a dozen per step, for every servo, many times per bus cycle), a map for the indirect ones.
 fn spec(model: Model, reg: Reg) -> RegisterSpec {
-    static TABLES: OnceLock<BTreeMap<(Model, Reg), RegisterSpec>> = OnceLock::new();
-    let tables = TABLES
-        .get_or_init(|| Model::ALL.into_iter().flat_map(|m| m.registers().map(move |s| ((m, s.reg), s))).collect());
+    static FLAT: OnceLock<Vec<Option<RegisterSpec>>> = OnceLock::new();
+    static INDIRECT: OnceLock<BTreeMap<(Model, Reg), RegisterSpec>> = OnceLock::new();
     // A register the model lacks reads as 0 and ignores writes (size 0).
-    tables.get(&(model, reg)).copied().unwrap_or(RegisterSpec {
-        reg,
-        addr: 0,
-        size: 0,
-        access: Access::R,
-        area: Area::Ram,
-        default: 0,
-        min: 0,
-        max: 0,
-    })
+    let missing = RegisterSpec { reg, addr: 0, size: 0, access: Access::R, area: Area::Ram, default: 0, min: 0, max: 0 };
+    let model_index = Model::ALL.iter().position(|&m| m == model).unwrap_or(0);
+    match slot(reg) {
+        Some(k) => {
+            let flat = FLAT.get_or_init(|| {
+                let mut all = vec![None; Model::ALL.len() * FIXED_REGS];
+                for (mi, m) in Model::ALL.into_iter().enumerate() {
+                    for s in m.registers() {
+                        if let Some(k) = slot(s.reg) {
+                            all[mi * FIXED_REGS + k] = Some(s);
+                        }
+                    }
+                }
+                all
+            });
+            flat.get(model_index * FIXED_REGS + k).copied().flatten().unwrap_or(missing)
+        }
+        None => {
+            let tables = INDIRECT.get_or_init(|| {
+                Model::ALL.into_iter().flat_map(|m| m.registers().map(move |s| ((m, s.reg), s))).collect()
+            });
+            tables.get(&(model, reg)).copied().unwrap_or(missing)
+        }
+    }
+}
+
+/// Registers without a parameter.
+const FIXED_REGS: usize = 66;
+
+/// The index of a register without a parameter (`None` for the indirect ones).
+fn slot(reg: Reg) -> Option<usize> {
+    match reg {
+        Reg::ModelNumber => Some(0),
+        Reg::ModelInformation => Some(1),
+        Reg::FirmwareVersion => Some(2),
+        Reg::Id => Some(3),
+        Reg::BaudRate => Some(4),
+        Reg::ReturnDelayTime => Some(5),
+        Reg::CwAngleLimit => Some(6),
+        Reg::CcwAngleLimit => Some(7),
+        Reg::DriveMode => Some(8),
+        Reg::OperatingMode => Some(9),
+        Reg::SecondaryId => Some(10),
+        Reg::ProtocolType => Some(11),
+        Reg::HomingOffset => Some(12),
+        Reg::MovingThreshold => Some(13),
+        Reg::TemperatureLimit => Some(14),
+        Reg::MinVoltageLimit => Some(15),
+        Reg::MaxVoltageLimit => Some(16),
+        Reg::MaxTorque => Some(17),
+        Reg::PwmLimit => Some(18),
+        Reg::CurrentLimit => Some(19),
+        Reg::VelocityLimit => Some(20),
+        Reg::MaxPositionLimit => Some(21),
+        Reg::MinPositionLimit => Some(22),
+        Reg::StatusReturnLevel => Some(23),
+        Reg::AlarmLed => Some(24),
+        Reg::Shutdown => Some(25),
+        Reg::TorqueEnable => Some(26),
+        Reg::Led => Some(27),
+        Reg::CwComplianceMargin => Some(28),
+        Reg::CcwComplianceMargin => Some(29),
+        Reg::CwComplianceSlope => Some(30),
+        Reg::CcwComplianceSlope => Some(31),
+        Reg::DGain => Some(32),
+        Reg::IGain => Some(33),
+        Reg::PGain => Some(34),
+        Reg::Registered => Some(35),
+        Reg::HardwareErrorStatus => Some(36),
+        Reg::VelocityIGain => Some(37),
+        Reg::VelocityPGain => Some(38),
+        Reg::PositionDGain => Some(39),
+        Reg::PositionIGain => Some(40),
+        Reg::PositionPGain => Some(41),
+        Reg::BusWatchdog => Some(42),
+        Reg::GoalPwm => Some(43),
+        Reg::GoalCurrent => Some(44),
+        Reg::GoalVelocity => Some(45),
+        Reg::ProfileAcceleration => Some(46),
+        Reg::ProfileVelocity => Some(47),
+        Reg::GoalPosition => Some(48),
+        Reg::MovingSpeed => Some(49),
+        Reg::TorqueLimit => Some(50),
+        Reg::RealtimeTick => Some(51),
+        Reg::Moving => Some(52),
+        Reg::MovingStatus => Some(53),
+        Reg::PresentPwm => Some(54),
+        Reg::PresentCurrent => Some(55),
+        Reg::PresentVelocity => Some(56),
+        Reg::PresentPosition => Some(57),
+        Reg::VelocityTrajectory => Some(58),
+        Reg::PositionTrajectory => Some(59),
+        Reg::PresentSpeed => Some(60),
+        Reg::PresentLoad => Some(61),
+        Reg::PresentVoltage => Some(62),
+        Reg::PresentTemperature => Some(63),
+        Reg::Lock => Some(64),
+        Reg::Punch => Some(65),
+        Reg::IndirectAddress(_) | Reg::IndirectData(_) => None,
+    }
 }
 
 impl Servo {
