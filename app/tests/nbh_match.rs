@@ -70,6 +70,8 @@ fn bad_arguments_exit_2() {
         &["match", "--players", "0"],
         &["match", "--half-minutes", "-1"],
         &["match", "--config", "/nonexistent.toml"],
+        &["match", "--bus", "can"],
+        &["penalty", "--away", "nosuchteam"],
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_nbh")).args(args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
@@ -153,4 +155,15 @@ fn penalties_end_with_the_score_line() {
     assert_eq!(String::from_utf8_lossy(&run().stdout), text, "seeded");
     let bad = Command::new(env!("CARGO_BIN_EXE_nbh")).args(["penalty", "--kicks", "0"]).output().unwrap();
     assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
+fn a_match_with_the_emulated_dynamixel_bus_runs_to_the_end() {
+    let out = Command::new(env!("CARGO_BIN_EXE_nbh"))
+        .args(["match", "--players", "1", "--half-minutes", "0.1", "--bus", "emulated", "--seed", "3"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.lines().last().is_some_and(|l| l.starts_with("result: nimbro ")), "{stdout}");
 }
