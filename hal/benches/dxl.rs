@@ -16,6 +16,7 @@ use criterion::{Criterion, criterion_group};
 use nbh_hal::dxl::emulator::{Chain, ChainConfig, EmulatedLink, PtyEmulator, serve};
 use nbh_hal::dxl::layout::{Layout, decode_state, encode_goal};
 use nbh_hal::dxl::packet::{BROADCAST_ID, BulkReadEntry, push_bulk_read};
+use nbh_hal::dxl::transport::LatencyHistogram;
 use nbh_hal::dxl::units::ComplianceMapping;
 use nbh_hal::dxl::{
     BusConfig, BusMaster, DecodeEvent, Decoder, Instruction, JointGoal, Model, Protocol, SerialTransport, Status,
@@ -229,13 +230,32 @@ fn wire_time(c: &mut Criterion) {
             let mut chain = Chain::new(&ChainConfig::uniform(protocol, model, N, 1_000_000)).expect("chain");
             let server = std::thread::spawn(move || {
                 let mut servo_end = servo_end;
-                let _ = serve(&mut servo_end, &mut chain, &flag);
+                let served = serve(&mut servo_end, &mut chain, &flag);
+                (served, servo_end.hand_over_stats(), chain.stats())
             });
             let mut bus = BusMaster::start(master_end, config.clone()).expect("start on the memory pair");
             measure(&format!("memory pair real time, {label}"), &mut bus, 300, false);
-            drop(bus);
+            let master_side = bus.transport().hand_over_stats();
+            // Stop the emulator before its peer goes away (it would end with Disconnected).
             stop.store(true, std::sync::atomic::Ordering::Relaxed);
-            let _ = server.join();
+            let (served, emulator_side, chain_stats) = server.join().expect("emulator thread");
+            drop(bus);
+            served.expect("served without error");
+            let us = |h: &LatencyHistogram, q: f64| h.quantile_ns(q) as f64 / 1e3;
+            for (what, h) in [
+                ("emulator sees the master's bytes after their write", &emulator_side.late),
+                ("emulator hands a reply over after its due time", &chain_stats.lateness),
+                ("master's read returns after the reply's arrival", &master_side.late),
+            ] {
+                println!(
+                    "  {what}: median ≤ {:.0} µs, p90 ≤ {:.0} µs, mean {:.1} µs, max {:.0} µs ({} samples)",
+                    us(h, 0.5),
+                    us(h, 0.9),
+                    h.mean_ns() as f64 / 1e3,
+                    h.max_ns as f64 / 1e3,
+                    h.count
+                );
+            }
         }
 
         let emulator = PtyEmulator::spawn(&ChainConfig::uniform(protocol, model, N, 1_000_000)).expect("pty emulator");

@@ -162,3 +162,28 @@ fn the_served_emulator_works_over_the_in_memory_pair() {
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     server.join().expect("server thread").expect("served without error");
 }
+
+#[test]
+fn the_served_emulator_never_answers_before_the_wire_time() {
+    // Charging wire time from the master's write must not make replies early: a READ with a
+    // return delay of 200 µs still takes its 22 bytes at 10 bits each plus that delay.
+    let (master_end, emulator_end) = memory_pair(1_000_000);
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = std::sync::Arc::clone(&stop);
+    let server = std::thread::spawn(move || {
+        let mut end = emulator_end;
+        let mut chain = Chain::new(&ChainConfig::uniform(Protocol::V1, Model::Rx64, 1, 1_000_000)).expect("chain");
+        serve(&mut end, &mut chain, &flag)
+    });
+    let mut c = Client::new(master_end, Protocol::V1);
+    c.write(1, 5, &[100], true).expect("RDT 200 µs");
+    for _ in 0..20 {
+        let start = c.transport().now();
+        c.read(1, 36, 8).expect("read over the memory pair");
+        let took = c.transport().now() - start;
+        assert!(took >= wire_time(22, 1_000_000) + Duration::from_micros(200), "reply after {took:?}");
+    }
+    assert!(c.transport().hand_over_stats().late.count >= 20);
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    server.join().expect("server thread").expect("served without error");
+}

@@ -5,7 +5,7 @@
 //! Layers, bottom up:
 //! - [`crc`], [`stuffing`], [`packet`], [`protocol1`], [`protocol2`], [`decoder`]: bytes ↔ packets.
 //! - [`control_table`], [`units`]: what the registers of each model mean.
-//! - [`transport`]: the byte pipe (serial port, in-memory pair, emulated link).
+//! - [`transport`], [`memory_port`]: the byte pipe (serial port, in-memory pair, emulated link).
 //! - [`client`]: single transactions with deadlines (CLI, start-up).
 //! - [`config`], [`health`], [`layout`], [`bus`], [`readback`], [`startup`]: the 12 ms cycle
 //!   for logical joints.
@@ -22,6 +22,7 @@ pub mod decoder;
 pub mod emulator;
 pub mod health;
 pub mod layout;
+pub mod memory_port;
 pub mod packet;
 pub mod protocol1;
 pub mod protocol2;

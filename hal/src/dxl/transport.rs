@@ -1,20 +1,21 @@
 //! The byte pipe under the protocol: the [`Transport`] trait and two implementations, the
 //! [`SerialTransport`] over a real port or pty (`serialport`, default features off) and the
-//! thread-safe in-memory [`memory_pair`]. The deterministic, logical-time transport with an
-//! emulator inside is [`crate::dxl::emulator::EmulatedLink`].
+//! thread-safe in-memory [`memory_pair`] (in [`super::memory_port`]). The deterministic,
+//! logical-time transport with an emulator inside is [`crate::dxl::emulator::EmulatedLink`].
 //!
 //! Guarantees: `receive` never blocks longer than its timeout (the caller owns the
-//! per-packet deadline; serialport's own timeout restarts per chunk); every error says which
-//! port, what failed and what to check.
+//! per-packet deadline; serialport's own timeout restarts per chunk); `wait_until` on wall
+//! clocks ends within a few µs of its target (it spins the last stretch, see
+//! [`pace_until_ns`]); every error says which port, what failed and what to check.
 
-use std::collections::VecDeque;
 use std::fmt;
 use std::io::{self, Read, Write};
 use std::path::Path;
-use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use serialport::{SerialPort, TTYPort};
+
+pub use super::memory_port::{HandOverStats, LatencyHistogram, MemoryPort, memory_pair};
 
 /// A half-duplex byte pipe with a clock.
 ///
@@ -33,8 +34,23 @@ pub trait Transport {
     fn baud(&self) -> u32;
     /// Time since the transport was made.
     fn now(&self) -> Duration;
-    /// Waits until `now() >= t` (sleeps on real ports, advances logical time on emulated ones).
+    /// Waits until `now() >= t` (sleeps, then spins, on real ports; advances logical time on
+    /// emulated ones).
     fn wait_until(&mut self, t: Duration);
+    /// Transmits `bytes` so that they arrive at `at` on this transport's clock, not earlier
+    /// (an emulator handing over a reply when its last byte would have arrived). Transports
+    /// that can schedule delivery (the in-memory pair) return at once; the default waits
+    /// until `at`, then sends.
+    fn send_at(&mut self, bytes: &[u8], at: Duration) -> Result<(), TransportError> {
+        self.wait_until(at);
+        self.send(bytes)
+    }
+    /// When the peer wrote the last byte that the latest `receive` returned, on this
+    /// transport's clock, if the transport can know (the in-memory pair can; a serial port
+    /// or a pty cannot, so the default is `None`).
+    fn peer_write_time(&self) -> Option<Duration> {
+        None
+    }
     /// What this transport is, for messages (e.g. the port path).
     fn describe(&self) -> String;
 }
@@ -47,6 +63,47 @@ pub fn wire_time(bytes: usize, baud: u32) -> Duration {
 /// [`wire_time`] in nanoseconds.
 pub fn wire_nanos(bytes: usize, baud: u32) -> u64 {
     (bytes as u64 * 10 * 1_000_000_000) / u64::from(baud.max(1))
+}
+
+/// `d` in nanoseconds, saturating.
+pub(crate) fn duration_ns(d: Duration) -> u64 {
+    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
+}
+
+/// Stretches shorter than this before a target time are spun rather than slept: on Linux a
+/// sleep overshoots by 50–100 µs, several bytes at 1 Mbaud (a U2D2 has no scheduler in the
+/// loop).
+const PACE_SPIN_NS: u64 = 300_000;
+/// A spinning thread yields after this long, so that on a 2-core machine two spinning
+/// threads (bus master and emulator) and the kernel's pty worker all get to run.
+const PACE_YIELD_EVERY_NS: u64 = 200_000;
+
+/// Waits until `now() >= t_ns`: sleeps while more than [`PACE_SPIN_NS`] away, then spins
+/// with `spin_loop`, yielding every [`PACE_YIELD_EVERY_NS`].
+pub fn pace_until_ns(now: impl Fn() -> u64, t_ns: u64) {
+    let mut spun_since_yield = None;
+    loop {
+        let current = now();
+        if current >= t_ns {
+            return;
+        }
+        let left = t_ns - current;
+        if left > PACE_SPIN_NS {
+            std::thread::sleep(Duration::from_nanos(left - PACE_SPIN_NS));
+            continue;
+        }
+        let since = *spun_since_yield.get_or_insert(current);
+        if current - since >= PACE_YIELD_EVERY_NS {
+            // Rare on purpose: with another runnable task on this core, a yield can give
+            // the core away for a whole time slice (milliseconds).
+            std::thread::yield_now();
+            spun_since_yield = None;
+        } else {
+            for _ in 0..16 {
+                std::hint::spin_loop();
+            }
+        }
+    }
 }
 
 /// What went wrong with a port.
@@ -173,10 +230,8 @@ impl Transport for SerialTransport {
     }
 
     fn wait_until(&mut self, t: Duration) {
-        let now = self.now();
-        if t > now {
-            std::thread::sleep(t - now);
-        }
+        let epoch = self.epoch;
+        pace_until_ns(|| u64::try_from(epoch.elapsed().as_nanos()).unwrap_or(u64::MAX), duration_ns(t));
     }
 
     fn describe(&self) -> String {
@@ -199,109 +254,6 @@ impl SerialTransport {
     }
 }
 
-#[derive(Default)]
-struct MemoryShared {
-    /// Bytes in flight towards end 0 and end 1.
-    queues: [VecDeque<u8>; 2],
-    closed: [bool; 2],
-}
-
-/// One end of an in-memory, thread-safe byte pipe (wall-clock timeouts, no wire charging).
-/// Use it to run a served emulator in another thread against the real bus master code.
-pub struct MemoryPort {
-    shared: Arc<(Mutex<MemoryShared>, Condvar)>,
-    end: usize,
-    baud: u32,
-    epoch: Instant,
-}
-
-/// Two connected in-memory ends: what one sends, the other receives.
-pub fn memory_pair(baud: u32) -> (MemoryPort, MemoryPort) {
-    let shared = Arc::new((Mutex::new(MemoryShared::default()), Condvar::new()));
-    let epoch = Instant::now();
-    let a = MemoryPort { shared: Arc::clone(&shared), end: 0, baud, epoch };
-    let b = MemoryPort { shared, end: 1, baud, epoch };
-    (a, b)
-}
-
-impl MemoryPort {
-    fn disconnected(&self) -> TransportError {
-        TransportError::Disconnected { port: self.describe() }
-    }
-}
-
-impl Drop for MemoryPort {
-    fn drop(&mut self) {
-        let (lock, cvar) = &*self.shared;
-        if let Ok(mut shared) = lock.lock() {
-            shared.closed[self.end] = true;
-        }
-        cvar.notify_all();
-    }
-}
-
-impl Transport for MemoryPort {
-    fn send(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
-        let (lock, cvar) = &*self.shared;
-        let mut shared = lock.lock().map_err(|_| self.disconnected())?;
-        if shared.closed[1 - self.end] {
-            return Err(self.disconnected());
-        }
-        shared.queues[1 - self.end].extend(bytes.iter().copied());
-        cvar.notify_all();
-        Ok(())
-    }
-
-    fn receive(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
-        let (lock, cvar) = &*self.shared;
-        let deadline = Instant::now() + timeout;
-        let mut shared = lock.lock().map_err(|_| self.disconnected())?;
-        loop {
-            if !shared.queues[self.end].is_empty() {
-                let n = buf.len().min(shared.queues[self.end].len());
-                for (slot, byte) in buf.iter_mut().zip(shared.queues[self.end].drain(..n)) {
-                    *slot = byte;
-                }
-                return Ok(n);
-            }
-            if shared.closed[1 - self.end] {
-                return Err(self.disconnected());
-            }
-            let now = Instant::now();
-            if now >= deadline {
-                return Ok(0);
-            }
-            shared = cvar.wait_timeout(shared, deadline - now).map_err(|_| self.disconnected())?.0;
-        }
-    }
-
-    fn discard_input(&mut self) -> Result<(), TransportError> {
-        let (lock, _) = &*self.shared;
-        let mut shared = lock.lock().map_err(|_| self.disconnected())?;
-        shared.queues[self.end].clear();
-        Ok(())
-    }
-
-    fn baud(&self) -> u32 {
-        self.baud
-    }
-
-    fn now(&self) -> Duration {
-        self.epoch.elapsed()
-    }
-
-    fn wait_until(&mut self, t: Duration) {
-        let now = self.now();
-        if t > now {
-            std::thread::sleep(t - now);
-        }
-    }
-
-    fn describe(&self) -> String {
-        format!("memory pipe end {}", self.end)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -310,18 +262,6 @@ mod tests {
     fn wire_time_is_ten_bits_per_byte() {
         assert_eq!(wire_time(100, 1_000_000), Duration::from_micros(1000));
         assert_eq!(wire_nanos(1, 57_600), 173_611);
-    }
-
-    #[test]
-    fn memory_pair_delivers_and_times_out() {
-        let (mut a, mut b) = memory_pair(1_000_000);
-        a.send(&[1, 2, 3]).expect("send");
-        let mut buf = [0u8; 8];
-        assert_eq!(b.receive(&mut buf, Duration::from_millis(10)).expect("receive"), 3);
-        assert_eq!(&buf[..3], &[1, 2, 3]);
-        assert_eq!(b.receive(&mut buf, Duration::from_millis(1)).expect("receive"), 0);
-        drop(a);
-        assert!(matches!(b.receive(&mut buf, Duration::from_millis(1)), Err(TransportError::Disconnected { .. })));
     }
 
     #[test]

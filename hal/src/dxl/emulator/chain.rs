@@ -14,7 +14,7 @@ use crate::dxl::packet::{
     BROADCAST_ID, Instruction, P1Error, P2ErrorCode, Protocol, bulk_read_entries, bulk_write_entries,
     sync_write_entries,
 };
-use crate::dxl::transport::wire_nanos;
+use crate::dxl::transport::{LatencyHistogram, wire_nanos};
 use crate::dxl::{protocol1, protocol2};
 
 use super::faults::{FaultConfig, Rng, corrupt};
@@ -114,6 +114,8 @@ pub struct ChainStats {
     /// (the host could not keep up), and the worst lateness.
     pub late_replies: u64,
     pub max_late_ns: u64,
+    /// Real-time serving only: how late each reply was handed over after its due time.
+    pub lateness: LatencyHistogram,
 }
 
 /// The chain.
@@ -208,6 +210,7 @@ impl Chain {
             self.stats.late_replies += 1;
         }
         self.stats.max_late_ns = self.stats.max_late_ns.max(late_ns);
+        self.stats.lateness.record(late_ns);
     }
 
     /// Advances the physics of every servo to `t_ns` (never backwards).

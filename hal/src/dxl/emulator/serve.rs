@@ -3,9 +3,11 @@
 //! can open.
 //!
 //! Wire time is charged as on a real bus: each received byte occupies the wire for 10 bits at
-//! the chain's baud, each reply waits for the servo's Return Delay Time and is handed over
-//! only when its last byte would have arrived. Guarantees: the serving loop checks its stop
-//! flag at least every 5 ms, so a [`PtyEmulator`] stops promptly when dropped.
+//! the chain's baud from when the master wrote it (or, where the transport cannot say, from
+//! when the emulator saw it), each reply waits for the servo's Return Delay Time and is handed
+//! over only when its last byte would have arrived ([`Transport::send_at`]). Guarantees: the
+//! serving loop checks its stop flag at least every 5 ms, so a [`PtyEmulator`] stops promptly
+//! when dropped; a reply is never readable before its due time.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -14,36 +16,12 @@ use std::time::Duration;
 
 use serialport::{SerialPort, TTYPort};
 
-use crate::dxl::transport::{SerialTransport, Transport, TransportError, wire_nanos};
+use crate::dxl::transport::{SerialTransport, Transport, TransportError, duration_ns, wire_nanos};
 
 use super::chain::{Chain, ChainConfig, ChainStats};
 
 /// How long a receive waits before re-checking the stop flag.
 const POLL: Duration = Duration::from_millis(5);
-
-/// The last stretch before a reply is due is spun rather than slept: a sleep on a loaded
-/// machine can overshoot by a millisecond, which would make replies late.
-const SPIN_NS: u64 = 1_500_000;
-/// Waits shorter than spin + this are spun entirely.
-const SLEEP_SLACK_NS: u64 = 500_000;
-
-/// Waits until `transport.now() >= t_ns`: sleeps while far away, then spins, because a
-/// sleep overshoots by tens of µs (several bytes at 1 Mbaud). The spin is pure (no yield):
-/// on a busy machine a yield can give the core away for a whole time slice.
-fn pace_until<T: Transport>(transport: &T, t_ns: u64) {
-    loop {
-        let now = transport.now().as_nanos() as u64;
-        if now >= t_ns {
-            return;
-        }
-        let left = t_ns - now;
-        if left > SPIN_NS + SLEEP_SLACK_NS {
-            std::thread::sleep(Duration::from_nanos(left - SPIN_NS));
-        } else {
-            std::hint::spin_loop();
-        }
-    }
-}
 
 /// Serves `chain` on `transport` until `stop` is set; logical chain time follows the
 /// transport's clock.
@@ -55,21 +33,25 @@ pub fn serve<T: Transport>(transport: &mut T, chain: &mut Chain, stop: &AtomicBo
         // A blocking read wakes within µs of the bytes' arrival; it only times out to check
         // the stop flag.
         let n = transport.receive(&mut buf, POLL)?;
-        let now = transport.now().as_nanos() as u64;
+        let now = duration_ns(transport.now());
         if n == 0 {
             chain.advance_to(now.max(chain.time_ns()));
             continue;
         }
-        // A pty hands the bytes over at once; on a wire they take their transmit time, and
-        // cannot start before the wire is free. Counting from when we saw them is
-        // conservative: the pty's delivery delay is charged as bus time too.
-        let end = now.max(wire_free).max(chain.time_ns()) + wire_nanos(n, baud);
+        // On a wire the bytes take their transmit time from when the master wrote them, and
+        // cannot start before the wire is free. The in-memory pair says when they were
+        // written, so this thread's wake-up is not bus time; a pty cannot say, so there the
+        // count starts when we saw them (conservative: the pty's delivery delay and our
+        // wake-up are charged as bus time too).
+        let written = transport.peer_write_time().map_or(now, duration_ns);
+        let end = written.max(wire_free).max(chain.time_ns()) + wire_nanos(n, baud);
         wire_free = end;
         for reply in chain.receive(&buf[..n], end) {
+            // Handed over when its last byte would have arrived: the in-memory pair holds it
+            // back until then, a pty write waits (sleeping, then spinning) until then.
             let done = reply.start_ns + wire_nanos(reply.bytes.len(), baud);
-            pace_until(transport, done);
-            transport.send(&reply.bytes)?;
-            chain.note_lateness((transport.now().as_nanos() as u64).saturating_sub(done));
+            transport.send_at(&reply.bytes, Duration::from_nanos(done))?;
+            chain.note_lateness(duration_ns(transport.now()).saturating_sub(done));
             wire_free = done;
         }
     }
