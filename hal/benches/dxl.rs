@@ -6,8 +6,12 @@
 //!    SYNC_READ).
 //! 2. Cycle time on the emulator with wire-time charging against the wire-time lower bound
 //!    computed from the cycle's bytes (10 bits per byte + return delays): at logical time
-//!    (EmulatedLink) and in real time over a pty (PtyEmulator + SerialTransport). Prints
-//!    bytes per cycle, the lower bound, the median cycle time and their ratio.
+//!    (EmulatedLink) and in real time, over the in-memory pair (`serve` in a thread) and over
+//!    a pty (PtyEmulator + SerialTransport). Prints bytes per cycle, the lower bound, the
+//!    median cycle time and their ratio; for the memory pair also where the hand-over time
+//!    goes (emulator's wake-up after the master's write, reply hand-over after its due time,
+//!    master's read after the reply's arrival), and for the pty its own latency (an echo
+//!    between two threads, no emulator).
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -167,18 +171,26 @@ fn measure<T: Transport>(label: &str, bus: &mut BusMaster<T>, cycles: usize, wai
     );
 }
 
-/// Floor of a pty round trip between two threads (8 bytes out, 14 back, no emulator and no
-/// wire time): what every transaction over a pty pays on top of the bus.
-fn pty_round_trip_floor() {
+/// The pty's own latency, without emulator or bus master: a thread echoes a 14-byte reply to
+/// every 8-byte request, either at once or (`paced`) when a READ's reply would be due (220 µs
+/// after it saw the request, spinning as the emulator does); the master reads blocking or
+/// (`master_polls`) with zero-timeout polls. Timestamps on one clock split each round trip
+/// into the request's hand-over (master's write returned → echo's read returned) and the
+/// reply's (echo about to write → master's read returned). Returns the three medians in µs.
+fn pty_echo(paced: bool, master_polls: bool) -> (f64, f64, f64) {
     use std::io::{Read, Write};
     use std::sync::Arc;
-    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+    use std::time::Instant;
 
     use serialport::{SerialPort, TTYPort};
     let (mut device, client_end) = TTYPort::pair().expect("pty pair");
     let path = client_end.name().expect("path");
+    let epoch = Instant::now();
+    let ns = move || epoch.elapsed().as_nanos() as u64;
     let stop = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&stop);
+    let stamps = Arc::new([AtomicU64::new(0), AtomicU64::new(0)]);
+    let (flag, echo_stamps) = (Arc::clone(&stop), Arc::clone(&stamps));
     let echo = std::thread::spawn(move || {
         let mut buf = [0u8; 64];
         let _ = device.set_timeout(Duration::from_millis(5));
@@ -186,31 +198,95 @@ fn pty_round_trip_floor() {
             if let Ok(n) = device.read(&mut buf)
                 && n > 0
             {
+                let seen = ns();
+                if paced {
+                    while ns() < seen + 220_000 {
+                        std::hint::spin_loop();
+                    }
+                }
+                echo_stamps[0].store(seen, Ordering::Relaxed);
+                echo_stamps[1].store(ns(), Ordering::Relaxed);
                 let _ = device.write_all(&[0u8; 14]);
             }
         }
     });
     let mut port = SerialTransport::open(&path, 1_000_000).expect("open");
-    let mut rtts = Vec::new();
+    let (mut rtts, mut requests, mut replies) = (Vec::new(), Vec::new(), Vec::new());
     let mut buf = [0u8; 14];
-    for _ in 0..500 {
-        let start = port.now();
+    for k in 0..600 {
+        let start = ns();
         port.send(&[0u8; 8]).expect("send");
+        let written = ns();
         let mut got = 0;
         while got < 14 {
-            got += port.receive(&mut buf[got..], Duration::from_millis(50)).expect("receive");
+            let timeout = if master_polls { Duration::ZERO } else { Duration::from_millis(50) };
+            got += port.receive(&mut buf[got..], timeout).expect("receive");
         }
-        rtts.push((port.now() - start).as_secs_f64() * 1e6);
+        let returned = ns();
+        // Let the echo thread store its stamps and go back to its read.
+        std::thread::sleep(Duration::from_micros(200));
+        if k >= 100 {
+            rtts.push((returned - start) as f64 / 1e3);
+            requests.push(stamps[0].load(Ordering::Relaxed).saturating_sub(written) as f64 / 1e3);
+            replies.push(returned.saturating_sub(stamps[1].load(Ordering::Relaxed)) as f64 / 1e3);
+        }
     }
     stop.store(true, Ordering::Relaxed);
     let _ = echo.join();
-    println!("pty round-trip floor (two threads, no emulator): median {:.0} µs per transaction", median(rtts));
     drop(client_end);
+    (median(rtts), median(requests), median(replies))
+}
+
+/// Prints [`pty_echo`] for its variants: what every transaction over a pty pays on top of
+/// the bus.
+fn pty_latency() {
+    println!("pty echo (8 bytes out, 14 back, two threads, no emulator; medians of 500):");
+    for (paced, polls, what) in [
+        (false, false, "echo at once, master blocks"),
+        (true, false, "echo paced 220 µs (as the emulator), master blocks"),
+        (true, true, "echo paced 220 µs, master polls"),
+    ] {
+        let (rtt, request, reply) = pty_echo(paced, polls);
+        println!("  {what}: round trip {rtt:.0} µs, request hand-over {request:.0} µs, reply hand-over {reply:.0} µs");
+        if paced && !polls {
+            // What the pty adds to a cycle of 21 transactions (SYNC_WRITE + 20 READs), the
+            // part of the RX-64 figure no change to our code can remove.
+            let extra_ms = 21.0 * (rtt - 220.0).max(0.0) / 1e3;
+            println!(
+                "  → the pty alone adds about 21 × {:.0} µs = {extra_ms:.2} ms to an RX-64 cycle (ratio ≥ {:.3})",
+                (rtt - 220.0).max(0.0),
+                1.0 + extra_ms / 5.88
+            );
+        }
+    }
+}
+
+/// With `NBH_BENCH_RT=1` the calling thread (and every thread it spawns meanwhile, which
+/// inherit the policy) runs at SCHED_FIFO priority 10, as a robot's bus thread would: on a
+/// shared machine, other processes otherwise preempt the master or the emulator for whole
+/// time slices (milliseconds), which no wire could cause. `false` switches back. Returns
+/// whether the policy was applied (it needs CAP_SYS_NICE).
+fn realtime_priority(on: bool) -> bool {
+    let (policy, priority) = if on { (libc::SCHED_FIFO, 10) } else { (libc::SCHED_OTHER, 0) };
+    let param = libc::sched_param { sched_priority: priority };
+    // SAFETY: sched_setscheduler reads the parameter struct only during the call; pid 0 is
+    // the calling thread.
+    unsafe { libc::sched_setscheduler(0, policy, &param) == 0 }
 }
 
 fn wire_time(c: &mut Criterion) {
     println!("\n== cycle time vs wire-time lower bound (20 servos, 1 Mbaud, return delay 0) ==");
-    pty_round_trip_floor();
+    let rt = std::env::var("NBH_BENCH_RT").is_ok_and(|v| v == "1");
+    if rt {
+        let applied = realtime_priority(true);
+        println!(
+            "real-time variants at SCHED_FIFO 10 (NBH_BENCH_RT=1): {}",
+            if applied { "applied" } else { "refused" }
+        );
+    } else {
+        println!("default scheduling (NBH_BENCH_RT=1 runs the real-time variants at SCHED_FIFO 10)");
+    }
+    pty_latency();
     for (label, protocol, model) in [
         ("RX-64 P1 (SYNC_WRITE 26-31 + 20 READ)", Protocol::V1, Model::Rx64),
         ("MX-64 P1 (SYNC_WRITE + BULK_READ)", Protocol::V1, Model::Mx64),
@@ -274,13 +350,19 @@ fn wire_time(c: &mut Criterion) {
         drop(bus);
         let stats = emulator.stop().expect("emulator stops");
         println!(
-            "  emulator: {} replies, {} late by > 100 µs, worst {:.0} µs late",
+            "  pty emulator: {} replies, {} late by > 100 µs, lateness median ≤ {:.0} µs, p90 ≤ {:.0} µs, mean {:.1} µs, \
+             worst {:.0} µs",
             stats.replies,
             stats.late_replies,
+            stats.lateness.median_ns() as f64 / 1e3,
+            stats.lateness.quantile_ns(0.9) as f64 / 1e3,
+            stats.lateness.mean_ns() as f64 / 1e3,
             stats.max_late_ns as f64 / 1e3
         );
     }
-    let _ = Duration::ZERO;
+    if rt {
+        realtime_priority(false);
+    }
 }
 
 criterion_group! {

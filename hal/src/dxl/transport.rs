@@ -75,8 +75,11 @@ pub(crate) fn duration_ns(d: Duration) -> u64 {
 /// loop).
 const PACE_SPIN_NS: u64 = 300_000;
 /// A spinning thread yields after this long, so that on a 2-core machine two spinning
-/// threads (bus master and emulator) and the kernel's pty worker all get to run.
-const PACE_YIELD_EVERY_NS: u64 = 200_000;
+/// threads (bus master and emulator) and the kernel's pty worker all get to run. Above the
+/// usual spin (a READ's reply is due 220 µs after its request at 1 Mbaud, and a sleep ends
+/// 50–100 µs late), because with another runnable task on the core a yield can give it away
+/// for a whole time slice (milliseconds).
+const PACE_YIELD_EVERY_NS: u64 = 250_000;
 
 /// Waits until `now() >= t_ns`: sleeps while more than [`PACE_SPIN_NS`] away, then spins
 /// with `spin_loop`, yielding every [`PACE_YIELD_EVERY_NS`].
@@ -94,8 +97,6 @@ pub fn pace_until_ns(now: impl Fn() -> u64, t_ns: u64) {
         }
         let since = *spun_since_yield.get_or_insert(current);
         if current - since >= PACE_YIELD_EVERY_NS {
-            // Rare on purpose: with another runnable task on this core, a yield can give
-            // the core away for a whole time slice (milliseconds).
             std::thread::yield_now();
             spun_since_yield = None;
         } else {
