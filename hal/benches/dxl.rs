@@ -249,11 +249,11 @@ fn pty_latency() {
         let (rtt, request, reply) = pty_echo(paced, polls);
         println!("  {what}: round trip {rtt:.0} µs, request hand-over {request:.0} µs, reply hand-over {reply:.0} µs");
         if paced && !polls {
-            // What the pty adds to a cycle of 21 transactions (SYNC_WRITE + 20 READs), the
-            // part of the RX-64 figure no change to our code can remove.
-            let extra_ms = 21.0 * (rtt - 220.0).max(0.0) / 1e3;
+            // What the pty adds to the 20 READ round trips of an RX-64 cycle (the SYNC_WRITE's
+            // request hand-over comes on top): the part no change to our code can remove.
+            let extra_ms = 20.0 * (rtt - 220.0).max(0.0) / 1e3;
             println!(
-                "  → the pty alone adds about 21 × {:.0} µs = {extra_ms:.2} ms to an RX-64 cycle (ratio ≥ {:.3})",
+                "  → the pty alone adds about 20 × {:.0} µs = {extra_ms:.2} ms to an RX-64 cycle (ratio ≥ {:.3})",
                 (rtt - 220.0).max(0.0),
                 1.0 + extra_ms / 5.88
             );

@@ -4,19 +4,17 @@
 //!
 //! Guarantees: bytes arrive in the order sent and never before their arrival time (the time
 //! the sender gave [`Transport::send_at`], at the earliest when it was sent); `receive` never
-//! waits longer than its timeout, and waits for an arrival due soon by spinning (bounded, with
-//! yields) rather than sleeping, because a sleep of < ~200 µs overshoots by 50–100 µs; each
-//! end tells when the peer wrote the bytes it read ([`Transport::peer_write_time`]) and keeps
-//! hand-over statistics ([`HandOverStats`]) without allocating.
+//! waits longer than its timeout, and waits for an arrival due soon by sleeping with a 1 ns
+//! timer slack until shortly before, then spinning (at most the last 100 µs), because a plain
+//! sleep of < ~200 µs ends 50–100 µs late; each end tells when the peer wrote the bytes it
+//! read ([`Transport::peer_write_time`]) and keeps hand-over statistics ([`HandOverStats`])
+//! without allocating.
 
 use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-use super::transport::{Transport, TransportError, pace_until_ns};
-
-/// An arrival due within this much is spun for instead of slept for.
-const SPIN_NS: u64 = 300_000;
+use super::transport::{PACE_SPIN_NS as SPIN_NS, Transport, TransportError, pace_until_ns, precise_timers};
 
 /// Width of one [`LatencyHistogram`] bucket.
 pub const BUCKET_NS: u64 = 5_000;
@@ -172,6 +170,7 @@ impl Transport for MemoryPort {
         if buf.is_empty() {
             return Ok(0);
         }
+        precise_timers();
         let start = self.now_ns();
         let deadline = start.saturating_add(u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX));
         let pipe = &self.pipe;

@@ -70,19 +70,45 @@ pub(crate) fn duration_ns(d: Duration) -> u64 {
     u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
 }
 
-/// Stretches shorter than this before a target time are spun rather than slept: on Linux a
-/// sleep overshoots by 50–100 µs, several bytes at 1 Mbaud (a U2D2 has no scheduler in the
-/// loop).
-const PACE_SPIN_NS: u64 = 300_000;
-/// A spinning thread yields after this long, so that on a 2-core machine two spinning
-/// threads (bus master and emulator) and the kernel's pty worker all get to run. Above the
-/// usual spin (a READ's reply is due 220 µs after its request at 1 Mbaud, and a sleep ends
-/// 50–100 µs late), because with another runnable task on the core a yield can give it away
-/// for a whole time slice (milliseconds).
-const PACE_YIELD_EVERY_NS: u64 = 250_000;
+/// Stretches shorter than this before a target time are spun rather than slept: a sleep
+/// ends late by the thread's wake-up latency (with [`precise_timers`]: ~10–20 µs on an idle
+/// machine, more under load; with Linux's default 50 µs timer slack: 50–100 µs, several bytes
+/// at 1 Mbaud, where a U2D2 has no scheduler in the loop).
+pub(crate) const PACE_SPIN_NS: u64 = 100_000;
+/// A safety valve: a spin normally ends within [`PACE_SPIN_NS`]; one that goes on longer
+/// yields this often so that it cannot starve the other end on a 2-core machine. Not
+/// shorter, because with another runnable task on the core a yield can give it away for a
+/// whole time slice (milliseconds).
+const PACE_YIELD_EVERY_NS: u64 = 2 * PACE_SPIN_NS;
 
-/// Waits until `now() >= t_ns`: sleeps while more than [`PACE_SPIN_NS`] away, then spins
-/// with `spin_loop`, yielding every [`PACE_YIELD_EVERY_NS`].
+thread_local! {
+    static PRECISE_TIMERS: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Sets the calling thread's timer slack to 1 ns (once per thread), so its timed sleeps and
+/// condition-variable waits end when asked rather than up to 50 µs later (Linux's default
+/// slack). Costs nothing but slightly more precise timer interrupts for this thread.
+pub(crate) fn precise_timers() {
+    PRECISE_TIMERS.with(|done| {
+        if !done.get() {
+            // SAFETY: PR_SET_TIMERSLACK takes one integer argument and only changes the
+            // calling thread's timer slack.
+            unsafe {
+                libc::prctl(
+                    libc::PR_SET_TIMERSLACK,
+                    1 as libc::c_ulong,
+                    0 as libc::c_ulong,
+                    0 as libc::c_ulong,
+                    0 as libc::c_ulong,
+                );
+            }
+            done.set(true);
+        }
+    });
+}
+
+/// Waits until `now() >= t_ns`: sleeps (with [`precise_timers`]) while more than
+/// [`PACE_SPIN_NS`] away, then spins with `spin_loop`.
 pub fn pace_until_ns(now: impl Fn() -> u64, t_ns: u64) {
     let mut spun_since_yield = None;
     loop {
@@ -92,6 +118,7 @@ pub fn pace_until_ns(now: impl Fn() -> u64, t_ns: u64) {
         }
         let left = t_ns - current;
         if left > PACE_SPIN_NS {
+            precise_timers();
             std::thread::sleep(Duration::from_nanos(left - PACE_SPIN_NS));
             continue;
         }
