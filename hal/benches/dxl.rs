@@ -145,9 +145,17 @@ fn goals(cycle: usize) -> Vec<JointGoal> {
 /// Runs `cycles` cycles and prints bytes, lower bound, median elapsed and the ratio.
 fn measure<T: Transport>(label: &str, bus: &mut BusMaster<T>, cycles: usize, wait: bool) {
     let (mut elapsed, mut bounds, mut bytes) = (Vec::new(), Vec::new(), Vec::new());
+    // A cycle shorter than its own wire time would mean the charging is broken.
+    let (mut short, mut min_slack_us) = (0usize, f64::INFINITY);
     for cycle in 0..cycles {
         let start = bus.transport().now();
         let report = bus.cycle(&goals(cycle)).expect("cycle");
+        let slack_us = (report.elapsed.as_secs_f64() - report.lower_bound.as_secs_f64()) * 1e6;
+        short += usize::from(slack_us < 0.0);
+        if slack_us < 0.0 && std::env::var("NBH_BENCH_DEBUG").is_ok() {
+            println!("    short cycle: {report:?}");
+        }
+        min_slack_us = min_slack_us.min(slack_us);
         elapsed.push(report.elapsed.as_secs_f64() * 1e3);
         bounds.push(report.lower_bound.as_secs_f64() * 1e3);
         bytes.push((report.bytes_sent + report.bytes_received) as f64);
@@ -164,6 +172,7 @@ fn measure<T: Transport>(label: &str, bus: &mut BusMaster<T>, cycles: usize, wai
         bus.flushes(),
         bus.decoder_stats()
     );
+    println!("  cycles shorter than their own lower bound: {short} of {cycles} (least slack {min_slack_us:.1} µs)");
     println!(
         "{label}: {:.0} bytes/cycle, wire-time lower bound {b:.3} ms, median cycle {e:.3} ms, ratio {:.3}",
         median(bytes),

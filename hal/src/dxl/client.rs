@@ -111,6 +111,9 @@ pub struct ClientStats {
     pub sent: u64,
     pub received: u64,
     pub stray_frames: u64,
+    /// Bytes read before the request they would answer had left the wire: no servo can
+    /// send those in reply to it (late replies to an earlier request); dropped.
+    pub stale_bytes: u64,
 }
 
 /// A transaction-level client on a transport.

@@ -1,6 +1,8 @@
 //! State read-back of the cycle: which servos to read, group reads (BULK_READ / SYNC_READ)
 //! with single-READ fallback and retries inside the period, the reply loop with its
 //! deadlines, X-series hardware status, and the phantom-frame flush.
+//! Bytes read before a request has left the wire are dropped as stale: no servo can have
+//! sent them in reply to it.
 //!
 //! Guarantees: no transaction is started that cannot finish (at its deadline) before the end
 //! of the cycle's period; every wait ends at the earlier of its deadline and one reply's time
@@ -306,10 +308,17 @@ impl<T: Transport> BusMaster<T> {
             let want =
                 (remaining * reply_len).saturating_sub(self.client.decoder.pending()).clamp(1, self.client.rx.len());
             let got = self.client.transport.receive(&mut self.client.rx[..want], deadline - now)?;
+            let read_at = self.client.transport.now();
+            if got > 0 && read_at < window {
+                // Read while the request was still on the wire: late replies to an earlier
+                // request (after a timeout), which would otherwise pass for this one's.
+                self.client.stats.stale_bytes += got as u64;
+                continue;
+            }
             self.client.stats.received += got as u64;
             self.client.decoder.push(&self.client.rx[..got]);
             if got > 0 {
-                last_activity = self.client.transport.now();
+                last_activity = read_at;
             }
         }
         for o in &mut self.outcomes {
