@@ -353,3 +353,85 @@ impl<T: Transport> BusMaster<T> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::collections::VecDeque;
+    use std::time::Duration;
+
+    use super::super::bus::{BusMaster, JointGoal};
+    use super::super::config::BusConfig;
+    use super::super::control_table::Model;
+    use super::super::packet::Protocol;
+    use super::super::protocol1;
+    use super::super::transport::{Transport, TransportError};
+
+    /// A pty-like transport on a scripted clock: `send` returns at once, `receive` hands out
+    /// the scripted chunks at their times.
+    struct Scripted {
+        now: Duration,
+        inbox: VecDeque<(Duration, Vec<u8>)>,
+    }
+
+    impl Transport for Scripted {
+        fn send(&mut self, _bytes: &[u8]) -> Result<(), TransportError> {
+            Ok(())
+        }
+        fn receive(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
+            match self.inbox.front() {
+                Some((at, bytes)) if *at <= self.now + timeout && bytes.len() <= buf.len() => {
+                    self.now = self.now.max(*at);
+                    buf[..bytes.len()].copy_from_slice(bytes);
+                    let n = bytes.len();
+                    self.inbox.pop_front();
+                    Ok(n)
+                }
+                _ => {
+                    self.now += timeout;
+                    Ok(0)
+                }
+            }
+        }
+        fn discard_input(&mut self) -> Result<(), TransportError> {
+            while self.inbox.front().is_some_and(|(at, _)| *at <= self.now) {
+                self.inbox.pop_front();
+            }
+            Ok(())
+        }
+        fn baud(&self) -> u32 {
+            1_000_000
+        }
+        fn now(&self) -> Duration {
+            self.now
+        }
+        fn wait_until(&mut self, t: Duration) {
+            self.now = self.now.max(t);
+        }
+        fn describe(&self) -> String {
+            "scripted".into()
+        }
+    }
+
+    fn status(position: u16) -> Vec<u8> {
+        let mut data = vec![0u8; 8];
+        data[..2].copy_from_slice(&position.to_le_bytes());
+        let mut out = Vec::new();
+        protocol1::encode_status(1, 0, &data, &mut out).expect("status encodes");
+        out
+    }
+
+    #[test]
+    fn a_reply_read_while_the_request_is_still_on_the_wire_is_stale() {
+        // A late reply to an earlier READ arrives 10 µs into this cycle, while the SYNC_WRITE
+        // and the READ are still on the wire; this READ's own reply comes after them.
+        let inbox =
+            VecDeque::from([(Duration::from_micros(10), status(100)), (Duration::from_micros(400), status(512))]);
+        let config = BusConfig::uniform(Protocol::V1, 1_000_000, Model::Rx64, [1]);
+        let mut bus = BusMaster::new(Scripted { now: Duration::ZERO, inbox }, config).expect("bus");
+        let report = bus.cycle(&[JointGoal { position: 0.0, compliance: 0.2 }]).expect("cycle");
+        assert_eq!(report.read_failures, 0);
+        assert_eq!(bus.slots[0].raw.position, 512, "the stale reply must not pass for this one");
+        assert_eq!(bus.client.stats().stale_bytes, 14);
+        assert_eq!(report.bytes_received, 14);
+    }
+}
