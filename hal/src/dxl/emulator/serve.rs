@@ -16,7 +16,7 @@ use std::time::Duration;
 
 use serialport::{SerialPort, TTYPort};
 
-use crate::dxl::transport::{SerialTransport, Transport, TransportError, duration_ns, wire_nanos};
+use crate::dxl::transport::{SerialTransport, Transport, TransportError, duration_ns, precise_timers, wire_nanos};
 
 use super::chain::{Chain, ChainConfig, ChainStats};
 
@@ -26,6 +26,7 @@ const POLL: Duration = Duration::from_millis(5);
 /// Serves `chain` on `transport` until `stop` is set; logical chain time follows the
 /// transport's clock.
 pub fn serve<T: Transport>(transport: &mut T, chain: &mut Chain, stop: &AtomicBool) -> Result<(), TransportError> {
+    precise_timers();
     let baud = chain.baud();
     let mut wire_free = 0u64;
     let mut buf = [0u8; 1024];
