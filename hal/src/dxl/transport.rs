@@ -85,13 +85,10 @@ thread_local! {
     static PRECISE_TIMERS: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
-/// Makes the calling thread's short waits precise (once per thread): a timer slack of 1 ns,
-/// so timed sleeps and condition-variable waits end when asked rather than up to 50 µs later
-/// (Linux's default slack), and, for a thread of the normal scheduling class, a 100 µs
-/// scheduler slice: a latency hint of the EEVDF scheduler (Linux ≥ 6.12) that lets the thread
-/// preempt long-running tasks when it wakes up, without giving it more CPU time. Both are
-/// best effort (older kernels ignore or refuse them).
-pub fn precise_timers() {
+/// Sets the calling thread's timer slack to 1 ns (once per thread), so its timed sleeps and
+/// condition-variable waits end when asked rather than up to 50 µs later (Linux's default
+/// slack). Costs nothing but slightly more precise timer interrupts for this thread.
+pub(crate) fn precise_timers() {
     PRECISE_TIMERS.with(|done| {
         if !done.get() {
             done.set(true);
@@ -106,37 +103,8 @@ pub fn precise_timers() {
                     0 as libc::c_ulong,
                 );
             }
-            short_slice();
         }
     });
-}
-
-/// Requests a 100 µs EEVDF slice for the calling thread if it is in the normal class (a
-/// real-time thread is left alone), keeping its nice value.
-fn short_slice() {
-    // SAFETY: these calls read or change only the calling thread's scheduling attributes;
-    // the attribute struct lives across the call and its size field is set.
-    unsafe {
-        if libc::sched_getscheduler(0) != libc::SCHED_OTHER {
-            return;
-        }
-        *libc::__errno_location() = 0;
-        let nice = libc::getpriority(libc::PRIO_PROCESS, 0);
-        if *libc::__errno_location() != 0 {
-            return;
-        }
-        let attr = libc::sched_attr {
-            size: std::mem::size_of::<libc::sched_attr>() as u32,
-            sched_policy: libc::SCHED_OTHER as u32,
-            sched_flags: 0,
-            sched_nice: nice,
-            sched_priority: 0,
-            sched_runtime: 100_000,
-            sched_deadline: 0,
-            sched_period: 0,
-        };
-        libc::syscall(libc::SYS_sched_setattr, 0, &attr as *const libc::sched_attr, 0);
-    }
 }
 
 /// Waits until `now() >= t_ns`: sleeps (with [`precise_timers`]) while more than
