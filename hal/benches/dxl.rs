@@ -11,7 +11,9 @@
 //!    median cycle time and their ratio; for the memory pair also where the hand-over time
 //!    goes (emulator's wake-up after the master's write, reply hand-over after its due time,
 //!    master's read after the reply's arrival), and for the pty its own latency (an echo
-//!    between two threads, no emulator).
+//!    between two threads, no emulator). Every cycle is checked against its own bound (the
+//!    count of shorter cycles is printed; `NBH_BENCH_DEBUG=1` prints each one), and
+//!    `NBH_BENCH_RT=1` runs the real-time variants at SCHED_FIFO priority 10.
 
 use std::hint::black_box;
 use std::time::Duration;
