@@ -41,8 +41,14 @@ pub trait Transport {
     /// (an emulator handing over a reply when its last byte would have arrived). Transports
     /// that can schedule delivery (the in-memory pair) return at once; the default waits
     /// until `at`, then sends.
+    ///
+    /// The default is for wall clocks (a transport whose clock only moves when told, like
+    /// logical time, must override it): it sleeps, then spins the last [`SEND_AT_SPIN_NS`],
+    /// longer than `wait_until`, because a reply must not be late and the thread handing it
+    /// over (an emulator's) has nothing else to do meanwhile, while a sleep on a loaded
+    /// machine can end milliseconds late.
     fn send_at(&mut self, bytes: &[u8], at: Duration) -> Result<(), TransportError> {
-        self.wait_until(at);
+        pace_until_ns_within(|| duration_ns(self.now()), duration_ns(at), SEND_AT_SPIN_NS);
         self.send(bytes)
     }
     /// When the peer wrote the last byte that the latest `receive` returned, on this
@@ -75,11 +81,11 @@ pub(crate) fn duration_ns(d: Duration) -> u64 {
 /// machine, more under load; with Linux's default 50 µs timer slack: 50–100 µs, several bytes
 /// at 1 Mbaud, where a U2D2 has no scheduler in the loop).
 pub(crate) const PACE_SPIN_NS: u64 = 100_000;
-/// A safety valve: a spin normally ends within [`PACE_SPIN_NS`]; one that goes on longer
-/// yields this often so that it cannot starve the other end on a 2-core machine. Not
-/// shorter, because with another runnable task on the core a yield can give it away for a
-/// whole time slice (milliseconds).
-const PACE_YIELD_EVERY_NS: u64 = 2 * PACE_SPIN_NS;
+/// A spin that goes on longer than this yields this often, so that it cannot starve the
+/// other end on a 2-core machine. Not shorter, because with another runnable task on the
+/// core a yield can give it away for a whole time slice (milliseconds): the usual spins (the
+/// last 100 µs of a wait, a READ's 220 µs turn-around on the emulator side) never yield.
+pub const PACE_YIELD_EVERY_NS: u64 = 500_000;
 
 thread_local! {
     static PRECISE_TIMERS: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
@@ -107,9 +113,18 @@ pub(crate) fn precise_timers() {
     });
 }
 
+/// How long before its due time [`Transport::send_at`]'s default stops sleeping and spins.
+pub const SEND_AT_SPIN_NS: u64 = 1_500_000;
+
 /// Waits until `now() >= t_ns`: sleeps (with [`precise_timers`]) while more than
 /// [`PACE_SPIN_NS`] away, then spins with `spin_loop`.
 pub fn pace_until_ns(now: impl Fn() -> u64, t_ns: u64) {
+    pace_until_ns_within(now, t_ns, PACE_SPIN_NS);
+}
+
+/// Like [`pace_until_ns`] with a spin window of `spin_ns`; a spin longer than
+/// [`PACE_YIELD_EVERY_NS`] yields that often.
+pub fn pace_until_ns_within(now: impl Fn() -> u64, t_ns: u64, spin_ns: u64) {
     let mut spun_since_yield = None;
     loop {
         let current = now();
@@ -117,9 +132,9 @@ pub fn pace_until_ns(now: impl Fn() -> u64, t_ns: u64) {
             return;
         }
         let left = t_ns - current;
-        if left > PACE_SPIN_NS {
+        if left > spin_ns {
             precise_timers();
-            std::thread::sleep(Duration::from_nanos(left - PACE_SPIN_NS));
+            std::thread::sleep(Duration::from_nanos(left - spin_ns));
             continue;
         }
         let since = *spun_since_yield.get_or_insert(current);

@@ -122,6 +122,12 @@ impl Transport for EmulatedLink {
         self.chain.advance_to(self.now_ns);
     }
 
+    fn send_at(&mut self, bytes: &[u8], at: Duration) -> Result<(), TransportError> {
+        // Logical time: waiting is advancing the clock.
+        self.wait_until(at);
+        self.send(bytes)
+    }
+
     fn describe(&self) -> String {
         format!("emulated Protocol {} chain of {} servos", self.chain.protocol(), self.chain.servos().len())
     }
