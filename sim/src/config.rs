@@ -155,6 +155,9 @@ pub struct ContactConfig {
     pub safe_speed: f64,
     /// Fall probability per m/s of closing speed above `safe_speed`, at contact onset.
     pub fall_per_speed: f64,
+    /// Gap between the discs at which a contact ends, m: robots that keep pushing stay in one
+    /// contact (one fall draw) instead of touching anew every tick.
+    pub release_gap: f64,
     /// Time from losing balance to lying, s.
     pub fall_time: f64,
     /// Time lying before the get-up starts, s.
@@ -369,6 +372,7 @@ impl SimConfig {
             ("dive.restitution", d.restitution, Unit),
             ("contact.safe_speed", c.safe_speed, NonNegative),
             ("contact.fall_per_speed", c.fall_per_speed, NonNegative),
+            ("contact.release_gap", c.release_gap, NonNegative),
             ("contact.fall_time", c.fall_time, Positive),
             ("contact.down_time", c.down_time, NonNegative),
             ("contact.getup_time", c.getup_time, Positive),

@@ -81,7 +81,14 @@ impl Default for DiveConfig {
 
 impl Default for ContactConfig {
     fn default() -> Self {
-        ContactConfig { safe_speed: 0.15, fall_per_speed: 2.0, fall_time: 0.6, down_time: 1.0, getup_time: 3.2 }
+        ContactConfig {
+            safe_speed: 0.15,
+            fall_per_speed: 2.0,
+            release_gap: 0.1,
+            fall_time: 0.6,
+            down_time: 1.0,
+            getup_time: 3.2,
+        }
     }
 }
 

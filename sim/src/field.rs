@@ -1,5 +1,6 @@
-//! Field geometry in field coordinates: origin at the centre mark, x along the touch lines
-//! towards the away team's goal (home defends −x), y to the left, metres.
+//! Field geometry in field coordinates: origin at the centre mark, x along the touch lines, y to
+//! the left, metres. The field knows its two ends ([`End`]); which team defends which end is the
+//! game's business (the teams switch at half time, see `World::defends_negative_x`).
 //!
 //! Guarantees: every landmark is computed once from a validated [`FieldConfig`]; posts stand on
 //! the goal lines just outside the goal width; [`Field::crossing`] classifies a ball position as
@@ -9,7 +10,6 @@ use nbh_runtime::Vec2;
 use serde::{Deserialize, Serialize};
 
 use crate::config::FieldConfig;
-use crate::gamecontroller::Team;
 
 /// A circular pole: goal post, corner pole or obstacle.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -18,16 +18,47 @@ pub struct Pole {
     pub radius: f64,
 }
 
+/// One end of the field: the goal line at −x or the one at +x.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum End {
+    NegativeX,
+    PositiveX,
+}
+
+impl End {
+    /// The end a team defends, from whether it defends −x.
+    pub fn defended(negative_x: bool) -> End {
+        if negative_x { End::NegativeX } else { End::PositiveX }
+    }
+
+    /// −1 for the −x end, +1 for the +x end.
+    pub fn sign(self) -> f64 {
+        match self {
+            End::NegativeX => -1.0,
+            End::PositiveX => 1.0,
+        }
+    }
+
+    /// The other end.
+    pub fn other(self) -> End {
+        match self {
+            End::NegativeX => End::PositiveX,
+            End::PositiveX => End::NegativeX,
+        }
+    }
+}
+
 /// Where the ball is relative to the lines.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Crossing {
     InPlay,
-    /// Wholly over the goal line between the posts: a goal scored by `Team`.
-    Goal(Team),
+    /// Wholly over the goal line between the posts: in the goal at this end (a goal for the team
+    /// that attacks it).
+    Goal(End),
     /// Wholly over a touch line.
     TouchLine,
-    /// Wholly over a goal line outside the goal; the `Team` defends that goal line.
-    GoalLine(Team),
+    /// Wholly over the goal line at this end, outside the goal.
+    GoalLine(End),
 }
 
 /// The field's landmarks.
@@ -38,12 +69,12 @@ pub struct Field {
     pub border: f64,
     pub half_goal_width: f64,
     pub goal_depth: f64,
-    /// Goal posts: home left, home right, away left, away right (left/right as seen by the
-    /// goal's defender looking at the field).
+    /// Goal posts: −x left, −x right, +x left, +x right (left/right as seen by the goal's
+    /// defender looking at the field).
     pub posts: [Pole; 4],
     /// Corner poles (if any), then obstacles: everything round the ball bounces off.
     pub poles: Vec<Pole>,
-    /// Penalty marks: home (−x), away (+x).
+    /// Penalty marks: −x, +x.
     pub penalty_marks: [Vec2; 2],
     pub centre_circle_radius: f64,
 }
@@ -67,7 +98,7 @@ impl Field {
             border: c.border,
             half_goal_width: 0.5 * c.goal_width,
             goal_depth: c.goal_depth,
-            // The home goal's defender faces +x, so its left post is at +y; the away one's at −y.
+            // The −x goal's defender faces +x, so its left post is at +y; the +x one's at −y.
             posts: [post(-hl, py), post(-hl, -py), post(hl, -py), post(hl, py)],
             poles,
             penalty_marks: [
@@ -78,16 +109,24 @@ impl Field {
         }
     }
 
-    /// The centre of the goal `team` defends.
-    pub fn goal_centre(&self, team: Team) -> Vec2 {
-        Vec2::new(-team.attack_sign() * self.half_length, 0.0)
+    /// The centre of the goal at `end`.
+    pub fn goal_centre(&self, end: End) -> Vec2 {
+        Vec2::new(end.sign() * self.half_length, 0.0)
     }
 
-    /// The posts of the goal `team` defends, (left, right) as seen by its defender.
-    pub fn goal_posts(&self, team: Team) -> [Pole; 2] {
-        match team {
-            Team::Home => [self.posts[0], self.posts[1]],
-            Team::Away => [self.posts[2], self.posts[3]],
+    /// The posts of the goal at `end`, (left, right) as seen by its defender.
+    pub fn goal_posts(&self, end: End) -> [Pole; 2] {
+        match end {
+            End::NegativeX => [self.posts[0], self.posts[1]],
+            End::PositiveX => [self.posts[2], self.posts[3]],
+        }
+    }
+
+    /// The penalty mark in front of the goal at `end`.
+    pub fn penalty_mark(&self, end: End) -> Vec2 {
+        match end {
+            End::NegativeX => self.penalty_marks[0],
+            End::PositiveX => self.penalty_marks[1],
         }
     }
 
@@ -95,10 +134,9 @@ impl Field {
     pub fn crossing(&self, p: Vec2, r: f64) -> Crossing {
         let beyond_x = p.x.abs() > self.half_length + r;
         if beyond_x {
-            // The goal that the ball is in (or behind) is defended by this team.
-            let defender = if p.x < 0.0 { Team::Home } else { Team::Away };
+            let end = if p.x < 0.0 { End::NegativeX } else { End::PositiveX };
             let in_goal = p.y.abs() < self.half_goal_width && p.x.abs() <= self.half_length + self.goal_depth;
-            return if in_goal { Crossing::Goal(defender.other()) } else { Crossing::GoalLine(defender) };
+            return if in_goal { Crossing::Goal(end) } else { Crossing::GoalLine(end) };
         }
         if p.y.abs() > self.half_width + r { Crossing::TouchLine } else { Crossing::InPlay }
     }

@@ -20,7 +20,6 @@
 use nbh_runtime::Vec2;
 use serde::{Deserialize, Serialize};
 
-use crate::gamecontroller::Team;
 use crate::world::World;
 use crate::world::robot_frame;
 
@@ -101,19 +100,18 @@ impl World {
             let s = self.config.camera.velocity_noise;
             out.ball_velocity = v + Vec2::new(self.sensor_rng.gauss(s), self.sensor_rng.gauss(s));
         }
-        let own = self.field.goal_posts(team);
-        let opp = self.field.goal_posts(team.other());
+        // Own and opponent follow the side the team plays on in this half.
+        let own_end = self.defended_end(team);
+        let own = self.field.goal_posts(own_end);
+        let opp = self.field.goal_posts(own_end.other());
         let posts = [own[0].pos, own[1].pos, opp[0].pos, opp[1].pos];
         for (k, p) in posts.iter().enumerate() {
             out.goalposts[k] = self.sense(robot, &view, *p, landmark);
         }
-        out.own_goal = self.sense(robot, &view, self.field.goal_centre(team), landmark);
-        out.opponent_goal = self.sense(robot, &view, self.field.goal_centre(team.other()), landmark);
+        out.own_goal = self.sense(robot, &view, self.field.goal_centre(own_end), landmark);
+        out.opponent_goal = self.sense(robot, &view, self.field.goal_centre(own_end.other()), landmark);
 
-        let home_first = team == Team::Home;
-        let marks = self.field.penalty_marks;
-        let markers =
-            if home_first { [marks[0], Vec2::zeros(), marks[1]] } else { [marks[1], Vec2::zeros(), marks[0]] };
+        let markers = [self.field.penalty_mark(own_end), Vec2::zeros(), self.field.penalty_mark(own_end.other())];
         for (k, m) in markers.iter().enumerate() {
             out.markers[k] = self.sense(robot, &view, *m, obstacle_range);
         }

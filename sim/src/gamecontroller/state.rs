@@ -1,6 +1,7 @@
 //! The GameController state machine: initial → ready → set → playing → (goal → ready → set →
 //! playing)* → finished at the end of each half; two halves with a break; the kick-off goes to
-//! the team that conceded, and alternates between halves.
+//! the team that conceded, and alternates between halves. The teams switch sides at half time:
+//! home defends −x in the first half (and the break after it) and +x in the second.
 //!
 //! Guarantees: timing is counted in whole ticks (deterministic, no wall clock); the playing clock
 //! runs only while playing; at most one transition per tick; robots may walk only in ready and
@@ -45,8 +46,8 @@ impl GameState {
     }
 }
 
-/// A side of the match. Home robots come first in the world's robot list and defend the goal
-/// at −x.
+/// A side of the match. Home robots come first in the world's robot list; which goal a team
+/// defends depends on the half ([`Game::defends_negative_x`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum Team {
     #[default]
@@ -65,14 +66,6 @@ impl Team {
         match self {
             Team::Home => Team::Away,
             Team::Away => Team::Home,
-        }
-    }
-
-    /// +1 if the team attacks towards +x, −1 otherwise.
-    pub fn attack_sign(self) -> f64 {
-        match self {
-            Team::Home => 1.0,
-            Team::Away => -1.0,
         }
     }
 }
@@ -146,6 +139,22 @@ impl Game {
     /// True during the first half (and before it).
     pub fn first_half(&self) -> bool {
         self.first_half
+    }
+
+    /// True if `team` defends the goal at −x now: home in the first half and the break after it,
+    /// away from the start of the second half (the teams switch sides at half time).
+    pub fn defends_negative_x(&self, team: Team) -> bool {
+        (team == Team::Home) == self.first_half
+    }
+
+    /// +1 if `team` attacks towards +x now, −1 if towards −x.
+    pub fn attack_sign(&self, team: Team) -> f64 {
+        if self.defends_negative_x(team) { 1.0 } else { -1.0 }
+    }
+
+    /// The team that defends the goal at −x now (listed first in the GameController's packet).
+    pub fn negative_x_team(&self) -> Team {
+        if self.first_half { Team::Home } else { Team::Away }
     }
 
     /// The team that kicks off next (or is kicking off).

@@ -92,7 +92,9 @@ impl World {
         let f = &self.field;
         let inset = self.config.ball.replace_inset;
         let placed = match crossing {
-            Crossing::Goal(team) => {
+            Crossing::Goal(end) => {
+                // A goal for the team attacking that end (which one depends on the half).
+                let team = self.defender(end).other();
                 events.push(Event::Goal { team });
                 if let Some(t) = self.game.goal(team) {
                     self.on_transition(t, events);
@@ -103,7 +105,8 @@ impl World {
                 at.x.clamp(-f.half_length + inset, f.half_length - inset),
                 at.y.signum() * (f.half_width - inset),
             ),
-            Crossing::GoalLine(defender) => {
+            Crossing::GoalLine(end) => {
+                let defender = self.defender(end);
                 let x = at.x.signum() * (f.half_length - inset);
                 if self.last_touch.map(|i| self.robots[i].state.team) == Some(defender) {
                     // Corner kick for the attackers.

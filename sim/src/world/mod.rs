@@ -6,6 +6,12 @@
 //! removal), (3) robot–robot and robot–pole contacts, (4) the ball: goalie blocks, friction,
 //! bounces, then goal and out detection.
 //!
+//! Sides: home defends −x in the first half and +x in the second ([`World::defends_negative_x`]).
+//! At the start of the second half every robot on the field is put at its start pose for its new
+//! side; at each switch to set, a robot in an illegal kick-off position (not in its own half, or
+//! of the defending team inside the centre circle) is placed at its start pose, as referees do
+//! (manual placement).
+//!
 //! Guarantees: no wall clock, no global state, no allocation per step; all randomness comes from
 //! the world's seeded streams (physics and sensors separate, so asking for percepts never
 //! changes the physics); the same seed and commands give bit-identical states.
@@ -21,7 +27,7 @@ use nbh_runtime::{Pose2, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, SimConfig};
-use crate::field::Field;
+use crate::field::{End, Field};
 use crate::gamecontroller::state::to_ticks;
 use crate::gamecontroller::{Game, GameState, Packet, RobotInfo, Team, TeamInfo, Transition};
 use crate::rng::Rng;
@@ -162,7 +168,8 @@ impl World {
         let mut robots = Vec::with_capacity(home + away);
         for i in 0..home + away {
             let (team, k, n) = if i < home { (Team::Home, i, home) } else { (Team::Away, i - home, away) };
-            let pose = start_pose(&field, team, k, n);
+            // The first half: home defends −x.
+            let pose = start_pose(&field, if team == Team::Home { 1.0 } else { -1.0 }, k, n);
             let (ab, gb) = (config.imu.accel_bias, config.imu.gyro_bias);
             robots.push(Robot {
                 state: RobotState {
@@ -227,6 +234,40 @@ impl World {
             self.ball = BallState::default();
             self.last_touch = None;
         }
+        if t.from == GameState::Finished && t.to == GameState::Initial && !self.game.first_half() {
+            // Half time: the teams have switched sides and line up again.
+            for i in 0..self.robots.len() {
+                if self.robots[i].state.activity.on_field() {
+                    let pose = self.start_pose_of(i);
+                    self.place_robot(i, pose);
+                }
+            }
+        }
+        if t.to == GameState::Set {
+            for i in 0..self.robots.len() {
+                if self.robots[i].state.activity.on_field() && !self.legal_kick_off_position(i) {
+                    let pose = self.start_pose_of(i);
+                    self.place_robot(i, pose);
+                }
+            }
+        }
+    }
+
+    /// Robot `i`'s start pose for the side its team plays on now.
+    pub(crate) fn start_pose_of(&self, i: usize) -> Pose2 {
+        let team = self.robots[i].state.team;
+        let (k, n) = if team == Team::Home { (i, self.home) } else { (i - self.home, self.robots.len() - self.home) };
+        start_pose(&self.field, self.game.attack_sign(team), k, n)
+    }
+
+    /// At a kick-off every robot is in its own half, and the defending team's robots are outside
+    /// the centre circle.
+    fn legal_kick_off_position(&self, i: usize) -> bool {
+        let r = &self.robots[i].state;
+        let p = r.pose.position();
+        let own_half = p.x * self.game.attack_sign(r.team) <= 0.0;
+        let kicking = self.game.kick_off() == r.team;
+        own_half && (kicking || p.norm() >= self.field.centre_circle_radius + self.config.robot.radius)
     }
 
     /// Sets the game state (a referee's decision, or a technical challenge that starts in
@@ -330,6 +371,27 @@ impl World {
         &self.game
     }
 
+    /// True if `team` defends the goal at −x now (home in the first half, away in the second).
+    pub fn defends_negative_x(&self, team: Team) -> bool {
+        self.game.defends_negative_x(team)
+    }
+
+    /// +1 if `team` attacks towards +x now, −1 if towards −x.
+    pub fn attack_sign(&self, team: Team) -> f64 {
+        self.game.attack_sign(team)
+    }
+
+    /// The end of the field `team` defends now.
+    pub fn defended_end(&self, team: Team) -> End {
+        End::defended(self.game.defends_negative_x(team))
+    }
+
+    /// The team that defends `end` now.
+    pub fn defender(&self, end: End) -> Team {
+        let negative = self.game.negative_x_team();
+        if end == End::NegativeX { negative } else { negative.other() }
+    }
+
     /// Goals of (home, away).
     pub fn score(&self) -> [u8; 2] {
         self.game.score()
@@ -356,14 +418,19 @@ impl World {
     }
 
     /// The control message a GameController would send now (encode it with [`Packet::encode`]).
-    /// The packet number counts broadcasts, so call this once per broadcast.
+    /// The packet number counts broadcasts, so call this once per broadcast. As in the
+    /// GameController, `teams[0]` is the team that defends the −x goal (the left one as the GC
+    /// sees the field), so the two records swap at half time; robots find their own record by
+    /// team number, and the half (`firstHalf`) with that order tells them their side.
     pub fn gc_packet(&mut self) -> Packet {
         let g = &self.game;
         let numbers = self.config.game.team_numbers;
+        let order = [g.negative_x_team(), g.negative_x_team().other()];
         let mut teams = [TeamInfo::default(); 2];
-        for (t, info) in teams.iter_mut().enumerate() {
+        for (info, team) in teams.iter_mut().zip(order) {
+            let t = team.index();
             info.team_number = numbers[t];
-            info.field_player_colour = t as u8; // blue, red
+            info.field_player_colour = t as u8; // blue, red: a team keeps its colour
             info.goalkeeper_colour = 2 + t as u8;
             info.goalkeeper = 1;
             info.score = g.score()[t];
@@ -371,7 +438,8 @@ impl World {
         }
         for r in &self.robots {
             let slot = usize::from(r.state.number.saturating_sub(1));
-            let Some(p) = teams[r.state.team.index()].players.get_mut(slot) else { continue };
+            let record = usize::from(r.state.team != order[0]);
+            let Some(p) = teams[record].players.get_mut(slot) else { continue };
             if let Activity::Removed { left } = r.state.activity {
                 let secs = (f64::from(left) * self.config.dt).round().min(255.0) as u8;
                 *p = RobotInfo { penalty: r.penalty, secs_till_unpenalised: secs, ..RobotInfo::default() };
@@ -401,17 +469,18 @@ impl World {
     }
 }
 
-/// The initial pose of robot `k` of `n` in `team`: player 1 in front of its goal, the others
-/// spread across the own half, all facing the opponent goal.
-fn start_pose(field: &Field, team: Team, k: usize, n: usize) -> Pose2 {
-    let s = team.attack_sign();
-    let theta = if s > 0.0 { 0.0 } else { std::f64::consts::PI };
-    if k == 0 {
-        return Pose2::new(-s * (field.half_length - 0.5), 0.0, theta);
-    }
-    let others = (n - 1).max(1) as f64;
-    let y = field.half_width * (2.0 * (k as f64 - 0.5) / others - 1.0) * 0.8;
-    Pose2::new(-s * 0.5 * field.half_length, y, theta)
+/// The start pose of robot `k` of `n` in a team that attacks towards `sign` · x: player 1 in
+/// front of its goal, the others spread across the own half, all facing the opponent goal. The
+/// poses of a team attacking −x are those of one attacking +x turned by π about the centre mark,
+/// the field's symmetry, so both sides line up alike.
+fn start_pose(field: &Field, sign: f64, k: usize, n: usize) -> Pose2 {
+    let (x, y) = if k == 0 {
+        (-(field.half_length - 0.5), 0.0)
+    } else {
+        let others = (n - 1).max(1) as f64;
+        (-0.5 * field.half_length, field.half_width * (2.0 * (k as f64 - 0.5) / others - 1.0) * 0.8)
+    };
+    if sign > 0.0 { Pose2::new(x, y, 0.0) } else { Pose2::new(-x, -y, -std::f64::consts::PI) }
 }
 
 pub(crate) use PENALTY_LEAVING_THE_FIELD as LEAVING_PENALTY;

@@ -206,7 +206,7 @@ impl World {
     /// A removed robot comes back at its own half's touch line, on the side away from the ball.
     fn re_enter(&mut self, i: usize) {
         let f = &self.field;
-        let s = self.robots[i].state.team.attack_sign();
+        let s = self.game.attack_sign(self.robots[i].state.team);
         let side = if self.ball.pos.y > 0.0 { -1.0 } else { 1.0 };
         let pose = Pose2::new(-s * 0.5 * f.half_length, side * f.half_width, -side * FRAC_PI_2);
         self.place_robot(i, pose);
@@ -230,8 +230,12 @@ impl World {
                 let delta = rb.pose.position() - ra.pose.position();
                 let d = delta.norm();
                 if d >= 2.0 * radius {
-                    self.robots[a].contacts &= !(1 << b);
-                    self.robots[b].contacts &= !(1 << a);
+                    // The push below leaves pushing robots exactly touching; a contact ends only
+                    // when they have really separated, so it is judged once, at its onset.
+                    if d >= 2.0 * radius + c.release_gap {
+                        self.robots[a].contacts &= !(1 << b);
+                        self.robots[b].contacts &= !(1 << a);
+                    }
                     continue;
                 }
                 let normal = if d > 1e-9 { delta / d } else { Vec2::new(1.0, 0.0) };
