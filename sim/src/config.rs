@@ -239,6 +239,9 @@ pub struct GameConfig {
     pub leave_margin: f64,
     /// Time a removed robot stays out before it re-enters at the touch line, s.
     pub removal_time: f64,
+    /// After a kick-off, the team that does not kick off stays out of the centre circle until
+    /// the ball is touched or this much playing time has passed, s (rules: 10 s).
+    pub kick_off_time: f64,
 }
 
 /// The simulated WLAN between teammates.
@@ -402,6 +405,7 @@ impl SimConfig {
             ("game.broadcast_period", g.broadcast_period, Positive),
             ("game.leave_margin", g.leave_margin, NonNegative),
             ("game.removal_time", g.removal_time, NonNegative),
+            ("game.kick_off_time", g.kick_off_time, NonNegative),
             ("network.latency", n.latency, NonNegative),
             ("network.jitter", n.jitter, NonNegative),
             ("network.loss", n.loss, Unit),

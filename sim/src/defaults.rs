@@ -132,6 +132,7 @@ impl Default for GameConfig {
             broadcast_period: 0.5,
             leave_margin: 0.5,
             removal_time: 30.0,
+            kick_off_time: 10.0,
         }
     }
 }

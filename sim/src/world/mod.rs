@@ -76,6 +76,7 @@ pub(crate) struct Timing {
     pub down: u32,
     pub getup: u32,
     pub removal: u32,
+    pub kick_off: u64,
     pub broadcast: u64,
 }
 
@@ -127,6 +128,8 @@ pub struct World {
     pub(crate) gait_template: Gait,
     pub(crate) broadcasts: u8,
     pub(crate) last_touch: Option<usize>,
+    /// While a kick-off is not yet in play: the tick at which it is in play anyway.
+    pub(crate) kick_off_until: Option<u64>,
 }
 
 /// Everything observable about the world at one tick (for replays and determinism checks).
@@ -160,6 +163,7 @@ impl World {
             down: t(config.contact.down_time),
             getup: t(config.contact.getup_time).max(1),
             removal: t(config.game.removal_time),
+            kick_off: to_ticks(config.game.kick_off_time, dt),
             broadcast: to_ticks(config.game.broadcast_period, dt).max(1),
         };
         let field = Field::new(&config.field);
@@ -208,6 +212,7 @@ impl World {
             gait_template: gait,
             broadcasts: 0,
             last_touch: None,
+            kick_off_until: None,
         })
     }
 
@@ -243,6 +248,10 @@ impl World {
                 }
             }
         }
+        // A kick-off (playing after set) is in play once the ball is touched or after
+        // `kick_off_time`; until then the other team keeps out of the centre circle.
+        self.kick_off_until =
+            (t.from == GameState::Set && t.to == GameState::Playing).then_some(self.tick + self.timing.kick_off);
         if t.to == GameState::Set {
             for i in 0..self.robots.len() {
                 if self.robots[i].state.activity.on_field() && !self.legal_kick_off_position(i) {

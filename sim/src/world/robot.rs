@@ -261,6 +261,14 @@ impl World {
                 }
             }
         }
+        // Until the kick-off is in play (ball touched, or its time is up).
+        if self.last_touch.is_some() || self.game.state() != crate::GameState::Playing {
+            self.kick_off_until = None;
+        }
+        if self.kick_off_until.is_some_and(|until| self.tick >= until) {
+            self.kick_off_until = None;
+        }
+        let keep_out = self.kick_off_until.map(|_| self.field.centre_circle_radius + radius);
         for i in 0..n {
             if !self.robots[i].state.activity.on_field() {
                 continue;
@@ -273,6 +281,14 @@ impl World {
                 if d < min {
                     let normal = if d > 1e-9 { delta / d } else { Vec2::new(1.0, 0.0) };
                     p = pole.pos + normal * min;
+                }
+            }
+            if let Some(keep_out) = keep_out.filter(|_| self.robots[i].state.team != self.game.kick_off()) {
+                // The team that does not kick off waits at the centre circle's edge.
+                let d = p.norm();
+                if d < keep_out {
+                    let own_half = Vec2::new(-self.game.attack_sign(self.robots[i].state.team), 0.0);
+                    p = if d > 1e-9 { p / d } else { own_half } * keep_out;
                 }
             }
             let f = &self.field;
