@@ -10,7 +10,8 @@
 //! At the start of the second half every robot on the field is put at its start pose for its new
 //! side; at each switch to set, a robot in an illegal kick-off position (not in its own half, or
 //! of the defending team inside the centre circle) is placed at its start pose, as referees do
-//! (manual placement).
+//! (manual placement). After the kick-off, the team that does not kick off is kept out of the
+//! centre circle until the ball is touched or `game.kick_off_time` has passed.
 //!
 //! Guarantees: no wall clock, no global state, no allocation per step; all randomness comes from
 //! the world's seeded streams (physics and sensors separate, so asking for percepts never
