@@ -155,6 +155,9 @@ pub struct ContactConfig {
     pub safe_speed: f64,
     /// Fall probability per m/s of closing speed above `safe_speed`, at contact onset.
     pub fall_per_speed: f64,
+    /// Gap between the discs at which a contact ends, m: robots that keep pushing stay in one
+    /// contact (one fall draw) instead of touching anew every tick.
+    pub release_gap: f64,
     /// Time from losing balance to lying, s.
     pub fall_time: f64,
     /// Time lying before the get-up starts, s.
@@ -236,6 +239,9 @@ pub struct GameConfig {
     pub leave_margin: f64,
     /// Time a removed robot stays out before it re-enters at the touch line, s.
     pub removal_time: f64,
+    /// After a kick-off, the team that does not kick off stays out of the centre circle until
+    /// the ball is touched or this much playing time has passed, s (rules: 10 s).
+    pub kick_off_time: f64,
 }
 
 /// The simulated WLAN between teammates.
@@ -369,6 +375,7 @@ impl SimConfig {
             ("dive.restitution", d.restitution, Unit),
             ("contact.safe_speed", c.safe_speed, NonNegative),
             ("contact.fall_per_speed", c.fall_per_speed, NonNegative),
+            ("contact.release_gap", c.release_gap, NonNegative),
             ("contact.fall_time", c.fall_time, Positive),
             ("contact.down_time", c.down_time, NonNegative),
             ("contact.getup_time", c.getup_time, Positive),
@@ -398,6 +405,7 @@ impl SimConfig {
             ("game.broadcast_period", g.broadcast_period, Positive),
             ("game.leave_margin", g.leave_margin, NonNegative),
             ("game.removal_time", g.removal_time, NonNegative),
+            ("game.kick_off_time", g.kick_off_time, NonNegative),
             ("network.latency", n.latency, NonNegative),
             ("network.jitter", n.jitter, NonNegative),
             ("network.loss", n.loss, Unit),

@@ -81,7 +81,14 @@ impl Default for DiveConfig {
 
 impl Default for ContactConfig {
     fn default() -> Self {
-        ContactConfig { safe_speed: 0.15, fall_per_speed: 2.0, fall_time: 0.6, down_time: 1.0, getup_time: 3.2 }
+        ContactConfig {
+            safe_speed: 0.15,
+            fall_per_speed: 2.0,
+            release_gap: 0.1,
+            fall_time: 0.6,
+            down_time: 1.0,
+            getup_time: 3.2,
+        }
     }
 }
 
@@ -125,6 +132,7 @@ impl Default for GameConfig {
             broadcast_period: 0.5,
             leave_margin: 0.5,
             removal_time: 30.0,
+            kick_off_time: 10.0,
         }
     }
 }

@@ -206,7 +206,7 @@ impl World {
     /// A removed robot comes back at its own half's touch line, on the side away from the ball.
     fn re_enter(&mut self, i: usize) {
         let f = &self.field;
-        let s = self.robots[i].state.team.attack_sign();
+        let s = self.game.attack_sign(self.robots[i].state.team);
         let side = if self.ball.pos.y > 0.0 { -1.0 } else { 1.0 };
         let pose = Pose2::new(-s * 0.5 * f.half_length, side * f.half_width, -side * FRAC_PI_2);
         self.place_robot(i, pose);
@@ -230,8 +230,12 @@ impl World {
                 let delta = rb.pose.position() - ra.pose.position();
                 let d = delta.norm();
                 if d >= 2.0 * radius {
-                    self.robots[a].contacts &= !(1 << b);
-                    self.robots[b].contacts &= !(1 << a);
+                    // The push below leaves pushing robots exactly touching; a contact ends only
+                    // when they have really separated, so it is judged once, at its onset.
+                    if d >= 2.0 * radius + c.release_gap {
+                        self.robots[a].contacts &= !(1 << b);
+                        self.robots[b].contacts &= !(1 << a);
+                    }
                     continue;
                 }
                 let normal = if d > 1e-9 { delta / d } else { Vec2::new(1.0, 0.0) };
@@ -257,6 +261,14 @@ impl World {
                 }
             }
         }
+        // Until the kick-off is in play (ball touched, or its time is up).
+        if self.last_touch.is_some() || self.game.state() != crate::GameState::Playing {
+            self.kick_off_until = None;
+        }
+        if self.kick_off_until.is_some_and(|until| self.tick >= until) {
+            self.kick_off_until = None;
+        }
+        let keep_out = self.kick_off_until.map(|_| self.field.centre_circle_radius + radius);
         for i in 0..n {
             if !self.robots[i].state.activity.on_field() {
                 continue;
@@ -269,6 +281,14 @@ impl World {
                 if d < min {
                     let normal = if d > 1e-9 { delta / d } else { Vec2::new(1.0, 0.0) };
                     p = pole.pos + normal * min;
+                }
+            }
+            if let Some(keep_out) = keep_out.filter(|_| self.robots[i].state.team != self.game.kick_off()) {
+                // The team that does not kick off waits at the centre circle's edge.
+                let d = p.norm();
+                if d < keep_out {
+                    let own_half = Vec2::new(-self.game.attack_sign(self.robots[i].state.team), 0.0);
+                    p = if d > 1e-9 { p / d } else { own_half } * keep_out;
                 }
             }
             let f = &self.field;
