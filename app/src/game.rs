@@ -248,6 +248,7 @@ pub fn play(
                 score: [u32::from(s[0]), u32::from(s[1])],
                 state: format!("{:?}", world.game().state()).to_uppercase(),
                 events: std::mem::take(&mut pending_events),
+                home_left: world.defends_negative_x(Team::Home),
             });
         }
     }

@@ -65,6 +65,8 @@ pub struct Frame {
     pub state: String,
     /// What happened since the previous frame (`goal home`, `fall away 2`, ...).
     pub events: Vec<String>,
+    /// The home team defends the goal at −x (drawn on the left); teams switch sides at half time.
+    pub home_left: bool,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -154,9 +156,11 @@ function draw() {
   if (f) {
     f.robots.forEach(robot);
     g.fillStyle = "#ff9800"; g.strokeStyle = "#111"; g.beginPath(); g.arc(px(f.ball[0]), py(f.ball[1]), Math.max(4, 0.08 * scale), 0, 2 * Math.PI); g.fill(); g.stroke();
-    document.getElementById("score").innerHTML = '<span class="home"></span> ' + f.score[0] + " : " + f.score[1] + ' <span class="away"></span>';
-    document.querySelector("#score .home").textContent = R.teams[0];
-    document.querySelector("#score .away").textContent = R.teams[1];
+    // The team that defends the left goal is named on the left (sides switch at half time).
+    const L = f.home_left ? 0 : 1, cls = ["home", "away"];
+    document.getElementById("score").innerHTML = '<span class="' + cls[L] + '"></span> ' + f.score[L] + " : " + f.score[1 - L] + ' <span class="' + cls[1 - L] + '"></span>';
+    document.querySelector("#score ." + cls[L]).textContent = R.teams[L];
+    document.querySelector("#score ." + cls[1 - L]).textContent = R.teams[1 - L];
     document.getElementById("state").textContent = f.state;
     document.getElementById("clock").textContent = clock(f.t);
     if (f.events.length) document.getElementById("events").textContent = clock(f.t) + "  " + f.events.join(", ");
@@ -221,6 +225,7 @@ mod tests {
                     score: [u32::from(i > 30), 0],
                     state: "PLAYING".into(),
                     events: if i == 31 { vec!["goal home".into()] } else { Vec::new() },
+                    home_left: true,
                 }
             })
             .collect();

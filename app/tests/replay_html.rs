@@ -32,6 +32,7 @@ fn replay(frames: usize) -> Replay {
             score: [1, 2],
             state: "PLAYING".into(),
             events: Vec::new(),
+            home_left: true,
         })
         .collect();
     Replay { title: "test replay".into(), teams: ["chaser".into(), "osaka".into()], field: Field::kid_size(), frames }

@@ -221,6 +221,6 @@ impl Brain for NimbroBrain {
 }
 
 /// +1 when `team` attacks toward +x now, −1 otherwise.
-fn attack_sign(_world: &World, team: Team) -> f64 {
-    team.attack_sign()
+fn attack_sign(world: &World, team: Team) -> f64 {
+    world.attack_sign(team)
 }
