@@ -26,6 +26,7 @@ fn measure(config: &SimConfig, players: usize, bus: BusMode, games: u64, half_mi
             realtime: false,
             record: false,
             bus,
+            vision: nbh_app::game::VisionMode::Simulated,
         };
         let start = Instant::now();
         let outcome = play(config, TeamName::Nimbro, TeamName::Chaser, &options).expect("game");
@@ -33,8 +34,7 @@ fn measure(config: &SimConfig, players: usize, bus: BusMode, games: u64, half_mi
         sim_seconds.push(outcome.ticks as f64 * config.dt);
     }
     // Factor per game, then the median game.
-    let mut factors: Vec<(f64, f64, f64)> =
-        walls.iter().zip(&sim_seconds).map(|(&w, &s)| (s / w, w, s)).collect();
+    let mut factors: Vec<(f64, f64, f64)> = walls.iter().zip(&sim_seconds).map(|(&w, &s)| (s / w, w, s)).collect();
     factors.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (_, wall, sim) = factors[factors.len() / 2];
     (wall, sim)
@@ -47,7 +47,9 @@ fn main() {
     println!("nimbro vs chaser, {games} games of 2 x {half_minutes} min per row (median game)");
     println!("{:>6} {:>9} {:>12} {:>12} {:>16}", "size", "bus", "game time", "wall", "real-time factor");
     let mut base = None;
-    for (players, bus) in [(1, BusMode::Direct), (2, BusMode::Direct), (3, BusMode::Direct), (4, BusMode::Direct), (2, BusMode::Emulated)] {
+    for (players, bus) in
+        [(1, BusMode::Direct), (2, BusMode::Direct), (3, BusMode::Direct), (4, BusMode::Direct), (2, BusMode::Emulated)]
+    {
         let (wall, sim) = measure(&config, players, bus, games, half_minutes);
         let factor = sim / wall;
         let growth = match (bus, base) {

@@ -9,8 +9,9 @@ use nbh_runtime::trace::{ColumnKind, TraceRecorder, TraceTable};
 use nbh_sim::{Activity, Event, GameState, Packet, RobotCommand, SimConfig, SimNetwork, Team, World};
 
 use crate::replay::{Field, Frame, Replay, RobotFrame};
+pub use crate::teams::VisionMode;
+use crate::teams::{Brain, BrainSetup, Hardware, Vision};
 pub use crate::teams::{BusMode, TeamName};
-use crate::teams::{Brain, BrainSetup, Hardware};
 
 pub struct MatchOptions {
     pub players: usize,
@@ -27,6 +28,8 @@ pub struct MatchOptions {
     pub record: bool,
     /// How programs with joints get their servo states.
     pub bus: BusMode,
+    /// Where percepts come from.
+    pub vision: VisionMode,
 }
 
 pub struct MatchOutcome {
@@ -45,7 +48,6 @@ pub struct MatchOutcome {
     pub traces: Option<MatchTraces>,
     pub replay: Option<Replay>,
 }
-
 
 /// One robot's brain and its trace when the match records one.
 struct Seat {
@@ -68,6 +70,7 @@ fn seats(config: &SimConfig, teams: &[TeamName], seed: u64, bus: BusMode) -> Res
 /// (what a match, a penalty or a scenario test runs the world with).
 pub struct Robots {
     seats: Vec<Seat>,
+    vision: Box<dyn Vision + Send>,
     network: SimNetwork,
     packet: Option<Packet>,
 }
@@ -77,6 +80,7 @@ impl Robots {
     pub fn new(config: &SimConfig, teams: &[TeamName], seed: u64, bus: BusMode, home: usize) -> Result<Robots, String> {
         Ok(Robots {
             seats: seats(config, teams, seed, bus)?,
+            vision: VisionMode::default().source(),
             network: SimNetwork::new(&config.network, config.dt, seed, home, teams.len() - home),
             packet: None,
         })
@@ -89,7 +93,8 @@ impl Robots {
             // The bytes a real GameController sends, decoded as a robot decodes them.
             self.packet = Packet::decode(&world.gc_packet().encode()).ok();
         }
-        let mut hw = Hardware { world, packet: self.packet.as_ref(), network: &mut self.network };
+        let mut hw =
+            Hardware { world, vision: self.vision.as_mut(), packet: self.packet.as_ref(), network: &mut self.network };
         for (i, seat) in self.seats.iter_mut().enumerate() {
             commands[i] = seat.brain.think(&mut hw, i, seat.trace.as_mut());
         }
@@ -136,6 +141,7 @@ pub fn play(
     let mut world = World::new(&config, options.seed, n, n).map_err(|e| e.to_string())?;
     let teams: Vec<TeamName> = (0..2 * n).map(|i| if i < n { home } else { away }).collect();
     let mut robots = Robots::new(&config, &teams, options.seed, options.bus, n)?;
+    robots.vision = options.vision.source();
     let capacity = ((config.game.half_duration * 2.0 + config.game.half_time_break) / config.dt * 1.5) as u64 + 20_000;
     let mut world_rows: Vec<(u64, Vec<f64>)> = Vec::new();
     if options.record {

@@ -1,5 +1,5 @@
 //! Library parts of the `nbh` application, shared by its binaries and tests.
 
 pub mod game;
-pub mod teams;
 pub mod replay;
+pub mod teams;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
-use nbh_app::game::{BusMode, MatchOptions, TeamName, play};
+use nbh_app::game::{BusMode, MatchOptions, TeamName, VisionMode, play};
 use nbh_sim::SimConfig;
 
 #[derive(Args)]
@@ -41,6 +41,10 @@ pub struct MatchArgs {
     /// the Dynamixel bus master and emulator, byte by byte).
     #[arg(long, default_value = "direct")]
     bus: String,
+    /// Percepts from the simulator's camera model (`simulated`), or rendered images through the
+    /// vision pipeline (`pixels`, not available yet).
+    #[arg(long, default_value = "simulated")]
+    vision: String,
 }
 
 pub fn run(args: MatchArgs) -> ExitCode {
@@ -48,6 +52,13 @@ pub fn run(args: MatchArgs) -> ExitCode {
         (Ok(h), Ok(a)) => (h, a),
         (Err(e), _) | (_, Err(e)) => {
             eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let vision = match VisionMode::parse(&args.vision) {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("error: --vision: {e}");
             return ExitCode::from(2);
         }
     };
@@ -81,6 +92,7 @@ pub fn run(args: MatchArgs) -> ExitCode {
         realtime: args.realtime,
         record: args.mcap.is_some(),
         bus,
+        vision,
     };
     println!("match: {} vs {}, {} v {}, seed {}", home.name(), away.name(), args.players, args.players, args.seed);
     let outcome = match play(&config, home, away, &options) {

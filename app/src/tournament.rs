@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clap::Args;
-use nbh_app::game::{BusMode, MatchOptions, MatchOutcome, TeamName, play};
+use nbh_app::game::{BusMode, MatchOptions, MatchOutcome, TeamName, VisionMode, play};
 use nbh_sim::SimConfig;
 
 #[derive(Args)]
@@ -77,6 +77,7 @@ pub fn run(args: TournamentArgs) -> ExitCode {
         realtime: false,
         record: false,
         bus,
+        vision: VisionMode::Simulated,
     };
     // Each game: (index, A's goals, B's goals, outcome seen from A).
     let results: Vec<Result<(usize, MatchOutcome, bool), String>> = std::thread::scope(|scope| {

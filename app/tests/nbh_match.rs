@@ -55,7 +55,12 @@ fn mcap_holds_the_world_and_every_robots_traces() {
     // The world, then nimbro's 27 layers (team, player, 5 body parts, 20 joints), then chaser's one.
     assert_eq!(paths.len(), 1 + 27 + 1, "{paths:?}");
     assert_eq!(paths[0], "world");
-    for layer in ["home1/team/tactics", "home1/team/player/soccer", "home1/team/player/trunk/skills", "home1/team/player/left_leg/knee/servo"] {
+    for layer in [
+        "home1/team/tactics",
+        "home1/team/player/soccer",
+        "home1/team/player/trunk/skills",
+        "home1/team/player/left_leg/knee/servo",
+    ] {
         assert!(paths.contains(&layer), "{layer} missing: {paths:?}");
     }
     assert_eq!(paths.last(), Some(&"away1/player/soccer"));
@@ -71,6 +76,7 @@ fn bad_arguments_exit_2() {
         &["match", "--half-minutes", "-1"],
         &["match", "--config", "/nonexistent.toml"],
         &["match", "--bus", "can"],
+        &["match", "--vision", "pixels"],
         &["penalty", "--away", "nosuchteam"],
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_nbh")).args(args).output().unwrap();

@@ -12,7 +12,8 @@ fn setup(seed: u64, home: usize, away: usize) -> (SimConfig, World, Robots) {
     let config = SimConfig::kid_size();
     let mut world = World::new(&config, seed, home, away).expect("world");
     world.set_game_state(GameState::Playing);
-    let teams: Vec<TeamName> = (0..home + away).map(|i| if i < home { TeamName::Nimbro } else { TeamName::Chaser }).collect();
+    let teams: Vec<TeamName> =
+        (0..home + away).map(|i| if i < home { TeamName::Nimbro } else { TeamName::Chaser }).collect();
     let robots = Robots::new(&config, &teams, seed, BusMode::Direct, home).expect("robots");
     (config, world, robots)
 }
@@ -34,9 +35,21 @@ fn run(world: &mut World, robots: &mut Robots, seconds: f64, mut stop: impl FnMu
 /// The most active behavior of the soccer layer at its newest row, and all rows' winners.
 fn winners(trace: &TraceRecorder) -> Vec<String> {
     let layer = (0..trace.layer_count()).find(|&l| trace.layer_path(l).ends_with("/soccer")).expect("soccer layer");
-    let names = ["Wait", "GetUp", "Goalkeeping", "Dribble", "KickBall", "AvoidObstacle", "PositionBehindBall", "WalkToBall", "SearchBall"];
-    let columns: Vec<usize> =
-        names.iter().map(|n| (0..trace.column_count(layer)).find(|&c| trace.column(layer, c).0 == *n).expect("alpha column")).collect();
+    let names = [
+        "Wait",
+        "GetUp",
+        "Goalkeeping",
+        "Dribble",
+        "KickBall",
+        "AvoidObstacle",
+        "PositionBehindBall",
+        "WalkToBall",
+        "SearchBall",
+    ];
+    let columns: Vec<usize> = names
+        .iter()
+        .map(|n| (0..trace.column_count(layer)).find(|&c| trace.column(layer, c).0 == *n).expect("alpha column"))
+        .collect();
     (0..trace.row_count(layer))
         .map(|r| {
             let (_, row) = trace.row_at(layer, r);
@@ -80,7 +93,8 @@ fn a_ball_behind_the_robot_is_walked_around_and_kicked_toward_the_goal() {
         let won = winners(robots.trace(1).expect("trace"));
         // The first decisions: position behind the ball (walking around it), not walking at it.
         let early: Vec<&String> = won.iter().take(200).filter(|w| !w.is_empty()).collect();
-        was_in_front_positioning |= early.iter().filter(|w| w.as_str() == "PositionBehindBall").count() > early.len() / 2;
+        was_in_front_positioning |=
+            early.iter().filter(|w| w.as_str() == "PositionBehindBall").count() > early.len() / 2;
         assert!(was_in_front_positioning, "seed {seed}: {:?}", &early[..early.len().min(30)]);
         assert!(beside > 0.25, "seed {seed}: passed the ball only {beside:.2} m from it");
         let v = kicked.unwrap_or_else(|| panic!("seed {seed}: no kick within 60 s"));
@@ -110,7 +124,11 @@ fn a_lost_ball_starts_the_search_sequence() {
     });
     let won = winners(robots.trace(1).expect("trace"));
     let searching = won.iter().filter(|w| w.as_str() == "SearchBall").count();
-    assert!(searching > won.len() * 9 / 10, "SearchBall was the most active behavior in {searching} of {} steps", won.len());
+    assert!(
+        searching > won.len() * 9 / 10,
+        "SearchBall was the most active behavior in {searching} of {} steps",
+        won.len()
+    );
     assert!(gaze.0 < -0.6 && gaze.1 > 0.6, "the trunk sweeps to both sides: {gaze:?}");
     assert!(standing_while_sweeping, "the robot stands while it sweeps");
 }
@@ -181,7 +199,9 @@ fn a_robot_that_falls_gets_up_and_resumes() {
     let mut resumed = false;
     run(&mut world, &mut robots, 30.0, |w, events| {
         got_up |= events.iter().any(|e| matches!(e, Event::GetUpDone { robot: 1 }));
-        resumed = got_up && matches!(w.robot(1).map(|r| r.activity), Some(Activity::Walking)) && w.robot(1).is_some_and(|r| r.velocity.xy().norm() > 0.05);
+        resumed = got_up
+            && matches!(w.robot(1).map(|r| r.activity), Some(Activity::Walking))
+            && w.robot(1).is_some_and(|r| r.velocity.xy().norm() > 0.05);
         resumed
     });
     assert!(got_up, "the robot never got up");

@@ -18,8 +18,8 @@ pub struct ChaserBrain {
 
 impl Brain for ChaserBrain {
     fn think(&mut self, hw: &mut Hardware<'_>, robot: usize, trace: Option<&mut TraceRecorder>) -> RobotCommand {
-        if self.program.tick() % 2 == 0 {
-            self.seen = hw.world.percepts(robot);
+        if self.program.tick().is_multiple_of(2) {
+            self.seen = hw.vision.frame(hw.world, robot);
         }
         let seen = self.seen;
         // chaser reads the referee's state directly (it was written before the packets were

@@ -13,7 +13,7 @@ mod osaka;
 mod servos;
 
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
-use nbh_sim::{Packet, RobotCommand, SimNetwork, World};
+use nbh_sim::{Packet, Percepts, RobotCommand, SimNetwork, World};
 
 pub use message::{MESSAGE_SIZE, TeamMessage};
 pub use servos::{BusMode, ServoBank, ServoReading};
@@ -71,9 +71,53 @@ pub struct BrainSetup {
     pub dt: f64,
 }
 
+/// Where the robots' percepts come from.
+pub trait Vision {
+    /// One camera frame of robot `robot` (robot frame, with confidences).
+    fn frame(&mut self, world: &mut World, robot: usize) -> Percepts;
+}
+
+/// The simulator's camera model (`docs/sim.md`): the default, `--vision simulated`.
+pub struct CameraModel;
+
+impl Vision for CameraModel {
+    fn frame(&mut self, world: &mut World, robot: usize) -> Percepts {
+        world.percepts(robot)
+    }
+}
+
+/// `--vision`: the simulator's camera model, or rendered camera images run through the vision
+/// pipeline (`pixels`, which arrives with the vision work; until then it is refused).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum VisionMode {
+    #[default]
+    Simulated,
+}
+
+impl VisionMode {
+    pub fn parse(text: &str) -> Result<VisionMode, String> {
+        match text {
+            "simulated" => Ok(VisionMode::Simulated),
+            "pixels" => Err("`--vision pixels` (rendered camera images through the vision pipeline) is not available \
+                             yet: it comes with the vision pipeline; use `--vision simulated`"
+                .into()),
+            _ => Err(format!("unknown vision mode `{text}`; use `simulated`")),
+        }
+    }
+
+    /// The percept source of this mode.
+    pub fn source(self) -> Box<dyn Vision + Send> {
+        match self {
+            VisionMode::Simulated => Box::new(CameraModel),
+        }
+    }
+}
+
 /// The simulated hardware of one tick, shared by all robots.
 pub struct Hardware<'a> {
     pub world: &'a mut World,
+    /// The cameras (and, with `pixels`, the vision pipeline).
+    pub vision: &'a mut dyn Vision,
     /// The GameController broadcast the robots received last (`None` before the first).
     pub packet: Option<&'a Packet>,
     pub network: &'a mut SimNetwork,

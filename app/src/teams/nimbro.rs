@@ -37,6 +37,8 @@ pub struct NimbroBrain {
     mates: [Option<(u64, TeamMessage)>; 11],
     number: u8,
     team: Team,
+    /// Bus cycles that failed (emulated bus only).
+    bus_failures: u64,
 }
 
 impl NimbroBrain {
@@ -50,6 +52,7 @@ impl NimbroBrain {
             mates: [None; 11],
             number: 0,
             team: Team::Home,
+            bus_failures: 0,
         })
     }
 }
@@ -80,16 +83,16 @@ impl Brain for NimbroBrain {
                     };
                 }
             }
-            // A bus that fails keeps the last states (the program sees them age).
-            Err(_) => {}
+            // A bus that fails keeps the last states (the program sees them age); counted.
+            Err(_) => self.bus_failures += 1,
         }
         let imu = hw.world.imu(robot);
         inputs.imu.accel = imu.accel;
         inputs.imu.gyro = imu.gyro;
 
         // Cameras at the player level's rate (the layer reads them every second tick).
-        if self.program.tick() % 2 == 0 {
-            let seen = hw.world.percepts(robot);
+        if self.program.tick().is_multiple_of(2) {
+            let seen = hw.vision.frame(hw.world, robot);
             inputs.ball = percept(seen.ball);
             inputs.ball_velocity = seen.ball_velocity;
             inputs.own_goal = percept(seen.own_goal);
@@ -175,7 +178,13 @@ impl Brain for NimbroBrain {
             let l = self.inputs.localization;
             let message = TeamMessage {
                 player: self.number,
-                role: if self.number == 1 { 2 } else if out.striker { 0 } else { 1 },
+                role: if self.number == 1 {
+                    2
+                } else if out.striker {
+                    0
+                } else {
+                    1
+                },
                 fallen: !state.activity.upright(),
                 pose: [l.pose.x as f32, l.pose.y as f32, l.pose.theta as f32],
                 pose_conf: l.conf as f32,

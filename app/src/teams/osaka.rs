@@ -21,8 +21,8 @@ impl Brain for OsakaBrain {
     fn think(&mut self, hw: &mut Hardware<'_>, robot: usize, trace: Option<&mut TraceRecorder>) -> RobotCommand {
         let number = hw.world.robot(robot).map_or(0, |r| r.number);
         self.goalie = number == 1;
-        if self.program.tick() % 2 == 0 {
-            self.seen = hw.world.percepts(robot);
+        if self.program.tick().is_multiple_of(2) {
+            self.seen = hw.vision.frame(hw.world, robot);
         }
         let seen = self.seen;
         let game = match hw.world.game().state() {

@@ -72,9 +72,10 @@ pub struct ServoBank {
 impl ServoBank {
     /// A bank of `servos` servos (IDs 1..=servos) stepped every `dt` seconds.
     pub fn new(mode: BusMode, servos: usize, dt: f64) -> Result<ServoBank, String> {
-        let n = u8::try_from(servos).ok().filter(|n| (1..=250).contains(n)).ok_or_else(|| {
-            format!("a simulated robot has 1 to 250 servos, not {servos}")
-        })?;
+        let n = u8::try_from(servos)
+            .ok()
+            .filter(|n| (1..=250).contains(n))
+            .ok_or_else(|| format!("a simulated robot has 1 to 250 servos, not {servos}"))?;
         let backend = match mode {
             BusMode::Direct => Backend::Direct,
             BusMode::Emulated => {

@@ -99,7 +99,8 @@ fn spec(model: Model, reg: Reg) -> RegisterSpec {
     static FLAT: OnceLock<Vec<Option<RegisterSpec>>> = OnceLock::new();
     static INDIRECT: OnceLock<BTreeMap<(Model, Reg), RegisterSpec>> = OnceLock::new();
     // A register the model lacks reads as 0 and ignores writes (size 0).
-    let missing = RegisterSpec { reg, addr: 0, size: 0, access: Access::R, area: Area::Ram, default: 0, min: 0, max: 0 };
+    let missing =
+        RegisterSpec { reg, addr: 0, size: 0, access: Access::R, area: Area::Ram, default: 0, min: 0, max: 0 };
     let model_index = Model::ALL.iter().position(|&m| m == model).unwrap_or(0);
     match slot(reg) {
         Some(k) => {
