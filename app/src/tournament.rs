@@ -121,7 +121,10 @@ pub fn run(args: TournamentArgs) -> ExitCode {
     let (mut poss_a, mut poss_all) = (0u64, 0u64);
     let (mut falls_a, mut falls_b) = (0u64, 0u64);
     let (mut touch_a, mut touch_b) = (Vec::new(), Vec::new());
+    // Home minus away goals, whoever plays home: shows a side bias (e.g. in same-team runs).
+    let mut home_minus_away = 0i64;
     for (_, o, a_home) in &games {
+        home_minus_away += i64::from(o.score[0]) - i64::from(o.score[1]);
         let (ia, ib) = if *a_home { (0, 1) } else { (1, 0) };
         let (ga, gb) = (o.score[ia], o.score[ib]);
         goals_a += u64::from(ga);
@@ -164,5 +167,6 @@ pub fn run(args: TournamentArgs) -> ExitCode {
     );
     println!("falls per game: {} {:.2}, {} {:.2}", a.name(), falls_a as f64 / n, b.name(), falls_b as f64 / n);
     println!("time to first touch: {} {:.1} s, {} {:.1} s", a.name(), avg(&touch_a), b.name(), avg(&touch_b));
+    println!("by side: home − away goals, mean {:+.2} per game", home_minus_away as f64 / n);
     ExitCode::SUCCESS
 }

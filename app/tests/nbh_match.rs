@@ -114,6 +114,7 @@ fn a_short_tournament_prints_its_statistics() {
         "possession",
         "falls per game",
         "time to first touch",
+        "by side: home − away goals, mean ",
     ] {
         assert!(text.contains(line), "missing `{line}`:\n{text}");
     }
