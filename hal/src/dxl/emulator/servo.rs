@@ -314,20 +314,46 @@ impl Servo {
 
     /// Reads `len` bytes at `addr` into `out`.
     pub fn read(&self, addr: u16, len: u16, out: &mut Vec<u8>) -> Result<(), AccessError> {
-        let targets = self.resolve(addr, usize::from(len))?;
-        for t in targets {
-            out.push(self.table.get(t).copied().ok_or(AccessError::OutOfTable)?);
+        let end = usize::from(addr) + usize::from(len);
+        if len == 0 || end > self.table.len() {
+            return Err(AccessError::OutOfTable);
+        }
+        let start = out.len();
+        for a in usize::from(addr)..end {
+            match self.target_of(a).and_then(|t| self.table.get(t)) {
+                Some(&b) => out.push(b),
+                None => {
+                    out.truncate(start);
+                    return Err(AccessError::OutOfTable);
+                }
+            }
         }
         Ok(())
+    }
+
+    /// The table address that address `a` reaches (X-series indirect data maps elsewhere).
+    fn target_of(&self, a: usize) -> Option<usize> {
+        let first_data = usize::from(XM_INDIRECT_DATA_1);
+        if self.model == Model::Xm430 && a >= first_data && a < first_data + usize::from(XM_INDIRECT_COUNT) {
+            let slot = usize::from(XM_INDIRECT_ADDRESS_1) + 2 * (a - first_data);
+            Some(usize::from(u16::from_le_bytes([*self.table.get(slot)?, *self.table.get(slot + 1)?])))
+        } else {
+            Some(a)
+        }
     }
 
     /// Checks a write without applying it.
     pub fn check_write(&self, addr: u16, data: &[u8]) -> Result<(), AccessError> {
         let targets = self.resolve(addr, data.len())?;
-        let mut scratch = self.table.clone();
-        for (&t, &b) in targets.iter().zip(data) {
-            *scratch.get_mut(t).ok_or(AccessError::OutOfTable)? = b;
+        if targets.iter().any(|&t| t >= self.table.len()) {
+            return Err(AccessError::OutOfTable);
         }
+        // The table as it would be after the write, read byte by byte (no copy of the table:
+        // this runs for every servo on every SYNC_WRITE).
+        let after = |a: usize| match targets.iter().rposition(|&t| t == a) {
+            Some(k) => data[k],
+            None => self.table.get(a).copied().unwrap_or(0),
+        };
         let torque_on = self.get(Reg::TorqueEnable) != 0;
         let locked = self.model.protocol() == Protocol::V1 && self.get(Reg::Lock) != 0;
         for s in self.model.registers() {
@@ -344,7 +370,7 @@ impl Servo {
             if matches!(s.reg, Reg::IndirectAddress(_)) && torque_on {
                 return Err(AccessError::EepromLocked);
             }
-            let value = span.clone().rev().fold(0u32, |acc, a| acc << 8 | u32::from(scratch[a]));
+            let value = span.clone().rev().fold(0u32, |acc, a| acc << 8 | u32::from(after(a)));
             if value < s.min || value > s.max {
                 return Err(AccessError::Range);
             }
