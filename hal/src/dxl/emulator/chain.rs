@@ -229,12 +229,19 @@ impl Chain {
         // The physics lags by less than two milliseconds (a servo's present registers are that old,
         // as a real servo's internal sampling makes them): stepping it on every byte would cost
         // more than the rest of the bus.
+        let mut stepped = false;
         while self.time_ns - self.physics_ns >= MIN_PHYSICS_STEP_NS {
             let dt = (self.time_ns - self.physics_ns).min(PHYSICS_STEP_NS);
             for servo in &mut self.servos {
-                servo.step(dt as f64 * 1e-9);
+                servo.advance(dt as f64 * 1e-9);
             }
             self.physics_ns += dt;
+            stepped = true;
+        }
+        if stepped {
+            for servo in &mut self.servos {
+                servo.publish();
+            }
         }
     }
 

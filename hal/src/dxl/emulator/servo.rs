@@ -482,8 +482,24 @@ impl Servo {
         }
     }
 
-    /// Advances the physical model by `dt` seconds.
+    /// Advances the physical model by `dt` seconds and updates the present registers.
     pub fn step(&mut self, dt: f64) {
+        if dt <= 0.0 {
+            return;
+        }
+        self.advance(dt);
+        self.publish();
+    }
+
+    /// The present registers and the error shutdown from the model's state (after
+    /// [`Servo::advance`]; a chain publishes once after several sub-steps).
+    pub(crate) fn publish(&mut self) {
+        self.refresh_present();
+        self.apply_shutdown();
+    }
+
+    /// Advances the physical model by `dt` seconds without touching the registers.
+    pub(crate) fn advance(&mut self, dt: f64) {
         if dt <= 0.0 {
             return;
         }
@@ -522,8 +538,6 @@ impl Servo {
         let heat = self.physics.heat_at_full_load * self.load * self.load;
         let relax = 1.0 - (-dt / self.physics.thermal_tau).exp();
         self.temperature += (self.physics.ambient + heat - self.temperature) * relax;
-        self.refresh_present();
-        self.apply_shutdown();
     }
 
     /// Writes the present-state registers from the model.
