@@ -2,7 +2,8 @@
 //! real time for 2 v 2 with every robot's full compiled program, on one core; at least 200x with
 //! `--bus emulated`), and how the cost grows from 1 v 1 to 4 v 4. The game is the default match:
 //! `nimbro` (the full robot: 20 joints, 5 body parts, player and team levels) against `chaser`.
-//! Prints the median over a few seeded games per size.
+//! Prints the median over a few seeded games per size (each game's wall time is the median of
+//! three runs of it).
 //!
 //! Run: `cargo bench -p nbh --bench realtime` (pin to one core with `taskset -c 0` for the
 //! one-core figure).
@@ -28,10 +29,19 @@ fn measure(config: &SimConfig, players: usize, bus: BusMode, games: u64, half_mi
             bus,
             vision: nbh_app::game::VisionMode::Simulated,
         };
-        let start = Instant::now();
-        let outcome = play(config, TeamName::Nimbro, TeamName::Chaser, &options).expect("game");
-        walls.push(start.elapsed().as_secs_f64());
-        sim_seconds.push(outcome.ticks as f64 * config.dt);
+        // The same seeded game three times: its median wall time is robust to a burst of load
+        // on a shared machine.
+        let mut runs = Vec::new();
+        let mut ticks = 0;
+        for _ in 0..3 {
+            let start = Instant::now();
+            let outcome = play(config, TeamName::Nimbro, TeamName::Chaser, &options).expect("game");
+            runs.push(start.elapsed().as_secs_f64());
+            ticks = outcome.ticks;
+        }
+        runs.sort_by(f64::total_cmp);
+        walls.push(runs[1]);
+        sim_seconds.push(ticks as f64 * config.dt);
     }
     // Factor per game, then the median game.
     let mut factors: Vec<(f64, f64, f64)> = walls.iter().zip(&sim_seconds).map(|(&w, &s)| (s / w, w, s)).collect();
