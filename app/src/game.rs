@@ -44,6 +44,8 @@ pub struct MatchOutcome {
     pub possession: [u64; 2],
     /// Seconds of play until each team first touched the ball (`None`: never).
     pub first_touch: [Option<f64>; 2],
+    /// Servo bus cycles that failed, per team (`--bus emulated`).
+    pub bus_failures: [u64; 2],
     /// The world and every robot's traces, when recorded.
     pub traces: Option<MatchTraces>,
     pub replay: Option<Replay>,
@@ -272,6 +274,10 @@ pub fn play(
             frames,
         }
     });
+    let mut bus_failures = [0u64; 2];
+    for (i, seat) in robots.seats.iter().enumerate() {
+        bus_failures[usize::from(i >= n)] += seat.brain.bus_failures();
+    }
     let traces = options.record.then(|| {
         let mut columns = ["ball.x", "ball.y", "ball.vx", "ball.vy", "score.home", "score.away", "game_state"]
             .map(String::from)
@@ -294,6 +300,7 @@ pub fn play(
         }
     });
     Ok(MatchOutcome {
+        bus_failures,
         traces,
         score: [u32::from(s[0]), u32::from(s[1])],
         ticks: world.tick(),

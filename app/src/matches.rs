@@ -115,6 +115,15 @@ pub fn run(args: MatchArgs) -> ExitCode {
             outcome.kicks[team], outcome.missed[team], outcome.falls[team]
         );
     }
+    if bus == BusMode::Emulated {
+        println!(
+            "servo bus: {} failed cycles ({}), {} ({})",
+            outcome.bus_failures[0],
+            home.name(),
+            outcome.bus_failures[1],
+            away.name()
+        );
+    }
     if let (Some(path), Some(traces)) = (&args.mcap, &outcome.traces) {
         let table = nbh_app::game::MatchTable::new(traces);
         let written = std::fs::File::create(path).map_err(|e| e.to_string()).and_then(|f| {

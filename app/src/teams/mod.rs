@@ -134,6 +134,11 @@ pub trait Brain {
 
     /// A short label of what the robot does now (its role), for the replay.
     fn role(&self) -> &'static str;
+
+    /// Servo bus cycles that failed so far (the program kept the last states); 0 without a bus.
+    fn bus_failures(&self) -> u64 {
+        0
+    }
 }
 
 /// The game state of the newest GameController packet, in the programs' terms.

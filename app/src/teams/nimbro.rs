@@ -218,6 +218,10 @@ impl Brain for NimbroBrain {
         <Robot as Program>::SCHEMA
     }
 
+    fn bus_failures(&self) -> u64 {
+        self.bus_failures
+    }
+
     fn role(&self) -> &'static str {
         if self.number == 1 {
             "goalie"
