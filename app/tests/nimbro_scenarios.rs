@@ -163,7 +163,9 @@ fn an_obstacle_between_robot_and_ball_is_avoided_without_contact() {
 #[test]
 fn a_shot_at_the_goal_makes_the_goalie_dive_to_the_correct_side() {
     for (side, y) in [(Dive::Left, 0.75), (Dive::Right, -0.75)] {
-        let (_, mut world, mut robots) = setup(6, 1, 0);
+        // A team of two (a lone robot plays without a goalie); the field player is off the field.
+        let (_, mut world, mut robots) = setup(6, 2, 0);
+        world.remove_robot(1);
         robots.record(0, 20_000).expect("trace");
         world.place_robot(0, Pose2::new(-4.1, 0.0, 0.0));
         // Let the goalie settle and see the ball, then shoot.

@@ -136,6 +136,7 @@ impl Brain for NimbroBrain {
                     .and_then(|t| t.players.get(usize::from(self.number.saturating_sub(1))))
                     .is_some_and(|r| r.penalty != 0)
             }),
+            players: packet.map_or(1, |p| i64::from(p.players_per_team)),
         };
         inputs.player_number = i64::from(self.number);
 
@@ -223,10 +224,10 @@ impl Brain for NimbroBrain {
     }
 
     fn role(&self) -> &'static str {
-        if self.number == 1 {
-            "goalie"
-        } else if self.outputs.striker {
+        if self.outputs.striker {
             "striker"
+        } else if self.number == 1 {
+            "goalie"
         } else {
             "defender"
         }
