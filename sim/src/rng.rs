@@ -56,6 +56,18 @@ impl Rng {
         self.uniform() < p.clamp(0.0, 1.0)
     }
 
+    /// The uniforms of one [`Rng::gauss`] draw, taken now (the stream moves exactly as `gauss`
+    /// moves it); the transform runs only if the value is needed: `deferred.value()` equals
+    /// what `gauss(sigma)` would have returned.
+    pub fn gauss_deferred(&mut self, sigma: f64) -> DeferredGauss {
+        if sigma == 0.0 {
+            return DeferredGauss { sigma, u: 1.0, v: 0.0 };
+        }
+        let u = 1.0 - self.uniform();
+        let v = self.uniform();
+        DeferredGauss { sigma, u, v }
+    }
+
     /// Normally distributed with mean 0 and standard deviation `sigma` (Box–Muller; one of the
     /// pair is discarded so that every call consumes the same amount of the stream).
     pub fn gauss(&mut self, sigma: f64) -> f64 {
@@ -69,9 +81,38 @@ impl Rng {
     }
 }
 
+/// A normal draw whose uniforms are taken but whose (costly) transform is not yet computed.
+#[derive(Clone, Copy, Debug)]
+pub struct DeferredGauss {
+    sigma: f64,
+    u: f64,
+    v: f64,
+}
+
+impl DeferredGauss {
+    /// The value, bit for bit what [`Rng::gauss`] returns for the same stream position.
+    pub fn value(self) -> f64 {
+        if self.sigma == 0.0 {
+            return 0.0;
+        }
+        self.sigma * (-2.0 * self.u.ln()).sqrt() * (std::f64::consts::TAU * self.v).cos()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_deferred_draw_is_the_same_number_and_moves_the_stream_the_same() {
+        for sigma in [0.0, 0.02, 1.0] {
+            let (mut a, mut b) = (Rng::new(7), Rng::new(7));
+            for _ in 0..100 {
+                assert_eq!(a.gauss(sigma).to_bits(), b.gauss_deferred(sigma).value().to_bits());
+            }
+            assert_eq!(a.next_u64(), b.next_u64());
+        }
+    }
 
     #[test]
     fn same_seed_same_sequence_different_seed_differs() {

@@ -69,6 +69,8 @@ const G: f64 = 9.81;
 struct View {
     pos: Vec2,
     theta: f64,
+    /// `theta.sin_cos()`, once per frame instead of once per object.
+    sin_cos: (f64, f64),
     gaze: f64,
     min_range: f64,
 }
@@ -86,6 +88,7 @@ impl World {
         let view = View {
             pos: r.state.pose.position(),
             theta: r.state.pose.theta,
+            sin_cos: r.state.pose.theta.sin_cos(),
             gaze: r.state.gaze,
             min_range: cam.height / (cam.tilt + 0.5 * cam.vertical_fov).min(1.5).tan(),
         };
@@ -141,28 +144,31 @@ impl World {
     /// One object at field position `p`, seen from `view` by robot `robot`.
     fn sense(&mut self, robot: usize, view: &View, p: Vec2, max_range: f64) -> Percept {
         let cam = &self.config.camera;
-        let rel = robot_frame(p - view.pos, view.theta);
+        let d = p - view.pos;
+        // `robot_frame(d, view.theta)` with the frame's sine and cosine computed once.
+        let (s, c) = view.sin_cos;
+        let rel = Vec2::new(c * d.x + s * d.y, -s * d.x + c * d.y);
         let range = rel.norm();
-        let bearing = rel.y.atan2(rel.x);
         // Draw the same numbers whatever the outcome, so one object's visibility does not shift
-        // the noise of the others.
+        // the noise of the others (the normal transforms run only for what is seen).
         let miss = self.sensor_rng.uniform();
-        let range_noise = self.sensor_rng.gauss(1.0);
-        let bearing_noise = self.sensor_rng.gauss(cam.bearing_noise);
+        let range_noise = self.sensor_rng.gauss_deferred(1.0);
+        let bearing_noise = self.sensor_rng.gauss_deferred(cam.bearing_noise);
+        let visible_by_range =
+            range <= max_range && range >= view.min_range && miss >= cam.miss_base + cam.miss_per_m * range;
+        if !visible_by_range {
+            return Percept::default();
+        }
+        let bearing = rel.y.atan2(rel.x);
         let half = 0.5 * cam.horizontal_fov;
         let in_fov =
             cam.yaws.iter().any(|yaw| nbh_hal::body::gait::wrap_angle(bearing - view.gaze - yaw).abs() <= half);
-        let visible = in_fov
-            && range <= max_range
-            && range >= view.min_range
-            && miss >= cam.miss_base + cam.miss_per_m * range
-            && !self.occluded(robot, view.pos, p);
-        if !visible {
+        if !in_fov || self.occluded(robot, view.pos, p) {
             return Percept::default();
         }
         let sigma = cam.noise_base + cam.noise_per_m * range;
-        let r = (range + sigma * range_noise).max(0.0);
-        let b = bearing + bearing_noise;
+        let r = (range + sigma * range_noise.value()).max(0.0);
+        let b = bearing + bearing_noise.value();
         Percept { pos: Vec2::new(r * b.cos(), r * b.sin()), conf: 1.0 - 0.5 * range / max_range }
     }
 
