@@ -298,7 +298,9 @@ pub fn check_agent(
     let mut uses = Vec::new();
     for (i, layer) in agent.layers.iter().enumerate() {
         let below = if i == 0 {
-            if parts.is_empty() {
+            if parts.is_empty() && agent.incomplete {
+                Below::Unknown
+            } else if parts.is_empty() {
                 Below::Nothing
             } else {
                 Below::Parts(

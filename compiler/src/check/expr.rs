@@ -1015,6 +1015,7 @@ impl LayerCx<'_> {
     /// Resolves `source.sensor` in the layer below.
     fn lower_sensor(&mut self, source: &ast::Ident, sensor: &ast::Ident) -> Option<(LowerSource, SensorDef)> {
         let (lower, layer): (Box<dyn Fn(SensorId) -> LowerSource>, &LayerDef) = match &self.below {
+            Below::Unknown => return None,
             Below::Nothing => {
                 self.diags.push(
                     Diagnostic::error(Code::EmptyLayerBelow, "aggregate in a layer with nothing below", source.span, "there is no layer below")

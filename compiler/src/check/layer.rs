@@ -51,6 +51,9 @@ pub struct PartBelow<'a> {
 /// What lies directly below the layer being checked.
 pub enum Below<'a> {
     Nothing,
+    /// The lowest layer of an agent whose part list has a syntax error: aggregates cannot be
+    /// checked (and are not reported: the syntax error is the cause).
+    Unknown,
     /// The lowest layer of an agent with parts: the parts' top layers.
     Parts(Vec<PartBelow<'a>>),
     /// A higher layer of an agent: its layer directly below.

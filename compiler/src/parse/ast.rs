@@ -131,6 +131,9 @@ pub struct Agent {
     pub params: Vec<Param>,
     pub parts: Vec<Part>,
     pub layers: Vec<Layer>,
+    /// A member (a part or a layer) failed to parse and was skipped: checks that depend on the
+    /// agent's whole list of parts stay quiet rather than report what the syntax error caused.
+    pub incomplete: bool,
     pub span: Span,
 }
 

@@ -228,17 +228,21 @@ impl Cx<'_> {
         let mut params = Vec::new();
         let mut parts = Vec::new();
         let mut layers = Vec::new();
+        let mut incomplete = false;
         for c in p.into_inner() {
             match c.as_rule() {
                 Rule::ident => name = Some(self.ident(c)),
                 Rule::params => params = self.params(c),
                 Rule::part => parts.extend(self.part(c)),
                 Rule::layer => layers.extend(self.layer(c)),
-                Rule::recover => self.recovered(c, Rule::agent_member_strict),
+                Rule::recover => {
+                    self.recovered(c, Rule::agent_member_strict);
+                    incomplete = true;
+                }
                 _ => {}
             }
         }
-        Some(Agent { name: name?, params, parts, layers, span })
+        Some(Agent { name: name?, params, parts, layers, incomplete, span })
     }
 
     fn part(&self, p: Pair<'_, Rule>) -> Option<Part> {
