@@ -11,11 +11,11 @@ use nbh_sim::SimConfig;
 #[derive(Args)]
 pub struct MatchArgs {
     /// Home team (defends −x).
-    #[arg(long, default_value = "nimbro")]
-    home: String,
+    #[arg(long, default_value = "nimbro", value_parser = TeamName::parse)]
+    home: TeamName,
     /// Away team.
-    #[arg(long, default_value = "chaser")]
-    away: String,
+    #[arg(long, default_value = "chaser", value_parser = TeamName::parse)]
+    away: TeamName,
     /// Players per team (1 to 11).
     #[arg(long, default_value_t = 2)]
     players: usize,
@@ -39,36 +39,18 @@ pub struct MatchArgs {
     replay: Option<PathBuf>,
     /// Servo states of programs with joints: `direct` (from the targets) or `emulated` (through
     /// the Dynamixel bus master and emulator, byte by byte).
-    #[arg(long, default_value = "direct")]
-    bus: String,
+    #[arg(long, default_value = "direct", value_parser = BusMode::parse)]
+    bus: BusMode,
     /// Percepts from the simulator's camera model (`simulated`), or rendered images through the
     /// vision pipeline (`pixels`, not available yet).
-    #[arg(long, default_value = "simulated")]
-    vision: String,
+    #[arg(long, default_value = "simulated", value_parser = VisionMode::parse)]
+    vision: VisionMode,
 }
 
 pub fn run(args: MatchArgs) -> ExitCode {
-    let (home, away) = match (TeamName::parse(&args.home), TeamName::parse(&args.away)) {
-        (Ok(h), Ok(a)) => (h, a),
-        (Err(e), _) | (_, Err(e)) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let vision = match VisionMode::parse(&args.vision) {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("error: --vision: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let bus = match BusMode::parse(&args.bus) {
-        Ok(b) => b,
-        Err(e) => {
-            eprintln!("error: --bus: {e}");
-            return ExitCode::from(2);
-        }
-    };
+    let (home, away) = (args.home, args.away);
+    let vision = args.vision;
+    let bus = args.bus;
     if !(1..=11).contains(&args.players) {
         eprintln!("error: --players must be between 1 and 11, not {}", args.players);
         return ExitCode::from(2);

@@ -10,11 +10,11 @@ use nbh_sim::SimConfig;
 #[derive(Args)]
 pub struct PenaltyArgs {
     /// The striker's team.
-    #[arg(long, default_value = "nimbro")]
-    home: String,
+    #[arg(long, default_value = "nimbro", value_parser = TeamName::parse)]
+    home: TeamName,
     /// The goalie's team.
-    #[arg(long, default_value = "osaka")]
-    away: String,
+    #[arg(long, default_value = "osaka", value_parser = TeamName::parse)]
+    away: TeamName,
     /// Number of kicks (1 to 10,000).
     #[arg(long, default_value_t = 10)]
     kicks: usize,
@@ -23,25 +23,13 @@ pub struct PenaltyArgs {
     seed: u64,
     /// Servo states of programs with joints: `direct` (from the targets) or `emulated` (through
     /// the Dynamixel bus master and emulator, byte by byte).
-    #[arg(long, default_value = "direct")]
-    bus: String,
+    #[arg(long, default_value = "direct", value_parser = BusMode::parse)]
+    bus: BusMode,
 }
 
 pub fn run(args: PenaltyArgs) -> ExitCode {
-    let (home, away) = match (TeamName::parse(&args.home), TeamName::parse(&args.away)) {
-        (Ok(h), Ok(a)) => (h, a),
-        (Err(e), _) | (_, Err(e)) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let bus = match BusMode::parse(&args.bus) {
-        Ok(b) => b,
-        Err(e) => {
-            eprintln!("error: --bus: {e}");
-            return ExitCode::from(2);
-        }
-    };
+    let (home, away) = (args.home, args.away);
+    let bus = args.bus;
     if !(1..=10_000).contains(&args.kicks) {
         eprintln!("error: --kicks must be between 1 and 10000, not {}", args.kicks);
         return ExitCode::from(2);

@@ -11,11 +11,11 @@ use nbh_sim::SimConfig;
 #[derive(Args)]
 pub struct TournamentArgs {
     /// Team A (the home side in even games).
-    #[arg(long)]
-    home: String,
+    #[arg(long, value_parser = TeamName::parse)]
+    home: TeamName,
     /// Team B.
-    #[arg(long)]
-    away: String,
+    #[arg(long, value_parser = TeamName::parse)]
+    away: TeamName,
     /// Number of games (2 to 100,000).
     #[arg(long, default_value_t = 20)]
     games: usize,
@@ -33,8 +33,8 @@ pub struct TournamentArgs {
     half_minutes: Option<f64>,
     /// Servo states of programs with joints: `direct` (from the targets) or `emulated` (through
     /// the Dynamixel bus master and emulator, byte by byte).
-    #[arg(long, default_value = "direct")]
-    bus: String,
+    #[arg(long, default_value = "direct", value_parser = BusMode::parse)]
+    bus: BusMode,
 }
 
 /// Student's t quantile for a two-sided 95 % interval (normal beyond 30 degrees of freedom).
@@ -47,20 +47,8 @@ fn t95(df: usize) -> f64 {
 }
 
 pub fn run(args: TournamentArgs) -> ExitCode {
-    let (a, b) = match (TeamName::parse(&args.home), TeamName::parse(&args.away)) {
-        (Ok(a), Ok(b)) => (a, b),
-        (Err(e), _) | (_, Err(e)) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let bus = match BusMode::parse(&args.bus) {
-        Ok(b) => b,
-        Err(e) => {
-            eprintln!("error: --bus: {e}");
-            return ExitCode::from(2);
-        }
-    };
+    let (a, b) = (args.home, args.away);
+    let bus = args.bus;
     if !(2..=100_000).contains(&args.games) || !(1..=64).contains(&args.jobs) || !(1..=11).contains(&args.players) {
         eprintln!("error: --games must be 2 to 100000, --jobs 1 to 64, --players 1 to 11");
         return ExitCode::from(2);

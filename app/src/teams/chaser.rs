@@ -5,7 +5,7 @@ use nbh_behaviors::chaser::chaser::{Inputs, Outputs, Robot};
 use nbh_behaviors::chaser::{Game, KickLeg, Percept};
 use nbh_runtime::program::Program;
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
-use nbh_sim::{GameState, Kick, RobotCommand};
+use nbh_sim::{Kick, RobotCommand};
 
 use super::{Brain, Hardware};
 
@@ -24,13 +24,7 @@ impl Brain for ChaserBrain {
         let seen = self.seen;
         // chaser reads the referee's state directly (it was written before the packets were
         // fed to programs, and its tests rely on reacting in the very tick of a transition).
-        let game = match hw.world.game().state() {
-            GameState::Initial => Game::Initial,
-            GameState::Ready => Game::Ready,
-            GameState::Set => Game::Set,
-            GameState::Playing => Game::Playing,
-            GameState::Finished => Game::Finished,
-        };
+        let game = program_game!(hw.world.game().state(), Game);
         let inputs = Inputs {
             ball: Percept { pos: seen.ball.pos, conf: seen.ball.conf },
             opponent_goal: Percept { pos: seen.opponent_goal.pos, conf: seen.opponent_goal.conf },
@@ -38,11 +32,7 @@ impl Brain for ChaserBrain {
         };
         let mut out = Outputs::default();
         self.program.step(&inputs, &mut out, trace);
-        let leg = match out.kick {
-            KickLeg::None => None,
-            KickLeg::Left => Some(nbh_hal::body::Side::Left),
-            KickLeg::Right => Some(nbh_hal::body::Side::Right),
-        };
+        let leg = kick_side!(out.kick, KickLeg);
         RobotCommand {
             walk: out.walk,
             kick: leg.map(|leg| Kick { leg, strength: 1.0, yaw: out.kick_yaw }),

@@ -6,6 +6,45 @@
 //! function of the seed, the world and the packets and messages it received; it never reads a
 //! clock.
 
+// Every team program declares the same `Game`, `KickLeg` and (goalie teams) `Dive` enums, each
+// as its own generated type; these map the simulator's values to and from any of them.
+
+/// The simulator's game state as the program's `Game` enum.
+macro_rules! program_game {
+    ($state:expr, $Game:ident) => {
+        match $state {
+            nbh_sim::GameState::Initial => $Game::Initial,
+            nbh_sim::GameState::Ready => $Game::Ready,
+            nbh_sim::GameState::Set => $Game::Set,
+            nbh_sim::GameState::Playing => $Game::Playing,
+            nbh_sim::GameState::Finished => $Game::Finished,
+        }
+    };
+}
+
+/// The program's `KickLeg` output as the leg of a kick, if any.
+macro_rules! kick_side {
+    ($leg:expr, $KickLeg:ident) => {
+        match $leg {
+            $KickLeg::None => None,
+            $KickLeg::Left => Some(nbh_hal::body::Side::Left),
+            $KickLeg::Right => Some(nbh_hal::body::Side::Right),
+        }
+    };
+}
+
+/// The program's `Dive` output as the world's goalie motion, if any.
+macro_rules! goalie_dive {
+    ($dive:expr, $Dive:ident) => {
+        match $dive {
+            $Dive::None => None,
+            $Dive::Left => Some(nbh_sim::Dive::Left),
+            $Dive::Right => Some(nbh_sim::Dive::Right),
+            $Dive::Bend => Some(nbh_sim::Dive::Bend),
+        }
+    };
+}
+
 mod chaser;
 mod message;
 mod nimbro;

@@ -9,13 +9,12 @@
 
 use nbh_behaviors::nimbro::nimbro::{Inputs, Outputs, Robot};
 use nbh_behaviors::nimbro::{Dive, Game, GameInfo, KickLeg, Localization, Mate, Percept, ServoState};
-use nbh_hal::body::Side;
 use nbh_runtime::builtins::wrap_angle;
 use nbh_runtime::program::Program;
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_runtime::{Pose2, Vec2};
 use nbh_sim::rng::Rng;
-use nbh_sim::{GameState, Kick, RobotCommand, Team, World};
+use nbh_sim::{Kick, RobotCommand, Team, World};
 
 use super::{Brain, BrainSetup, Hardware, ServoBank, TeamMessage, packet_state};
 
@@ -121,13 +120,7 @@ impl Brain for NimbroBrain {
         let packet = hw.packet;
         let team_number = hw.world.config().game.team_numbers[self.team.index()];
         inputs.game = GameInfo {
-            state: match packet_state(packet) {
-                GameState::Initial => Game::Initial,
-                GameState::Ready => Game::Ready,
-                GameState::Set => Game::Set,
-                GameState::Playing => Game::Playing,
-                GameState::Finished => Game::Finished,
-            },
+            state: program_game!(packet_state(packet), Game),
             our_kickoff: packet.is_some_and(|p| p.kicking_team == team_number),
             penalized: packet.is_some_and(|p| {
                 p.teams
@@ -197,20 +190,11 @@ impl Brain for NimbroBrain {
             let _ = hw.network.send(robot, tick, &message.encode());
         }
 
-        let leg = match out.kick {
-            KickLeg::None => None,
-            KickLeg::Left => Some(Side::Left),
-            KickLeg::Right => Some(Side::Right),
-        };
+        let leg = kick_side!(out.kick, KickLeg);
         RobotCommand {
             walk: out.walk,
             kick: leg.map(|leg| Kick { leg, strength: out.kick_strength, yaw: out.kick_yaw }),
-            dive: match out.dive {
-                Dive::None => None,
-                Dive::Left => Some(nbh_sim::Dive::Left),
-                Dive::Right => Some(nbh_sim::Dive::Right),
-                Dive::Bend => Some(nbh_sim::Dive::Bend),
-            },
+            dive: goalie_dive!(out.dive, Dive),
             gaze: out.gaze,
         }
     }

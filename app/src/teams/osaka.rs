@@ -5,7 +5,7 @@ use nbh_behaviors::osaka::osaka::{Inputs, Outputs, Robot};
 use nbh_behaviors::osaka::{Dive, Game, KickLeg, Percept};
 use nbh_runtime::program::Program;
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
-use nbh_sim::{GameState, Kick, RobotCommand};
+use nbh_sim::{Kick, RobotCommand};
 
 use super::{Brain, Hardware};
 
@@ -25,13 +25,7 @@ impl Brain for OsakaBrain {
             self.seen = hw.vision.frame(hw.world, robot);
         }
         let seen = self.seen;
-        let game = match hw.world.game().state() {
-            GameState::Initial => Game::Initial,
-            GameState::Ready => Game::Ready,
-            GameState::Set => Game::Set,
-            GameState::Playing => Game::Playing,
-            GameState::Finished => Game::Finished,
-        };
+        let game = program_game!(hw.world.game().state(), Game);
         let inputs = Inputs {
             ball: Percept { pos: seen.ball.pos, conf: seen.ball.conf },
             ball_velocity: seen.ball_velocity,
@@ -42,20 +36,11 @@ impl Brain for OsakaBrain {
         };
         let mut out = Outputs::default();
         self.program.step(&inputs, &mut out, trace);
-        let leg = match out.kick {
-            KickLeg::None => None,
-            KickLeg::Left => Some(nbh_hal::body::Side::Left),
-            KickLeg::Right => Some(nbh_hal::body::Side::Right),
-        };
+        let leg = kick_side!(out.kick, KickLeg);
         RobotCommand {
             walk: out.walk,
             kick: leg.map(|leg| Kick { leg, strength: 1.0, yaw: out.kick_yaw }),
-            dive: match out.dive {
-                Dive::None => None,
-                Dive::Left => Some(nbh_sim::Dive::Left),
-                Dive::Right => Some(nbh_sim::Dive::Right),
-                Dive::Bend => Some(nbh_sim::Dive::Bend),
-            },
+            dive: goalie_dive!(out.dive, Dive),
             gaze: 0.0,
         }
     }
