@@ -385,8 +385,14 @@ impl<T: Transport> BusMaster<T> {
     pub fn joint_states_into(&self, out: &mut Vec<JointState>) {
         out.clear();
         out.resize(self.config.joints.len(), JointState { age_cycles: u32::MAX, ..JointState::default() });
-        let mut counted = vec![0u8; self.config.joints.len()];
+        // The slots of one joint are consecutive (built joint by joint), so counting the servos
+        // of a joint needs no table: no allocation per cycle.
+        let (mut run_joint, mut counted) = (usize::MAX, 0u8);
         for slot in &self.slots {
+            debug_assert!(run_joint == usize::MAX || slot.joint >= run_joint, "slots are in joint order");
+            if slot.joint != run_joint {
+                (run_joint, counted) = (slot.joint, 0);
+            }
             let j = &mut out[slot.joint];
             j.lost_servos += u8::from(slot.health.lost);
             j.hardware = j.hardware.union(slot.health.flags);
@@ -401,7 +407,7 @@ impl<T: Transport> BusMaster<T> {
             let load = sign * m.load_from_raw(slot.raw.load);
             let voltage = m.voltage_from_raw(slot.raw.voltage);
             let temperature = m.temperature_from_raw(slot.raw.temperature);
-            let c = &mut counted[slot.joint];
+            let c = &mut counted;
             // Position and velocity from the freshest servo (the master on ties, as it comes
             // first); load and voltage averaged over the pair; temperature the hotter one.
             if *c == 0 || age < j.age_cycles {
