@@ -135,28 +135,6 @@ fn draw_layer(scene: &mut Scene, l: &LayerBox, ls: &LayerSize, x: f64, y: f64) {
         });
     }
     let row_y = |r: usize| y + LAYER_HEAD + r as f64 * ROW;
-    let badge = |scene: &mut Scene, bx: f64, ry: f64, b: &str, color: &'static str| {
-        scene.shapes.push(Shape::Rect {
-            x: bx,
-            y: ry + 3.0,
-            w: BADGE_W,
-            h: ROW - 6.0,
-            rx: 3.0,
-            fill: color,
-            stroke: color,
-            dashed: false,
-        });
-        scene.shapes.push(Shape::Text {
-            x: bx + BADGE_W / 2.0,
-            y: ry + ROW - 6.0,
-            size: BADGE,
-            text: b.to_string(),
-            color: "#ffffff",
-            bold: true,
-            italic: false,
-            middle: true,
-        });
-    };
     for (r, s) in l.sensors.iter().enumerate() {
         let (b, c) = sensor_badge(s.kind);
         badge(scene, x + PAD, row_y(r), b, c);
@@ -280,28 +258,7 @@ pub(super) fn legend(scene: &mut Scene, x: f64, y: f64) -> f64 {
         let ex = x + 8.0 + col as f64 * legend_col_w();
         let ey = y + 6.0 + row as f64 * 18.0;
         match swatch {
-            Swatch::Badge(b, c) => {
-                scene.shapes.push(Shape::Rect {
-                    x: ex,
-                    y: ey + 3.0,
-                    w: BADGE_W,
-                    h: ROW - 6.0,
-                    rx: 3.0,
-                    fill: c,
-                    stroke: c,
-                    dashed: false,
-                });
-                scene.shapes.push(Shape::Text {
-                    x: ex + BADGE_W / 2.0,
-                    y: ey + ROW - 6.0,
-                    size: BADGE,
-                    text: b.to_string(),
-                    color: "#ffffff",
-                    bold: true,
-                    italic: false,
-                    middle: true,
-                });
-            }
+            Swatch::Badge(b, c) => badge(scene, ex, ey, b, c),
             Swatch::Line(c, dash) => {
                 scene.shapes.push(Shape::Line {
                     points: vec![(ex, ey + 9.0), (ex + 24.0, ey + 9.0)],
@@ -343,4 +300,28 @@ pub(super) fn legend(scene: &mut Scene, x: f64, y: f64) -> f64 {
         text(scene, ex + 40.0, ey + 13.0, SMALL + 1.0, meaning.to_string(), "#333333");
     }
     h
+}
+
+/// A kind badge (IN, AGG, MIR, ...) of one row at (`x`, `row_y`).
+fn badge(scene: &mut Scene, x: f64, row_y: f64, text: &str, color: &'static str) {
+    scene.shapes.push(Shape::Rect {
+        x,
+        y: row_y + 3.0,
+        w: BADGE_W,
+        h: ROW - 6.0,
+        rx: 3.0,
+        fill: color,
+        stroke: color,
+        dashed: false,
+    });
+    scene.shapes.push(Shape::Text {
+        x: x + BADGE_W / 2.0,
+        y: row_y + ROW - 6.0,
+        size: BADGE,
+        text: text.to_string(),
+        color: "#ffffff",
+        bold: true,
+        italic: false,
+        middle: true,
+    });
 }
