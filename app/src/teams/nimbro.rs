@@ -14,7 +14,7 @@ use nbh_runtime::program::Program;
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_runtime::{Pose2, Vec2};
 use nbh_sim::rng::Rng;
-use nbh_sim::{Kick, RobotCommand, Team, World};
+use nbh_sim::{Kick, RobotCommand, Team};
 
 use super::{Brain, BrainSetup, Hardware, ServoBank, TeamMessage, packet_state};
 
@@ -100,7 +100,7 @@ impl Brain for NimbroBrain {
                 *slot = percept(p);
             }
             inputs.obstacle = percept(seen.obstacle);
-            let sign = attack_sign(hw.world, self.team);
+            let sign = hw.world.attack_sign(self.team);
             let p = state.pose;
             let (sx, st) = LOC_SIGMA;
             let up = state.activity.upright();
@@ -216,9 +216,4 @@ impl Brain for NimbroBrain {
             "defender"
         }
     }
-}
-
-/// +1 when `team` attacks toward +x now, −1 otherwise.
-fn attack_sign(world: &World, team: Team) -> f64 {
-    world.attack_sign(team)
 }
