@@ -106,6 +106,12 @@ pub struct Method {
 #[derive(Clone, Debug)]
 pub struct Hardware {
     pub ports: Vec<Port>,
+    /// `extern hardware { ... } = "inputs", "outputs";`: the Rust structs the ports are fields of,
+    /// as written (the check wants exactly two).
+    pub rust_types: Vec<RustPath>,
+    pub is_extern: bool,
+    /// `hardware` or `extern hardware`: where diagnostics about the whole block point.
+    pub head: Span,
     pub span: Span,
 }
 
