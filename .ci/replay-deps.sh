@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Installs what the HTML replay test (app/tests/replay_html.rs) needs: Debian's Chromium.
+# Installs what the browser tests (app/tests/replay_html.rs, monitor_html.rs) need: Debian's Chromium.
 set -euo pipefail
 if command -v chromium >/dev/null 2>&1; then
     echo "chromium already installed"

@@ -34,6 +34,9 @@ const INTERFACE: (&str, &str) = ("nbh_runtime::robot::Inputs", "nbh_runtime::rob
 struct Compiled {
     file: String,
     interface_program: Option<(String, String)>,
+    /// For a unit with one program: the inhibition structure of its layer instances as JSON
+    /// (`nbh_compiler::graph::live`), for live views.
+    live: Option<String>,
 }
 
 fn nbh_files(dir: &Path) -> Vec<PathBuf> {
@@ -79,6 +82,7 @@ fn main() {
 
     let mut index = String::new();
     let mut teams = Vec::new();
+    let mut graphs = Vec::new();
     let mut failed = false;
     for (group, list) in [(None, &units), (Some("codegen_cases"), &case_units)] {
         if let Some(g) = group {
@@ -92,7 +96,10 @@ fn main() {
                 continue;
             }
             match compile(unit, &out_dir) {
-                Ok(Compiled { file, interface_program }) => {
+                Ok(Compiled { file, interface_program, live }) => {
+                    if let (Some(dir), Some(live), None) = (&unit.team, live, group) {
+                        graphs.push(format!("    ({dir:?}, {live:?}),\n"));
+                    }
                     let _ = writeln!(
                         index,
                         "#[allow(dead_code, unused, non_snake_case, non_camel_case_types, non_upper_case_globals, clippy::all)]\npub mod {} {{ include!(concat!(env!(\"OUT_DIR\"), \"/{file}\")); }}",
@@ -121,6 +128,13 @@ fn main() {
          /// (`lib/robot.nbh`), by directory name, in name order.\n\
          pub const TEAMS: &[::nbh_runtime::robot::TeamProgram] = &[\n{}];\n",
         teams.concat()
+    );
+    let _ = write!(
+        index,
+        "/// The inhibition structure of every program directory with one program, by directory name:\n\
+         /// JSON from `nbh_compiler::graph::live`, for live views (`nbh match --monitor`).\n\
+         pub const GRAPHS: &[(&str, &str)] = &[\n{}];\n",
+        graphs.concat()
     );
     if failed {
         eprintln!("error: the .nbh programs of nbh-behaviors do not compile (see the diagnostics above)");
@@ -163,5 +177,12 @@ fn compile(unit: &Unit, out_dir: &Path) -> Result<Compiled, String> {
         }
         (false, _) => None,
     };
-    Ok(Compiled { file, interface_program })
+    let live = match hir.programs.as_slice() {
+        [program] => Some(nbh_compiler::graph::live::live_json(
+            hir,
+            &nbh_compiler::lower::lower(hir, program).map_err(|e| format!("error: {}: {e}", unit.module))?,
+        )),
+        _ => None,
+    };
+    Ok(Compiled { file, interface_program, live })
 }

@@ -2,5 +2,6 @@
 
 pub mod cli;
 pub mod game;
+pub mod monitor;
 pub mod replay;
 pub mod teams;

@@ -7,11 +7,13 @@
 //! memory.
 
 use std::io::Write;
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
 use nbh_app::game::{BusMode, MatchOptions, TeamName, VisionMode, play};
+use nbh_app::monitor::match_monitor;
 use nbh_runtime::output::AtomicFile;
 use nbh_runtime::trace::{McapOptions, McapSink, TraceStream};
 use nbh_sim::SimConfig;
@@ -49,6 +51,11 @@ pub struct MatchArgs {
     /// the Dynamixel bus master and emulator, byte by byte).
     #[arg(long, default_value = "direct", value_parser = BusMode::parse)]
     bus: BusMode,
+    /// Serve a live view of every robot's layers (activations, inhibition in effect, actuators)
+    /// at this address, e.g. `127.0.0.1:8080` (port 0: any free port); open it in a browser.
+    /// Best with `--realtime`.
+    #[arg(long, value_name = "ADDR")]
+    monitor: Option<SocketAddr>,
     /// Percepts from the simulator's camera model (`simulated`), or rendered images through the
     /// vision pipeline (`pixels`, not available yet).
     #[arg(long, default_value = "simulated", value_parser = VisionMode::parse)]
@@ -82,16 +89,41 @@ pub fn run(args: MatchArgs) -> ExitCode {
         }
     };
     let program = format!("{} vs {}", home.name(), away.name());
-    let stream = match mcap_file
-        .map(|file| McapSink::new(file, &program, McapOptions::default()).and_then(TraceStream::new))
-        .transpose()
-    {
-        Ok(s) => s,
+    let mcap = match mcap_file.map(|file| McapSink::new(file, &program, McapOptions::default())).transpose() {
+        Ok(m) => m,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
+    let (monitor, monitor_sink) =
+        match args.monitor.map(|addr| match_monitor(addr, home, away, args.players)).transpose() {
+            Ok(Some((m, s))) => (Some(m), Some(s)),
+            Ok(None) => (None, None),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        };
+    let stream = if mcap.is_some() || monitor_sink.is_some() {
+        // A live view wants fresh rows: slabs of 4 ticks (48 ms) reach it about 20 times a second.
+        let slab_ticks = if monitor_sink.is_some() { 4 } else { nbh_runtime::trace::DEFAULT_SLAB_TICKS };
+        match TraceStream::with_slab_ticks((mcap, monitor_sink), slab_ticks) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    } else {
+        None
+    };
+    if let Some(m) = &monitor {
+        println!("monitor: {} (open it in a web browser)", m.url());
+        if !args.realtime {
+            println!("note: without --realtime the match runs faster than the eye can follow");
+        }
+    }
     let options = MatchOptions {
         players: args.players,
         seed: args.seed,
@@ -145,12 +177,18 @@ pub fn run(args: MatchArgs) -> ExitCode {
         let written = stream
             .finish(recorders)
             .map_err(|e| e.to_string())
-            .and_then(|sink| sink.into_inner().commit().map_err(|e| e.to_string()));
-        if let Err(e) = written {
-            eprintln!("error: cannot write the MCAP trace: {e}");
-            return ExitCode::from(2);
+            .and_then(|(mcap, _)| mcap.map(|sink| sink.into_inner().commit().map_err(|e| e.to_string())).transpose());
+        match written {
+            Ok(Some(())) => println!("mcap: {}", args.mcap.as_deref().unwrap_or(Path::new("")).display()),
+            Ok(None) => {}
+            Err(e) => {
+                eprintln!("error: cannot write the MCAP trace: {e}");
+                return ExitCode::from(2);
+            }
         }
-        println!("mcap: {}", args.mcap.as_deref().unwrap_or(Path::new("")).display());
+    }
+    if let Some(m) = &monitor {
+        println!("monitor: answered {} requests", m.served());
     }
     println!("result: {} {}:{} {}", home.name(), outcome.score[0], outcome.score[1], away.name());
     ExitCode::SUCCESS

@@ -4,17 +4,11 @@
 //! what it needs, when Chromium is missing (a libtest-mimic harness decides that at run time); in
 //! CI a missing Chromium fails it.
 
-use std::process::Command;
+mod support;
 
 use libtest_mimic::{Arguments, Failed, Trial};
 
 use nbh_app::replay::{Field, Frame, Replay, RobotFrame, html};
-
-fn chromium() -> Option<&'static str> {
-    ["chromium", "chromium-browser"]
-        .into_iter()
-        .find(|c| Command::new(c).arg("--version").output().is_ok_and(|o| o.status.success()))
-}
 
 fn replay(frames: usize) -> Replay {
     let frames = (0..frames)
@@ -44,18 +38,16 @@ fn replay(frames: usize) -> Replay {
 
 fn main() {
     let args = Arguments::from_args();
-    let browser = chromium();
-    let ci = std::env::var("CI").is_ok_and(|v| v == "true" || v == "1");
+    let browser = support::chromium::chromium();
+    let ci = support::chromium::in_ci();
     let trial = Trial::test("replay_loads_and_draws_in_headless_chromium", move || match browser {
         Some(browser) => {
             replay_loads_and_draws(browser);
             Ok(())
         }
-        None => Err(Failed::from(
-            "no chromium: install it with `apt-get install chromium` (CI does, in .ci/replay-deps.sh)",
-        )),
+        None => Err(Failed::from(support::chromium::MISSING)),
     })
-    .with_kind("needs chromium (apt-get install chromium)")
+    .with_kind(support::chromium::NEEDS)
     .with_ignored_flag(browser.is_none() && !ci);
     libtest_mimic::run(&args, vec![trial]).exit();
 }
@@ -65,28 +57,7 @@ fn replay_loads_and_draws(browser: &str) {
     std::fs::create_dir_all(&dir).unwrap();
     let page = dir.join("replay.html");
     std::fs::write(&page, html(&replay(120))).unwrap();
-    let profile = dir.join("profile");
-    let out = Command::new(browser)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--no-first-run",
-            "--enable-logging=stderr",
-            "--v=0",
-        ])
-        .arg(format!("--user-data-dir={}", profile.display()))
-        .arg("--dump-dom")
-        .arg(format!("file://{}", page.display()))
-        .output()
-        .expect("run chromium");
-    let dom = String::from_utf8_lossy(&out.stdout);
-    let log = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "chromium failed:\n{log}");
-    assert!(!log.contains("Uncaught"), "JavaScript error:\n{log}");
+    let dom = support::chromium::dump_dom(browser, &format!("file://{}", page.display()), &dir, None);
     assert!(dom.contains("data-drawn=\"1\""), "the page did not draw:\n{}", &dom[..dom.len().min(2000)]);
     assert!(dom.contains("data-frame=\"0\""));
     assert!(dom.contains("(120 frames)"), "title shows the frame count");

@@ -15,6 +15,7 @@ pub mod builtins;
 pub mod clock;
 pub mod demo;
 pub mod guard;
+pub mod monitor;
 pub mod output;
 pub mod plot;
 pub mod ports;

@@ -6,7 +6,8 @@
 //! down, aggregates up) and the inhibition edges and master/slave marks of Fig. 9.
 //! `build` walks the checked program into it, [`dot`] writes it as Graphviz DOT, [`layout`]
 //! places it (with `draw` for the boxes and the legend) and [`svg`] writes the placed scene,
-//! without any external program.
+//! without any external program. [`live`] lists each layer instance's inhibition for live views
+//! of a running program.
 //!
 //! Guarantees: the model lists everything in source order (parts, layers, declarations), so
 //! the same program gives the same model and byte-identical output; every inhibition edge of
@@ -21,6 +22,7 @@ pub mod dot;
 mod draw;
 pub mod eval;
 pub mod layout;
+pub mod live;
 pub mod svg;
 
 use crate::hir::Hir;

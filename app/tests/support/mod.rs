@@ -1,0 +1,2 @@
+//! Helpers shared by the app's test binaries.
+pub mod chromium;
