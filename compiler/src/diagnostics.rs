@@ -1,7 +1,9 @@
 //! The one diagnostic type of the compiler, its stable error codes, and its renderers.
 //!
 //! Every pass reports problems as [`Diagnostic`]s into a [`Diagnostics`] sink and keeps going.
-//! Codes are stable: E01xx syntax, E02xx names, E03xx types, E04xx structure, W05xx warnings.
+//! Codes are stable: E01xx syntax, E02xx names, E03xx types, E04xx structure, W05xx warnings,
+//! E09xx failures of the compiler itself. Each code has one meaning and one [`Severity`], both
+//! in the code table below: a diagnostic's severity is its code's.
 //! This module is the only place that talks to codespan-reporting; it renders for terminals
 //! (coloured or plain) and as JSON lines for editors and CI.
 
@@ -13,7 +15,7 @@ use serde::Serialize;
 use crate::span::{FileId, SourceMap, Span};
 
 macro_rules! codes {
-    ($($name:ident = $code:literal, $title:literal;)*) => {
+    ($($name:ident = $code:literal, $severity:ident, $title:literal;)*) => {
         /// A stable diagnostic code. The numbers never change meaning; docs/language.md lists them
         /// with an example each.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -31,81 +33,99 @@ macro_rules! codes {
             pub fn title(self) -> &'static str {
                 match self { $(Code::$name => $title,)* }
             }
+
+            /// How bad it is: every diagnostic of this code has this severity.
+            pub fn severity(self) -> Severity {
+                match self { $(Code::$name => Severity::$severity,)* }
+            }
         }
     };
 }
 
 codes! {
     // E01xx: syntax
-    SyntaxError = "E0101", "syntax error";
-    UnclosedDelimiter = "E0102", "unclosed or mismatched delimiter";
-    TooDeep = "E0103", "nesting too deep";
-    BadLiteral = "E0104", "invalid literal";
-    BadDuration = "E0105", "invalid duration";
-    UseNotFound = "E0106", "file named by `use` cannot be read";
+    SyntaxError = "E0101", Error, "syntax error";
+    UnclosedDelimiter = "E0102", Error, "unclosed or mismatched delimiter";
+    TooDeep = "E0103", Error, "nesting too deep";
+    BadLiteral = "E0104", Error, "invalid literal";
+    BadDuration = "E0105", Error, "invalid duration";
+    UseNotFound = "E0106", Error, "file named by `use` cannot be read";
     // E02xx: names
-    UnknownName = "E0201", "unknown name";
-    DuplicateName = "E0202", "duplicate definition";
-    UnknownType = "E0203", "unknown type";
-    UnknownAgent = "E0204", "unknown agent";
-    UnknownField = "E0205", "unknown field";
-    UnknownFunction = "E0206", "unknown function";
-    UnknownVariant = "E0207", "unknown enum variant";
-    UnknownLowerSensor = "E0208", "unknown child, layer or sensor below";
-    BadArguments = "E0209", "missing or unknown argument";
-    RecursiveAgent = "E0210", "agent contains itself";
-    UnknownPort = "E0211", "unknown hardware port";
-    UnknownActuator = "E0212", "unknown actuator";
-    UnknownBehavior = "E0213", "unknown behavior";
+    UnknownName = "E0201", Error, "unknown name";
+    DuplicateName = "E0202", Error, "duplicate definition";
+    UnknownType = "E0203", Error, "unknown type";
+    UnknownAgent = "E0204", Error, "unknown agent";
+    UnknownField = "E0205", Error, "unknown field";
+    UnknownFunction = "E0206", Error, "unknown function";
+    UnknownVariant = "E0207", Error, "unknown enum variant";
+    UnknownLowerSensor = "E0208", Error, "unknown child, layer or sensor below";
+    BadArguments = "E0209", Error, "missing or unknown argument";
+    RecursiveAgent = "E0210", Error, "agent contains itself";
+    UnknownPort = "E0211", Error, "unknown hardware port";
+    UnknownActuator = "E0212", Error, "unknown actuator";
+    UnknownBehavior = "E0213", Error, "unknown behavior";
     // E03xx: types
-    TypeMismatch = "E0301", "mismatched types";
-    WrongArity = "E0302", "wrong number of arguments";
-    NotBlendable = "E0303", "type cannot be blended";
-    ConditionNotBool = "E0304", "condition is not `bool`";
-    BadOperand = "E0305", "operator not defined for this type";
-    BadAggregate = "E0306", "aggregate not defined for this type";
-    NotConstant = "E0307", "expression must be a constant";
-    TauOutOfRange = "E0308", "gain `tau` outside (0, 1]";
-    BadIndex = "E0309", "port index out of range";
+    TypeMismatch = "E0301", Error, "mismatched types";
+    WrongArity = "E0302", Error, "wrong number of arguments";
+    NotBlendable = "E0303", Error, "type cannot be blended";
+    ConditionNotBool = "E0304", Error, "condition is not `bool`";
+    BadOperand = "E0305", Error, "operator not defined for this type";
+    BadAggregate = "E0306", Error, "aggregate not defined for this type";
+    NotConstant = "E0307", Error, "expression must be a constant";
+    TauOutOfRange = "E0308", Error, "gain `tau` outside (0, 1]";
+    BadIndex = "E0309", Error, "port index out of range";
+    StructCycle = "E0310", Error, "struct contains itself";
     // E04xx: structure
-    InhibitionCycle = "E0401", "inhibition cycle";
-    PeriodNotMultiple = "E0402", "layer period is not a multiple of the layer below";
-    PeriodDecreasing = "E0403", "layer period is shorter than the layer below";
-    PeriodNotBase = "E0404", "period is not a multiple of the base period";
-    SensorConnectedTwice = "E0405", "physical sensor connected to more than one layer";
-    MirrorNotAbove = "E0406", "mirror of an actuator not in the layer directly above";
-    AggregateOfMirror = "E0407", "aggregate of a sensor that depends on a mirror";
-    SensorCycle = "E0408", "derived-sensor cycle without `prev`";
-    UnknownMaster = "E0409", "unknown master behavior";
-    SlaveWithActivation = "E0410", "slave behavior with its own activation";
-    MasterPeriodMismatch = "E0411", "master in a layer of a different period";
-    MasterSlaveCycle = "E0412", "master/slave cycle";
-    PrevWithoutInit = "E0413", "`prev` of a sensor without an initial value";
-    MissingActivation = "E0414", "behavior without activation";
-    BadTarget = "E0415", "target is not an actuator of this layer";
-    OutputBoundTwice = "E0416", "physical actuator bound more than once";
-    LowerSensorWithoutAggregate = "E0417", "sensor of the layer below read without an aggregate";
-    BadPrev = "E0418", "invalid `prev`";
-    MisplacedBuiltin = "E0419", "built-in used where it has no meaning";
-    DuplicateTarget = "E0420", "actuator written twice by one behavior";
-    NoProgram = "E0421", "no program to check instances of";
-    EmptyLayerBelow = "E0422", "aggregate in a layer with nothing below";
-    UnboundMirror = "E0423", "mirror without a source";
-    CodegenFailed = "E0424", "code generation failed";
-    AgentWithoutLayers = "E0425", "agent without layers";
-    SiblingPeriodMismatch = "E0426", "mirror of a sibling layer of a different period";
-    HardwareMismatch = "E0427", "`hardware` blocks that disagree on their Rust types";
+    InhibitionCycle = "E0401", Error, "inhibition cycle";
+    PeriodNotMultiple = "E0402", Error, "layer period is not a multiple of the layer below";
+    PeriodDecreasing = "E0403", Error, "layer period is shorter than the layer below";
+    PeriodNotBase = "E0404", Error, "period is not a multiple of the base period";
+    SensorConnectedTwice = "E0405", Error, "physical sensor connected to more than one layer";
+    MirrorNotAbove = "E0406", Error, "mirror of an actuator not in the layer directly above";
+    AggregateOfMirror = "E0407", Error, "aggregate of a sensor that depends on a mirror";
+    SensorCycle = "E0408", Error, "derived-sensor cycle without `prev`";
+    UnknownMaster = "E0409", Error, "unknown master behavior";
+    SlaveWithActivation = "E0410", Error, "slave behavior with its own activation";
+    MasterPeriodMismatch = "E0411", Error, "master in a layer of a different period";
+    MasterSlaveCycle = "E0412", Error, "master/slave cycle";
+    PrevWithoutInit = "E0413", Error, "`prev` of a sensor without an initial value";
+    MissingActivation = "E0414", Error, "behavior without activation";
+    BadTarget = "E0415", Error, "target is not an actuator of this layer";
+    OutputBoundTwice = "E0416", Error, "physical actuator bound more than once";
+    LowerSensorWithoutAggregate = "E0417", Error, "sensor of the layer below read without an aggregate";
+    BadPrev = "E0418", Error, "invalid `prev`";
+    MisplacedBuiltin = "E0419", Error, "built-in used where it has no meaning";
+    DuplicateTarget = "E0420", Error, "actuator written twice by one behavior";
+    NoProgram = "E0421", Error, "no program to check instances of";
+    EmptyLayerBelow = "E0422", Error, "aggregate in a layer with nothing below";
+    UnboundMirror = "E0423", Error, "mirror without a source";
+    RustNameClash = "E0424", Error, "two layers get the same name in the generated Rust";
+    AgentWithoutLayers = "E0425", Error, "agent without layers";
+    SiblingPeriodMismatch = "E0426", Error, "mirror of a sibling layer of a different period";
+    HardwareMismatch = "E0427", Error, "`hardware` blocks that disagree on their Rust types";
+    TooManyInstances = "E0428", Error, "program with too many agent instances";
     // W05xx: warnings
-    ActuatorNeverWritten = "W0501", "actuator that no behavior writes";
-    SensorNeverRead = "W0502", "sensor that nothing reads";
-    ActivationAlwaysZero = "W0503", "behavior whose activation is always 0";
+    ActuatorNeverWritten = "W0501", Warning, "actuator that no behavior writes";
+    SensorNeverRead = "W0502", Warning, "sensor that nothing reads";
+    ActivationAlwaysZero = "W0503", Warning, "behavior whose activation is always 0";
+    GainsOvershoot = "W0504", Warning, "writers of an actuator whose gains can sum above 1";
+    NeverWins = "W0505", Warning, "behavior inhibited by a behavior that is always fully active";
+    DiscreteTie = "W0506", Warning, "discrete actuator that two behaviors can write with equal priority";
+    MirrorBindingWithoutKeyword = "W0507", Warning, "mirror bound in a part without `mirror`";
+    // E09xx: the compiler itself
+    InternalError = "E0901", Bug, "internal compiler error";
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Severity {
+    /// The program is wrong: nothing is generated.
     Error,
+    /// Legal but almost certainly not meant.
     Warning,
+    /// The compiler failed, not the program (an internal compiler error): nothing is generated,
+    /// and the message asks for a report.
+    Bug,
 }
 
 /// A labelled span: the primary label says what is wrong here, secondary ones give context.
@@ -127,10 +147,11 @@ pub struct Diagnostic {
 }
 
 impl Diagnostic {
+    /// A diagnostic of `code`, with the code's severity.
     pub fn error(code: Code, message: impl Into<String>, span: Span, label: impl Into<String>) -> Self {
         Self {
             code,
-            severity: if code.as_str().starts_with('W') { Severity::Warning } else { Severity::Error },
+            severity: code.severity(),
             message: message.into(),
             primary: Label { span, message: label.into() },
             secondary: Vec::new(),
@@ -142,6 +163,14 @@ impl Diagnostic {
     /// Same as [`Diagnostic::error`]; the severity follows the code (`W…` codes are warnings).
     pub fn warning(code: Code, message: impl Into<String>, span: Span, label: impl Into<String>) -> Self {
         Self::error(code, message, span, label)
+    }
+
+    /// An internal compiler error: `what` failed inside the compiler, at no place of the
+    /// program (E0901, severity [`Severity::Bug`]). It is rendered without source lines.
+    pub fn internal(what: impl std::fmt::Display) -> Self {
+        Self::error(Code::InternalError, format!("internal compiler error: {what}"), Span::default(), "")
+            .with_note("this is a bug in the nbh compiler, not a mistake in the program")
+            .with_help("please report it, with the files that caused it")
     }
 
     pub fn with_label(mut self, span: Span, message: impl Into<String>) -> Self {
@@ -159,8 +188,14 @@ impl Diagnostic {
         self
     }
 
+    /// Errors and internal compiler errors: both stop the build.
     pub fn is_error(&self) -> bool {
-        self.severity == Severity::Error
+        matches!(self.severity, Severity::Error | Severity::Bug)
+    }
+
+    /// Whether the primary label points into the program (internal errors point nowhere).
+    fn has_place(&self) -> bool {
+        self.severity != Severity::Bug
     }
 }
 
@@ -250,11 +285,15 @@ fn to_codespan(d: &Diagnostic) -> cs::Diagnostic<FileId> {
     let severity = match d.severity {
         Severity::Error => cs::Severity::Error,
         Severity::Warning => cs::Severity::Warning,
+        Severity::Bug => cs::Severity::Bug,
     };
-    let mut labels =
-        vec![cs::Label::primary(d.primary.span.file, d.primary.span.range()).with_message(&d.primary.message)];
-    labels
-        .extend(d.secondary.iter().map(|l| cs::Label::secondary(l.span.file, l.span.range()).with_message(&l.message)));
+    let mut labels = Vec::new();
+    if d.has_place() {
+        labels.push(cs::Label::primary(d.primary.span.file, d.primary.span.range()).with_message(&d.primary.message));
+        labels.extend(
+            d.secondary.iter().map(|l| cs::Label::secondary(l.span.file, l.span.range()).with_message(&l.message)),
+        );
+    }
     let mut notes: Vec<String> = d.notes.iter().map(|n| format!("note: {n}")).collect();
     if let Some(help) = &d.help {
         notes.push(format!("help: {help}"));
@@ -304,6 +343,7 @@ fn severity_word(d: &Diagnostic) -> &'static str {
     match d.severity {
         Severity::Error => "error",
         Severity::Warning => "warning",
+        Severity::Bug => "bug",
     }
 }
 
@@ -350,7 +390,20 @@ struct JsonDiagnostic<'a> {
 }
 
 fn json_label<'a>(sources: &'a SourceMap, label: &'a Label, primary: bool) -> JsonLabel<'a> {
-    let file = sources.get(label.span.file);
+    // An internal error may come before any file was read: then it points nowhere (line 0).
+    let Some((_, file)) = sources.files().find(|(id, _)| *id == label.span.file) else {
+        return JsonLabel {
+            primary,
+            message: &label.message,
+            file: "",
+            line: 0,
+            column: 0,
+            end_line: 0,
+            end_column: 0,
+            byte_start: 0,
+            byte_end: 0,
+        };
+    };
     let (line, column) = file.line_column(label.span.start as usize);
     let (end_line, end_column) = file.line_column(label.span.end as usize);
     JsonLabel {
@@ -371,8 +424,11 @@ pub fn render_json(sources: &SourceMap, diagnostics: &[Diagnostic]) -> String {
     let mut out = String::new();
     for d in diagnostics {
         let primary = json_label(sources, &d.primary, true);
-        let mut labels = vec![json_label(sources, &d.primary, true)];
-        labels.extend(d.secondary.iter().map(|l| json_label(sources, l, false)));
+        let mut labels = Vec::new();
+        if d.has_place() {
+            labels.push(json_label(sources, &d.primary, true));
+            labels.extend(d.secondary.iter().map(|l| json_label(sources, l, false)));
+        }
         let object = JsonDiagnostic {
             code: d.code.as_str(),
             severity: d.severity,

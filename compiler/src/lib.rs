@@ -87,14 +87,11 @@ pub fn build_files(
     let code = codegen::generate(hir, &names);
     match code {
         Ok(code) => Ok((checked, Some(code))),
+        // The check guarantees what code generation needs (clashing Rust names are E0424
+        // there), so a failure here is the compiler's, not the program's.
         Err(e) => {
             let mut checked = checked;
-            checked.diagnostics.push(Diagnostic::error(
-                diagnostics::Code::CodegenFailed,
-                format!("code generation failed: {e}"),
-                span::Span::default(),
-                "",
-            ));
+            checked.diagnostics.push(Diagnostic::internal(format!("code generation failed: {e}")));
             Ok((checked, None))
         }
     }
@@ -110,12 +107,7 @@ pub fn check_sources(sources: &[(&str, &str)]) -> Checked {
         Err(e) => Checked {
             sources: SourceMap::new(),
             hir: hir::Hir::default(),
-            diagnostics: vec![Diagnostic::error(
-                diagnostics::Code::UseNotFound,
-                e.to_string(),
-                span::Span::default(),
-                "",
-            )],
+            diagnostics: vec![Diagnostic::internal(format!("an in-memory source could not be loaded: {e}"))],
         },
     }
 }

@@ -3,7 +3,9 @@
 //!
 //! Guarantees: each name in [`Globals::names`] is defined exactly once (a second definition is
 //! reported as E0202 with both places and left out); built-in names cannot be redefined; ids
-//! index the per-kind vectors in declaration order (files in load order).
+//! index the per-kind vectors in declaration order (files in load order). Names of items that
+//! failed to parse, and items left out for taking a built-in's name, are [`Globals::is_broken`]:
+//! their error is reported, so a use of them reports nothing more.
 
 use std::collections::BTreeMap;
 
@@ -40,6 +42,8 @@ pub struct Globals<'a> {
     pub hardware: Vec<&'a ast::Hardware>,
     pub agents: Vec<&'a ast::Agent>,
     pub programs: Vec<&'a ast::Program>,
+    /// Names declared by items that are not in `names` because their error was reported.
+    pub broken: std::collections::BTreeSet<String>,
 }
 
 /// Names the language defines itself.
@@ -58,6 +62,7 @@ impl<'a> Globals<'a> {
             }};
         }
         for file in files {
+            g.broken.extend(file.broken.iter().filter_map(|b| b.name.as_ref()).map(|n| n.name.clone()));
             for item in &file.items {
                 match item {
                     ast::Item::Use(_) => {}
@@ -70,6 +75,7 @@ impl<'a> Globals<'a> {
                     }
                     ast::Item::Hardware(h) => {
                         g.hardware.push(h);
+                        g.broken.extend(h.broken.iter().filter_map(|b| b.name.as_ref()).map(|n| n.name.clone()));
                         for p in &h.ports {
                             register!(ports, p, |i| Global::Port(PortId(i)), "hardware port");
                         }
@@ -93,6 +99,8 @@ impl<'a> Globals<'a> {
                 )
                 .with_help("choose another name"),
             );
+            // Uses of the item mean the item, not the built-in: they report nothing more.
+            self.broken.insert(name.name.clone());
             return false;
         }
         if let Some((_, first)) = self.names.get(&name.name) {
@@ -116,6 +124,13 @@ impl<'a> Globals<'a> {
         self.names.get(name).map(|(g, _)| *g)
     }
 
+    /// Whether `name` is not defined because its definition failed (and was reported): an item
+    /// that did not parse, or one that took a built-in's name. Its uses are not errors of their
+    /// own.
+    pub fn is_broken(&self, name: &str) -> bool {
+        !self.names.contains_key(name) && self.broken.contains(name)
+    }
+
     /// Resolves a written type.
     pub fn ty(&self, t: &ast::TypeRef, diags: &mut Diagnostics) -> Ty {
         match t.name.as_str() {
@@ -125,6 +140,7 @@ impl<'a> Globals<'a> {
             "vec2" => Ty::Vec2,
             "vec3" => Ty::Vec3,
             "pose2" => Ty::Pose2,
+            name if self.is_broken(name) => Ty::Error,
             name => match self.lookup(name) {
                 Some(Global::Enum(id)) => Ty::Enum(id),
                 Some(Global::Struct(id)) => Ty::Struct(id),

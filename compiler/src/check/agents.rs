@@ -25,9 +25,9 @@ use crate::suggest;
 /// Read flags and name spans of the sensors of each layer, for the unused-sensor warning.
 pub type SensorUse = Vec<Vec<(bool, Span)>>;
 
-/// Agents in the order to check them: every agent after the agents of its parts. Reports
-/// agents that contain themselves.
-pub fn order(env: &Env, diags: &mut Diagnostics) -> Vec<AgentId> {
+/// Agents in the order to check them: every agent after the agents of its parts, and per agent
+/// whether it contains itself (directly or through others; reported here, E0210).
+pub fn order(env: &Env, diags: &mut Diagnostics) -> (Vec<AgentId>, Vec<bool>) {
     let agents = &env.g.agents;
     let adjacency: Vec<Vec<usize>> = agents
         .iter()
@@ -45,10 +45,14 @@ pub fn order(env: &Env, diags: &mut Diagnostics) -> Vec<AgentId> {
             v
         })
         .collect();
+    let mut in_cycle = vec![false; agents.len()];
     for component in strongly_connected(&adjacency) {
         let start = component[0];
         if component.len() == 1 && !adjacency[start].contains(&start) {
             continue;
+        }
+        for &a in &component {
+            in_cycle[a] = true;
         }
         let cycle = shortest_cycle(&adjacency, &component, start);
         let path = cycle.iter().map(|&i| agents[i].name.name.as_str()).collect::<Vec<_>>().join(" → ");
@@ -95,7 +99,7 @@ pub fn order(env: &Env, diags: &mut Diagnostics) -> Vec<AgentId> {
             work.pop();
         }
     }
-    out
+    (out, in_cycle)
 }
 
 /// Checks named arguments against parameters; returns one expression per parameter, in order.
@@ -109,6 +113,18 @@ pub fn named_args(
 ) -> Vec<TExpr> {
     let mut values: Vec<Option<TExpr>> = vec![None; params.len()];
     for a in args {
+        if let Some(kw) = a.mirror {
+            cx.diags.push(
+                Diagnostic::error(
+                    Code::BadArguments,
+                    format!("`mirror {}` in {what}", a.name.name),
+                    kw,
+                    "no mirror to bind here",
+                )
+                .with_help("only a `part` binds mirrors of its agent; give parameters as `name = value`"),
+            );
+            continue;
+        }
         match params.iter().position(|(n, _)| *n == a.name.name) {
             Some(i) if values[i].is_some() => {
                 cx.diags.push(Diagnostic::error(
@@ -169,7 +185,9 @@ pub fn check_agent(
     built: &[Option<AgentDef>],
 ) -> (AgentDef, SensorUse) {
     let params = crate::check::params(env.g, &agent.params, diags);
-    if agent.layers.is_empty() {
+    let broken = broken_members(env, agent);
+    // A layer that failed to parse was reported as a syntax error.
+    if agent.layers.is_empty() && !ast::has(&agent.broken, "layer") {
         diags.push(
             Diagnostic::error(
                 Code::AgentWithoutLayers,
@@ -198,6 +216,9 @@ pub fn check_agent(
             continue;
         }
         let Some(Global::Agent(child)) = env.g.lookup(&part.agent.name) else {
+            if env.g.is_broken(&part.agent.name) {
+                continue;
+            }
             let mut d = Diagnostic::error(
                 Code::UnknownAgent,
                 format!("unknown agent `{}`", part.agent.name),
@@ -220,51 +241,7 @@ pub fn check_agent(
                 .map(|p| (p.name.name.clone(), env.g.ty(&p.ty, &mut Diagnostics::new())))
                 .collect(),
         };
-        // Arguments that name an unbound mirror of the child's top layer bind it to one of
-        // this agent's actuators; the others are parameters.
-        let unbound: Vec<String> = match &built[child.index()] {
-            Some(def) => def.layers.last().map_or(Vec::new(), |top| {
-                top.sensors
-                    .iter()
-                    .filter(|s| matches!(s.kind, SensorKind::Mirror { actuator: None }))
-                    .map(|s| s.name.clone())
-                    .collect()
-            }),
-            None => Vec::new(),
-        };
-        let (binding_args, param_args): (Vec<&ast::NamedArg>, Vec<&ast::NamedArg>) = part
-            .args
-            .iter()
-            .partition(|a| unbound.contains(&a.name.name) && !child_params.iter().any(|(n, _)| *n == a.name.name));
-        let mut bindings = Vec::new();
-        for b in binding_args {
-            let name = b.name.name.clone();
-            let sibling =
-                |part: &ast::Ident, layer: Option<&ast::Ident>, actuator: &ast::Ident| BindingSource::Sibling {
-                    part: part.name.clone(),
-                    layer: layer.map(|l| l.name.clone()),
-                    actuator: actuator.name.clone(),
-                    span: b.value.span,
-                };
-            match binding_path(&b.value).as_deref() {
-                Some([actuator]) => bindings.push((name, BindingSource::Parent(actuator.name.clone()))),
-                Some([part, actuator]) => bindings.push((name, sibling(part, None, actuator))),
-                Some([part, layer, actuator]) => bindings.push((name, sibling(part, Some(layer), actuator))),
-                _ => diags.push(
-                    Diagnostic::error(
-                        Code::BadArguments,
-                        format!("mirror `{}` is bound to an expression", b.name.name),
-                        b.value.span,
-                        "not an actuator name",
-                    )
-                    .with_help(format!(
-                        "bind a mirror to an actuator of this agent's lowest layer (`{0} = actuator`) or of a \
-                         sibling part (`{0} = part.actuator`, `{0} = part.layer.actuator`)",
-                        b.name.name
-                    )),
-                ),
-            }
-        }
+        let (param_args, bindings) = crate::check::parts::split(env, diags, part, child, &child_params, built);
         let param_args: Vec<ast::NamedArg> = param_args.into_iter().cloned().collect();
         let mut cx = LayerCx::constant(env, diags, &params, "an agent argument");
         let args = named_args(&mut cx, &part.agent.name, &child_params, &param_args, part.span, "an agent argument");
@@ -284,8 +261,9 @@ pub fn check_agent(
             );
         }
     }
-    // Periods inside the agent.
-    for w in agent.layers.windows(2) {
+    // Periods inside the agent (unless a layer between two failed to parse).
+    let layers_known = !ast::has(&agent.broken, "layer");
+    for w in agent.layers.windows(2).filter(|_| layers_known) {
         period_pair(
             diags,
             &w[1],
@@ -298,7 +276,8 @@ pub fn check_agent(
     let mut uses = Vec::new();
     for (i, layer) in agent.layers.iter().enumerate() {
         let below = if i == 0 {
-            if parts.is_empty() && agent.incomplete {
+            // A part that failed (reported) may be what aggregates read.
+            if parts.is_empty() && (agent.incomplete || !broken.is_empty()) {
                 Below::Unknown
             } else if parts.is_empty() {
                 Below::Nothing
@@ -311,18 +290,32 @@ pub fn check_agent(
                             name: p.name.clone(),
                             part: PartId(pi as u32),
                             top: built[p.agent.index()].as_ref().and_then(|a| a.layers.last()),
+                            broken: env.g.agents[p.agent.index()].layers.last().map_or(&[], |l| &l.broken),
                         })
                         .collect(),
                 )
             }
         } else {
-            Below::Layer { index: (i - 1) as u32, name: layers[i - 1].name.clone(), layer: &layers[i - 1] }
+            Below::Layer {
+                index: (i - 1) as u32,
+                name: layers[i - 1].name.clone(),
+                layer: &layers[i - 1],
+                broken: &agent.layers[i - 1].broken,
+            }
         };
-        let (def, used) = check_layer(env, diags, &params, below, layer);
+        let (def, used) = check_layer(env, diags, &params, below, broken.clone(), layer);
         layers.push(def);
         uses.push(used);
     }
     (AgentDef { name: agent.name.name.clone(), params, parts, layers, span: agent.span }, uses)
+}
+
+/// The parts and layers of `agent` whose declaration failed (reported): parts of an unknown
+/// agent and members that did not parse. Checks that would report them as missing stay quiet.
+pub fn broken_members(env: &Env, agent: &ast::Agent) -> std::collections::BTreeSet<String> {
+    let unknown = agent.parts.iter().filter(|p| !matches!(env.g.lookup(&p.agent.name), Some(Global::Agent(_))));
+    let unparsed = agent.broken.iter().filter_map(|b| b.name.as_ref());
+    unknown.map(|p| p.name.name.clone()).chain(unparsed.map(|n| n.name.clone())).collect()
 }
 
 /// The names of a mirror binding: `[actuator]`, `[part, actuator]` or `[part, layer, actuator]`;
@@ -387,11 +380,16 @@ pub fn hierarchy(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>]
     for (pi, parent) in agents.iter().enumerate() {
         let Some(parent) = parent else { continue };
         let parent_ast = asts[pi];
+        let parent_broken = broken_members(env, parent_ast);
         for part in &parent.parts {
             let Some(child) = &agents[part.agent.index()] else {
                 continue;
             };
             let child_ast = asts[part.agent.index()];
+            // Which layers meet is unknown when one failed to parse (reported).
+            if ast::has(&parent_ast.broken, "layer") || ast::has(&child_ast.broken, "layer") {
+                continue;
+            }
             if let (Some(lowest), Some(top)) = (parent_ast.layers.first(), child_ast.layers.last()) {
                 period_pair(
                     diags,
@@ -404,14 +402,19 @@ pub fn hierarchy(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>]
             // The child's top layer mirrors the parent's lowest layer.
             if let (Some(top_ast), Some(above)) = (child_ast.layers.last(), parent.layers.first()) {
                 let part_ast = parent_ast.parts.iter().find(|p| p.name.name == part.name);
+                let is_param = |name: &str| child.params.iter().any(|(n, _)| n == name);
+                let binds = |a: &&ast::NamedArg| a.mirror.is_some() || !is_param(&a.name.name);
+                let above_name = above.name.as_str();
+                let above = Above { layer: above, agent: &parent.name, broken: &parent_ast.layers[0].broken };
                 for decl in &top_ast.decls {
                     let ast::Decl::Mirror(m) = decl else { continue };
                     let nearby = [(child, child_ast), (parent, parent_ast)];
+                    let arg = part_ast.and_then(|p| p.args.iter().filter(binds).find(|a| a.name.name == m.name.name));
                     match &m.actuator {
-                        Some(source) => mirror(env, diags, m, source, m.layer.as_ref(), above, &parent.name, &nearby),
-                        None => match part_ast.and_then(|p| p.args.iter().find(|a| a.name.name == m.name.name)) {
+                        Some(source) => mirror(env, diags, m, source, m.layer.as_ref(), &above, &nearby),
+                        None => match arg {
                             Some(arg) => match binding_path(&arg.value).as_deref() {
-                                Some([source]) => mirror(env, diags, m, source, None, above, &parent.name, &nearby),
+                                Some([source]) => mirror(env, diags, m, source, None, &above, &nearby),
                                 Some([sibling, rest @ ..]) => {
                                     let (layer, actuator) = match rest {
                                         [layer, actuator] => (Some(*layer), *actuator),
@@ -419,7 +422,8 @@ pub fn hierarchy(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>]
                                         _ => continue,
                                     };
                                     let top = child.layers.last();
-                                    let target = SiblingTarget { part, parent, top, agents };
+                                    let broken = &parent_broken;
+                                    let target = SiblingTarget { part, parent, top, agents, broken };
                                     let source = SiblingSource { part: sibling, layer, actuator, span: arg.value.span };
                                     crate::check::siblings::mirror(env, diags, m, &target, &source);
                                 }
@@ -434,12 +438,12 @@ pub fn hierarchy(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>]
                                         m.name.name, child.name, part.name
                                     ),
                                     part.span,
-                                    format!("no `{} = ...` here", m.name.name),
+                                    format!("no `mirror {} = ...` here", m.name.name),
                                 )
                                 .with_label(m.span, "this mirror has no source")
                                 .with_help(format!(
-                                    "bind it to an actuator of layer `{}`: `part {}: {}({} = actuator_name)`",
-                                    above.name, part.name, child.name, m.name.name
+                                    "bind it to an actuator of layer `{above_name}`: `part {}: {}(mirror {} = actuator_name)`",
+                                    part.name, child.name, m.name.name
                                 )),
                             ),
                         },
@@ -447,19 +451,25 @@ pub fn hierarchy(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>]
                 }
             }
         }
-        masters(diags, parent, parent_ast, agents);
+        masters(env, diags, parent, parent_ast, agents, &parent_broken);
     }
-    // Mirrors between the layers of one agent.
+    // Mirrors between the layers of one agent (unless a layer failed to parse: which is above
+    // which is then unknown).
     for (ai, agent) in agents.iter().enumerate() {
         let Some(agent) = agent else { continue };
         let agent_ast = asts[ai];
+        if ast::has(&agent_ast.broken, "layer") {
+            continue;
+        }
         for (i, layer_ast) in agent_ast.layers.iter().enumerate() {
             let above = agent.layers.get(i + 1);
             for decl in &layer_ast.decls {
                 let ast::Decl::Mirror(m) = decl else { continue };
                 match (above, &m.actuator) {
                     (Some(above), Some(source)) => {
-                        mirror(env, diags, m, source, m.layer.as_ref(), above, &agent.name, &[(agent, agent_ast)])
+                        let broken = &agent_ast.layers[i + 1].broken;
+                        let above = Above { layer: above, agent: &agent.name, broken };
+                        mirror(env, diags, m, source, m.layer.as_ref(), &above, &[(agent, agent_ast)])
                     }
                     (Some(above), None) => diags.push(
                         Diagnostic::error(
@@ -481,19 +491,27 @@ pub fn hierarchy(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>]
     }
 }
 
-/// Checks one mirror against the layer directly above (`above`, in agent `above_agent`).
-/// `nearby` lists agents whose other layers are searched to explain a wrong layer.
-#[allow(clippy::too_many_arguments)]
+/// The layer directly above a mirror.
+pub struct Above<'a> {
+    pub layer: &'a LayerDef,
+    /// Its agent's name.
+    pub agent: &'a str,
+    /// Its declarations that failed to parse.
+    pub broken: &'a [ast::Broken],
+}
+
+/// Checks one mirror against the layer directly above. `nearby` lists agents whose other
+/// layers are searched to explain a wrong layer.
 pub fn mirror(
     env: &Env,
     diags: &mut Diagnostics,
     m: &ast::Mirror,
     source: &ast::Ident,
     layer: Option<&ast::Ident>,
-    above: &LayerDef,
-    above_agent: &str,
+    above: &Above<'_>,
     nearby: &[(&AgentDef, &ast::Agent)],
 ) {
+    let (above_agent, above_broken, above) = (above.agent, above.broken, above.layer);
     let full = match layer {
         Some(l) => format!("{}.{}", l.name, source.name),
         None => source.name.clone(),
@@ -543,6 +561,8 @@ pub fn mirror(
                 );
             }
         }
+        // Its declaration failed to parse (reported).
+        None if ast::declares(above_broken, &["actuator"], &source.name) => {}
         None => {
             if let Some((agent, layer, span)) = elsewhere() {
                 diags.push(
@@ -576,8 +596,16 @@ fn m_ty(env: &Env, m: &ast::Mirror) -> Ty {
     env.g.ty(&m.ty, &mut Diagnostics::new())
 }
 
-/// Master/slave references among the parts of `parent`.
-fn masters(diags: &mut Diagnostics, parent: &AgentDef, parent_ast: &ast::Agent, agents: &[Option<AgentDef>]) {
+/// Master/slave references among the parts of `parent`; `broken` names its parts that failed
+/// (reported).
+fn masters(
+    env: &Env,
+    diags: &mut Diagnostics,
+    parent: &AgentDef,
+    parent_ast: &ast::Agent,
+    agents: &[Option<AgentDef>],
+    broken: &std::collections::BTreeSet<String>,
+) {
     let n = parent.parts.len();
     let mut adjacency = vec![Vec::new(); n];
     // The first relation found for each pair of parts: its span, its label, whether it is a mirror.
@@ -590,6 +618,9 @@ fn masters(diags: &mut Diagnostics, parent: &AgentDef, parent_ast: &ast::Agent, 
             for b in &layer.behaviors {
                 let Some(m) = &b.master else { continue };
                 let Some(si) = parent.parts.iter().position(|p| p.name == m.part) else {
+                    if broken.contains(&m.part) {
+                        continue;
+                    }
                     let mut d = Diagnostic::error(
                         Code::UnknownMaster,
                         format!(
@@ -618,7 +649,11 @@ fn masters(diags: &mut Diagnostics, parent: &AgentDef, parent_ast: &ast::Agent, 
                     .filter(|l| m.layer.as_ref().is_none_or(|n| *n == l.name))
                     .filter(|l| l.behaviors.iter().any(|x| x.name == m.behavior))
                     .collect();
+                let sibling_ast = env.g.agents[parent.parts[si].agent.index()];
+                let declared_broken = sibling_ast.layers.iter().any(|l| ast::declares(&l.broken, &["behavior"], &m.behavior));
                 match found.as_slice() {
+                    // Its declaration failed to parse (reported).
+                    [] if declared_broken => {}
                     [] => {
                         let all: Vec<&str> =
                             sibling.layers.iter().flat_map(|l| l.behaviors.iter().map(|b| b.name.as_str())).collect();

@@ -308,6 +308,9 @@ impl LayerCx<'_> {
             );
             return TExpr::error(span);
         }
+        if self.is_broken(name) {
+            return TExpr::error(span);
+        }
         let candidates: Vec<String> = self
             .scope
             .iter()
@@ -350,6 +353,7 @@ impl LayerCx<'_> {
                     }
                 }
             }
+            _ if self.env.g.is_broken(&enum_name.name) => TExpr::error(span),
             _ => {
                 let mut d = Diagnostic::error(
                     Code::UnknownType,
@@ -505,6 +509,12 @@ impl LayerCx<'_> {
 
     fn struct_literal(&mut self, name: &ast::Ident, fields: &[(ast::Ident, ast::Expr)], span: Span) -> TExpr {
         let Some(Global::Struct(id)) = self.env.g.lookup(&name.name) else {
+            for (_, e) in fields {
+                self.expr(e);
+            }
+            if self.env.g.is_broken(&name.name) {
+                return TExpr::error(span);
+            }
             let mut d = Diagnostic::error(
                 Code::UnknownType,
                 format!("unknown struct `{}`", name.name),
@@ -586,20 +596,51 @@ impl LayerCx<'_> {
             return TExpr::error(span);
         };
         let Some(&(index, comp)) = self.component_names.get(&r.name) else {
-            let mut d = Diagnostic::error(
-                Code::UnknownName,
-                format!("no component `{}` in this layer", r.name),
-                r.span,
-                "not a component instance",
-            );
-            d = match suggest::help(&r.name, self.component_names.keys().map(String::as_str)) {
-                Some(h) => d.with_help(h),
-                None => d.with_help("declare it in the layer: `component NAME: ComponentType;`"),
-            };
-            self.diags.push(d);
             for a in args {
                 self.expr(a);
             }
+            if self.is_broken(&r.name) {
+                return TExpr::error(span);
+            }
+            // A value has no methods: E0206, like a call on any expression that is no component.
+            let value = if self.scope.iter().any(|(n, _)| *n == r.name) {
+                Some("a `let`")
+            } else if self.sensor_names.contains_key(&r.name) {
+                Some("a sensor")
+            } else if self.actuator_names.contains_key(&r.name) {
+                Some("an actuator")
+            } else if self.params.iter().any(|(n, _)| *n == r.name) {
+                Some("a parameter")
+            } else if matches!(self.env.g.lookup(&r.name), Some(Global::Const(_))) {
+                Some("a constant")
+            } else {
+                None
+            };
+            let d = match value {
+                Some(what) => Diagnostic::error(
+                    Code::UnknownFunction,
+                    format!("`{}` is {what}, which has no method `{}`", r.name, method.name),
+                    r.span,
+                    "not a component instance",
+                )
+                .with_help(
+                    "methods exist only on `component` instances of the layer; built-in functions take the \
+                     value as an argument: `norm(v)`, not `v.norm()`",
+                ),
+                None => {
+                    let d = Diagnostic::error(
+                        Code::UnknownName,
+                        format!("no component `{}` in this layer", r.name),
+                        r.span,
+                        "not a component instance",
+                    );
+                    match suggest::help(&r.name, self.component_names.keys().map(String::as_str)) {
+                        Some(h) => d.with_help(h),
+                        None => d.with_help("declare it in the layer: `component NAME: ComponentType;`"),
+                    }
+                }
+            };
+            self.diags.push(d);
             return TExpr::error(span);
         };
         if self.place.is_constant() {
@@ -700,6 +741,9 @@ impl LayerCx<'_> {
                 for a in args {
                     self.expr(a);
                 }
+                if self.env.g.is_broken(n) {
+                    return TExpr::error(span);
+                }
                 let mut d = Diagnostic::error(
                     Code::UnknownFunction,
                     format!("cannot find function `{n}`"),
@@ -795,6 +839,9 @@ impl LayerCx<'_> {
             *depth = (*depth).max(k);
             return TExpr { kind: TExprKind::PrevActuator(aid, k), ty, span };
         }
+        if self.is_broken(&name.name) {
+            return TExpr::error(span);
+        }
         let candidates: Vec<&str> =
             self.sensor_names.keys().chain(self.actuator_names.keys()).map(String::as_str).collect();
         let mut d = Diagnostic::error(
@@ -816,6 +863,7 @@ impl LayerCx<'_> {
     fn behavior_arg(&mut self, b: &ast::Ident) -> Option<BehaviorId> {
         match self.behavior_names.get(&b.name) {
             Some(&id) => Some(id),
+            None if self.broken.contains(&b.name) => None,
             None => {
                 let mut d = Diagnostic::error(
                     Code::UnknownBehavior,
@@ -1015,7 +1063,8 @@ impl LayerCx<'_> {
 
     /// Resolves `source.sensor` in the layer below.
     fn lower_sensor(&mut self, source: &ast::Ident, sensor: &ast::Ident) -> Option<(LowerSource, SensorDef)> {
-        let (lower, layer): (Box<dyn Fn(SensorId) -> LowerSource>, &LayerDef) = match &self.below {
+        type Source<'b> = (Box<dyn Fn(SensorId) -> LowerSource>, &'b LayerDef, &'b [ast::Broken]);
+        let (lower, layer, broken): Source<'_> = match &self.below {
             Below::Unknown => return None,
             Below::Nothing => {
                 self.diags.push(
@@ -1024,15 +1073,15 @@ impl LayerCx<'_> {
                 );
                 return None;
             }
-            Below::Layer { index, name, layer } if *name == source.name => {
+            Below::Layer { index, name, layer, broken } if *name == source.name => {
                 let index = *index;
-                (Box::new(move |s| LowerSource::Layer { layer: index, sensor: s }), *layer)
+                (Box::new(move |s| LowerSource::Layer { layer: index, sensor: s }), *layer, *broken)
             }
             Below::Parts(parts) => match parts.iter().find(|p| p.name == source.name) {
                 Some(p) => {
                     let part = p.part;
                     match p.top {
-                        Some(top) => (Box::new(move |s| LowerSource::Part { part, sensor: s }), top),
+                        Some(top) => (Box::new(move |s| LowerSource::Part { part, sensor: s }), top, p.broken),
                         // The child has no layers (or failed to check): already reported.
                         None => return None,
                     }
@@ -1043,6 +1092,8 @@ impl LayerCx<'_> {
         };
         match layer.sensors.iter().position(|s| s.name == sensor.name) {
             Some(i) => Some((lower(SensorId(i as u32)), layer.sensors[i].clone())),
+            // Its declaration failed to parse (reported).
+            None if ast::declares(broken, &[], &sensor.name) => None,
             None => {
                 let mut d = Diagnostic::error(
                     Code::UnknownLowerSensor,
@@ -1062,6 +1113,9 @@ impl LayerCx<'_> {
     }
 
     fn unknown_lower<T>(&mut self, source: &ast::Ident) -> Option<T> {
+        if self.broken_below.contains(&source.name) {
+            return None;
+        }
         let candidates: Vec<String> =
             self.below.part_names().chain(self.below.layer_name()).map(str::to_string).collect();
         let mut d = Diagnostic::error(

@@ -49,11 +49,14 @@ pub fn check(
     layer: &ast::Layer,
     decls: &[&ast::Decl],
     names: &BTreeMap<String, BehaviorId>,
+    broken: &BTreeSet<String>,
     behaviors: &[BehaviorDef],
 ) -> Inhibitions {
     let resolve = |id: &ast::Ident, diags: &mut Diagnostics| -> Option<usize> {
         match names.get(&id.name) {
             Some(b) => Some(b.index()),
+            // A behavior whose declaration failed to parse (reported).
+            None if broken.contains(&id.name) => None,
             None => {
                 let mut d = Diagnostic::error(
                     Code::UnknownBehavior,

@@ -4,7 +4,9 @@
 //! checked, with typed expressions; names inside the layer are unique; targets name actuators
 //! of this layer with matching types and valid gains; slaves have no activation of their own;
 //! the inhibition graph is acyclic (see `check/inhibition.rs`) and the derived sensors are in
-//! dependency order with their phase (see `check/sensors.rs`).
+//! dependency order with their phase (see `check/sensors.rs`). A name whose declaration failed
+//! (it did not parse, or named an unknown component) is declared with an unknown type: its uses
+//! report nothing more.
 
 use std::collections::BTreeMap;
 
@@ -46,6 +48,8 @@ pub struct PartBelow<'a> {
     pub name: String,
     pub part: PartId,
     pub top: Option<&'a LayerDef>,
+    /// Declarations of that top layer that failed to parse.
+    pub broken: &'a [ast::Broken],
 }
 
 /// What lies directly below the layer being checked.
@@ -61,6 +65,7 @@ pub enum Below<'a> {
         index: u32,
         name: String,
         layer: &'a LayerDef,
+        broken: &'a [ast::Broken],
     },
 }
 
@@ -153,6 +158,14 @@ pub struct LayerCx<'a> {
     pub scope: Vec<(String, LocalId)>,
     pub place: Place,
     pub current_reads: Vec<(SensorId, Span)>,
+    /// Names of this layer whose declaration failed (reported): sensors, actuators, components
+    /// and behaviors of unknown type, whose uses report nothing more.
+    pub broken: std::collections::BTreeSet<String>,
+    /// The same for the `let`s of the behavior being checked.
+    pub broken_lets: Vec<String>,
+    /// Parts and layers of the agent whose declaration failed (reported), so that aggregates of
+    /// them report nothing more.
+    pub broken_below: std::collections::BTreeSet<String>,
 }
 
 impl<'a> LayerCx<'a> {
@@ -180,7 +193,15 @@ impl<'a> LayerCx<'a> {
             scope: Vec::new(),
             place: Place::Const(what),
             current_reads: Vec::new(),
+            broken: Default::default(),
+            broken_lets: Vec::new(),
+            broken_below: Default::default(),
         }
+    }
+
+    /// Whether `name` was meant to be declared in scope but its declaration failed (reported).
+    pub fn is_broken(&self, name: &str) -> bool {
+        self.broken.contains(name) || self.broken_lets.iter().any(|n| n == name) || self.env.g.is_broken(name)
     }
 
     pub fn note_read(&mut self, sid: SensorId, span: Span) {
@@ -303,16 +324,20 @@ impl<'a> LayerCx<'a> {
     }
 }
 
-/// Checks one layer of an agent.
+/// Checks one layer of an agent; `broken_below` names the agent's parts and layers whose
+/// declaration failed.
 pub fn check_layer<'a>(
     env: &'a Env<'a>,
     diags: &'a mut Diagnostics,
     params: &'a [(String, Ty)],
     below: Below<'a>,
+    broken_below: std::collections::BTreeSet<String>,
     layer: &'a ast::Layer,
 ) -> (LayerDef, Vec<(bool, Span)>) {
     let mut cx = LayerCx::constant(env, diags, params, "a constant");
     cx.below = below;
+    cx.broken_below = broken_below;
+    cx.broken.extend(layer.broken.iter().filter_map(|b| b.name.as_ref()).map(|n| n.name.clone()));
     let mut seen: BTreeMap<&str, Span> = BTreeMap::new();
     let mut actuator_decls = Vec::new();
     let mut component_decls = Vec::new();
@@ -380,7 +405,8 @@ pub fn check_layer<'a>(
     for (a, depth) in actuators.iter_mut().zip(&cx.actuator_prev_depth) {
         a.prev_depth = *depth;
     }
-    let inhibitions = crate::check::inhibition::check(cx.diags, layer, &edges, &cx.behavior_names, &behaviors);
+    let inhibitions =
+        crate::check::inhibition::check(cx.diags, layer, &edges, &cx.behavior_names, &cx.broken, &behaviors);
     let (sensors, sensor_order) = crate::check::sensors::finish(&mut cx, layer);
     let used: Vec<(bool, Span)> = cx.sensors.iter().map(|s| (s.read, s.decl.name().span)).collect();
     crate::check::warnings::layer(cx.diags, layer, &actuators, &behaviors, env);
@@ -475,6 +501,12 @@ impl<'a> LayerCx<'a> {
     pub fn port(&mut self, r: &ast::PortRef, direction: PortDirection) -> Option<(PortId, Option<TExpr>)> {
         let pid = match self.env.g.lookup(&r.name.name) {
             Some(Global::Port(pid)) => pid,
+            _ if self.env.g.is_broken(&r.name.name) => {
+                if let Some(i) = &r.index {
+                    self.constant_expr(i, Ty::Int, "a port index");
+                }
+                return None;
+            }
             _ => {
                 let mut d = Diagnostic::error(
                     Code::UnknownPort,
@@ -563,6 +595,11 @@ impl<'a> LayerCx<'a> {
         let mut out = Vec::new();
         for c in decls {
             let Some(Global::Component(cid)) = self.env.g.lookup(&c.component.name) else {
+                // Declared, of an unknown component: calls of its methods report nothing more.
+                self.broken.insert(c.name.name.clone());
+                if self.env.g.is_broken(&c.component.name) {
+                    continue;
+                }
                 let mut d = Diagnostic::error(
                     Code::UnknownType,
                     format!("unknown component `{}`", c.component.name),
@@ -690,6 +727,7 @@ impl<'a> LayerCx<'a> {
         let mut lets = Vec::new();
         let mut targets: Vec<TargetDef> = Vec::new();
         let mut written: BTreeMap<ActuatorId, Span> = BTreeMap::new();
+        self.broken_lets = b.broken.iter().filter(|x| x.keyword == "let").filter_map(|x| x.name.clone()).map(|n| n.name).collect();
         for stmt in &b.body {
             match stmt {
                 ast::BehaviorStmt::Let(l) => lets.push(self.let_binding(l)),
@@ -754,7 +792,8 @@ impl<'a> LayerCx<'a> {
                     .with_help("remove the activation, or remove `follows` to make it an ordinary behavior"),
                 );
             }
-            (None, None) if b.follows.is_none() => {
+            // A broken `activation` statement was reported as a syntax error.
+            (None, None) if b.follows.is_none() && !ast::has(&b.broken, "activation") => {
                 self.diags.push(
                     Diagnostic::error(
                         Code::MissingActivation,
@@ -771,6 +810,7 @@ impl<'a> LayerCx<'a> {
         }
         self.place = Place::Const("a constant");
         self.scope.clear();
+        self.broken_lets.clear();
         BehaviorDef {
             name: b.name.name.clone(),
             activation: activation.map(|(t, _)| t),
@@ -791,6 +831,9 @@ impl<'a> LayerCx<'a> {
         let Some(&(aid, ty)) = self.actuator_names.get(name) else {
             let value = self.expr(&t.value);
             let _ = value;
+            if self.is_broken(name) {
+                return None;
+            }
             let mut d = if self.sensor_names.contains_key(name) {
                 Diagnostic::error(
                     Code::BadTarget,

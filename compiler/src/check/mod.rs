@@ -14,7 +14,9 @@ pub mod expr;
 pub mod hardware;
 pub mod inhibition;
 pub mod layer;
+pub mod parts;
 pub mod programs;
+pub mod rust_names;
 pub mod sensors;
 pub mod siblings;
 pub mod warnings;
@@ -68,8 +70,7 @@ pub fn check(files: &[ast::File], diags: &mut Diagnostics) -> Hir {
         hir.consts.push(ConstDef { name: c.name.name.clone(), ty, value, span: c.name.span });
     }
     let env = Env { g: &g, hir: &hir, const_values: &const_values };
-    let order = agents::order(&env, diags);
-    let recursive = diags.iter().any(|d| d.code == Code::RecursiveAgent);
+    let (order, in_cycle) = agents::order(&env, diags);
     let mut built: Vec<Option<AgentDef>> = vec![None; g.agents.len()];
     let mut uses: Vec<Option<agents::SensorUse>> = vec![None; g.agents.len()];
     for id in order {
@@ -78,7 +79,8 @@ pub fn check(files: &[ast::File], diags: &mut Diagnostics) -> Hir {
         uses[id.index()] = Some(used);
     }
     agents::hierarchy(&env, diags, &built);
-    let programs = programs::check(&env, diags, &built, recursive);
+    let programs = programs::check(&env, diags, &built, &in_cycle);
+    rust_names::clashes(&env, diags, &built);
     warnings::unused_sensors(diags, &built, &uses);
     hir.agents = built.into_iter().zip(&g.agents).map(|(a, ast)| a.unwrap_or_else(|| empty_agent(ast))).collect();
     hir.programs = programs;
@@ -145,13 +147,15 @@ fn globals(g: &Globals, hir: &mut Hir, diags: &mut Diagnostics) {
             if ty == Ty::Struct(StructId(i as u32)) {
                 diags.push(
                     Diagnostic::error(
-                        Code::RecursiveAgent,
+                        Code::StructCycle,
                         format!("struct `{}` contains itself", s.name.name),
                         f.ty.span,
                         "a field of its own type",
                     )
                     .with_help("a value type cannot contain itself"),
                 );
+                // Kept with an unknown type: reads of the field report nothing more.
+                fields.push((f.name.name.clone(), Ty::Error));
                 continue;
             }
             fields.push((f.name.name.clone(), ty));
@@ -271,7 +275,7 @@ fn struct_cycles(g: &Globals, hir: &Hir, diags: &mut Diagnostics) {
             .map_or(first.name.span, |f| f.ty.span);
         diags.push(
             Diagnostic::error(
-                Code::RecursiveAgent,
+                Code::StructCycle,
                 format!("structs contain each other: {path}"),
                 field,
                 "a field of a struct in the cycle",

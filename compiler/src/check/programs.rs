@@ -24,11 +24,17 @@ pub const DEFAULT_BASE_PERIOD_US: u64 = 12_000;
 /// More instances than this is a mistake (or an attack), not a robot.
 pub const MAX_INSTANCES: usize = 100_000;
 
-pub fn check(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>], recursive: bool) -> Vec<ProgramDef> {
+/// Checks every program; `in_cycle` marks the agents that contain themselves (E0210, reported
+/// by `agents::order`), whose instance trees would be infinite and are not walked.
+pub fn check(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>], in_cycle: &[bool]) -> Vec<ProgramDef> {
     let mut out = Vec::new();
     for program in &env.g.programs {
         let base = program.period.map_or(DEFAULT_BASE_PERIOD_US, |p| p.micros);
         let Some(root) = &program.root else {
+            // A `root` that failed to parse was reported.
+            if ast::has(&program.broken, "root") {
+                continue;
+            }
             diags.push(
                 Diagnostic::error(
                     Code::NoProgram,
@@ -41,6 +47,9 @@ pub fn check(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>], re
             continue;
         };
         let Some(Global::Agent(agent)) = env.g.lookup(&root.agent.name) else {
+            if env.g.is_broken(&root.agent.name) {
+                continue;
+            }
             let mut d = Diagnostic::error(
                 Code::UnknownAgent,
                 format!("unknown agent `{}`", root.agent.name),
@@ -60,7 +69,7 @@ pub fn check(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>], re
         let args = named_args(&mut cx, &def.name, &def.params, &root.args, root.span, "an agent argument");
         let root_part = PartDef { name: root.name.name.clone(), agent, args, bindings: Vec::new(), span: root.span };
         root_rules(env, diags, def, agent);
-        if !recursive {
+        if !reaches_cycle(agents, agent, in_cycle) {
             instances(env, diags, agents, &root_part, base, program);
         }
         out.push(ProgramDef {
@@ -71,6 +80,24 @@ pub fn check(env: &Env, diags: &mut Diagnostics, agents: &[Option<AgentDef>], re
         });
     }
     out
+}
+
+/// Whether the instance tree of `root` contains an agent of a part cycle.
+fn reaches_cycle(agents: &[Option<AgentDef>], root: AgentId, in_cycle: &[bool]) -> bool {
+    let mut seen = vec![false; agents.len()];
+    let mut stack = vec![root.index()];
+    while let Some(a) = stack.pop() {
+        if std::mem::replace(&mut seen[a], true) {
+            continue;
+        }
+        if in_cycle.get(a).copied().unwrap_or(false) {
+            return true;
+        }
+        if let Some(def) = &agents[a] {
+            stack.extend(def.parts.iter().map(|p| p.agent.index()));
+        }
+    }
+    false
 }
 
 /// Nothing is above the root agent's top layer and it has no siblings.
@@ -136,7 +163,7 @@ fn instances(
         if count > MAX_INSTANCES {
             diags.push(
                 Diagnostic::error(
-                    Code::RecursiveAgent,
+                    Code::TooManyInstances,
                     format!("program `{}` has more than {MAX_INSTANCES} agent instances", program.name.name),
                     program.name.span,
                     "too many instances",
@@ -148,8 +175,10 @@ fn instances(
         let Some(def) = &agents[agent.index()] else {
             continue;
         };
+        // An invalid base period was reported; the default would only be guessed.
+        let base_known = !ast::has(&program.broken, "period");
         for layer in &def.layers {
-            if layer.period_us % base != 0 && reported.insert((layer.span, Code::PeriodNotBase)) {
+            if base_known && layer.period_us % base != 0 && reported.insert((layer.span, Code::PeriodNotBase)) {
                 let ast_layer = env.g.agents[agent.index()].layers.iter().find(|l| l.name.name == layer.name);
                 let span = ast_layer.map_or(layer.span, |l| l.period.span);
                 diags.push(

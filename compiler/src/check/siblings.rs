@@ -22,6 +22,8 @@ pub struct SiblingTarget<'a> {
     pub top: Option<&'a LayerDef>,
     /// Every checked agent, by [`AgentId`].
     pub agents: &'a [Option<AgentDef>],
+    /// The parent's parts and layers whose declaration failed (reported).
+    pub broken: &'a std::collections::BTreeSet<String>,
 }
 
 /// The binding as written: `part.actuator` or `part.layer.actuator`.
@@ -64,6 +66,9 @@ pub fn mirror(
         return;
     }
     let Some(sibling) = parent.parts.iter().find(|p| p.name == source.part.name) else {
+        if target.broken.contains(&source.part.name) {
+            return;
+        }
         let others: Vec<&str> = parent.parts.iter().filter(|p| p.name != part.name).map(|p| p.name.as_str()).collect();
         let mut d = Diagnostic::error(
             Code::UnknownLowerSensor,
@@ -90,10 +95,15 @@ pub fn mirror(
     };
     // Not checked (an error was reported about it).
     let Some(sibling_def) = target.agents.get(sibling.agent.index()).and_then(Option::as_ref) else { return };
+    let sibling_ast = env.g.agents[sibling.agent.index()];
     let layer = match source.layer {
         None => sibling_def.layers.last(),
         Some(l) => {
             let found = sibling_def.layers.iter().find(|x| x.name == l.name);
+            // A layer that failed to parse was reported.
+            if found.is_none() && ast::declares(&sibling_ast.broken, &["layer"], &l.name) {
+                return;
+            }
             if found.is_none() {
                 let mut d = Diagnostic::error(
                     Code::UnknownLowerSensor,
@@ -112,6 +122,10 @@ pub fn mirror(
     };
     let (Some(layer), Some(top)) = (layer, target.top) else { return };
     let Some(actuator) = layer.actuators.iter().find(|a| a.name == source.actuator.name) else {
+        let layer_ast = sibling_ast.layers.iter().find(|l| l.name.name == layer.name);
+        if layer_ast.is_some_and(|l| ast::declares(&l.broken, &["actuator"], &source.actuator.name)) {
+            return;
+        }
         let mut d = Diagnostic::error(
             Code::UnknownActuator,
             format!(

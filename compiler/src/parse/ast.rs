@@ -2,7 +2,8 @@
 //!
 //! Every node owns its [`Span`]; there are no lifetimes, so the tree outlives the source text's
 //! borrow and later passes can hold it freely. Nodes that failed to parse are absent (their
-//! diagnostic was reported); expressions that failed are [`ExprKind::Error`].
+//! diagnostic was reported) but listed as [`Broken`] in their block, with the name they declare
+//! when it could be read; expressions that failed are [`ExprKind::Error`].
 
 use crate::span::Span;
 
@@ -15,6 +16,32 @@ pub struct Ident {
 #[derive(Clone, Debug, Default)]
 pub struct File {
     pub items: Vec<Item>,
+    /// Items that failed to parse (or the whole file, when its brackets do not balance).
+    pub broken: Vec<Broken>,
+}
+
+/// A declaration that failed to parse (its error is reported): the keyword that starts it
+/// (`sensor`, `agent`, `activation`, ...) and the name it declares, when that could be read.
+/// Later passes take the name as declared with an unknown type, so that its uses report nothing
+/// more.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Broken {
+    pub keyword: &'static str,
+    pub name: Option<Ident>,
+    /// The keyword.
+    pub span: Span,
+}
+
+/// Whether `broken` declares `name` (with any keyword of `keywords`, or any keyword if empty).
+pub fn declares(broken: &[Broken], keywords: &[&str], name: &str) -> bool {
+    broken.iter().any(|b| {
+        (keywords.is_empty() || keywords.contains(&b.keyword)) && b.name.as_ref().is_some_and(|n| n.name == name)
+    })
+}
+
+/// Whether `broken` has a declaration that starts with `keyword`.
+pub fn has(broken: &[Broken], keyword: &str) -> bool {
+    broken.iter().any(|b| b.keyword == keyword)
 }
 
 #[derive(Clone, Debug)]
@@ -112,6 +139,8 @@ pub struct Hardware {
     pub is_extern: bool,
     /// `hardware` or `extern hardware`: where diagnostics about the whole block point.
     pub head: Span,
+    /// Port declarations that failed to parse.
+    pub broken: Vec<Broken>,
     pub span: Span,
 }
 
@@ -140,6 +169,8 @@ pub struct Agent {
     /// A member (a part or a layer) failed to parse and was skipped: checks that depend on the
     /// agent's whole list of parts stay quiet rather than report what the syntax error caused.
     pub incomplete: bool,
+    /// The members that failed to parse.
+    pub broken: Vec<Broken>,
     pub span: Span,
 }
 
@@ -152,8 +183,11 @@ pub struct Part {
     pub span: Span,
 }
 
+/// `name = value`, or `mirror name = actuator` (which binds a mirror of a part's top layer).
 #[derive(Clone, Debug)]
 pub struct NamedArg {
+    /// The `mirror` keyword, when written.
+    pub mirror: Option<Span>,
     pub name: Ident,
     pub value: Expr,
 }
@@ -163,6 +197,8 @@ pub struct Program {
     pub name: Ident,
     pub period: Option<Duration>,
     pub root: Option<Part>,
+    /// Members that failed to parse, and a `period` whose duration is invalid.
+    pub broken: Vec<Broken>,
     pub span: Span,
 }
 
@@ -176,8 +212,11 @@ pub struct Duration {
 #[derive(Clone, Debug)]
 pub struct Layer {
     pub name: Ident,
+    /// 0 µs when the duration is invalid (reported).
     pub period: Duration,
     pub decls: Vec<Decl>,
+    /// Declarations that failed to parse.
+    pub broken: Vec<Broken>,
     pub span: Span,
 }
 
@@ -260,6 +299,8 @@ pub struct Behavior {
     /// `follows trunk.GetUp` or `follows trunk.skills.GetUp`: a slave of that master.
     pub follows: Option<Vec<Ident>>,
     pub body: Vec<BehaviorStmt>,
+    /// Statements that failed to parse (a broken `activation`, a broken `let`).
+    pub broken: Vec<Broken>,
     pub span: Span,
 }
 

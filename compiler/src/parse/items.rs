@@ -13,10 +13,11 @@ use crate::span::Span;
 impl Cx<'_> {
     pub(super) fn file(&self, pair: Pair<'_, Rule>) -> File {
         let mut items = Vec::new();
+        let mut broken = Vec::new();
         for p in pair.into_inner() {
             match p.as_rule() {
                 Rule::EOI => {}
-                Rule::recover => self.recovered(p, Rule::item_strict),
+                Rule::recover => broken.extend(self.recovered(p, Rule::item_strict)),
                 Rule::stray_close => self.report(
                     Diagnostic::error(
                         Code::UnclosedDelimiter,
@@ -33,7 +34,7 @@ impl Cx<'_> {
                 }
             }
         }
-        File { items }
+        File { items, broken }
     }
 
     fn item(&self, p: Pair<'_, Rule>) -> Option<Item> {
@@ -107,7 +108,9 @@ impl Cx<'_> {
                             let ret = self.return_type(it.next()?)?;
                             methods.push(Method { name, params, ret });
                         }
-                        Rule::recover => self.recovered(c, Rule::component_method_strict),
+                        Rule::recover => {
+                            self.recovered(c, Rule::component_method_strict);
+                        }
                         _ => {}
                     }
                 }
@@ -118,6 +121,7 @@ impl Cx<'_> {
                 let mut ports = Vec::new();
                 let mut is_extern = false;
                 let mut rust_types = Vec::new();
+                let mut broken = Vec::new();
                 let mut head = span;
                 for c in p.into_inner() {
                     match c.as_rule() {
@@ -133,11 +137,11 @@ impl Cx<'_> {
                                 c.into_inner().map(|s| RustPath { path: unquote(s.as_str()), span: self.span(&s) });
                             rust_types = paths.collect();
                         }
-                        Rule::recover => self.recovered(c, Rule::hardware_port_strict),
+                        Rule::recover => broken.extend(self.recovered(c, Rule::hardware_port_strict)),
                         _ => {}
                     }
                 }
-                Item::Hardware(Hardware { ports, rust_types, is_extern, head, span })
+                Item::Hardware(Hardware { ports, rust_types, is_extern, head, broken, span })
             }
             Rule::agent => Item::Agent(self.agent(p)?),
             Rule::program => {
@@ -145,16 +149,23 @@ impl Cx<'_> {
                 let mut name = None;
                 let mut period = None;
                 let mut root = None;
+                let mut broken = Vec::new();
                 for c in p.into_inner() {
                     match c.as_rule() {
                         Rule::ident => name = Some(self.ident(c)),
-                        Rule::program_period => period = c.into_inner().next().and_then(|d| self.duration(d)),
+                        Rule::program_period => {
+                            let keyword = Broken { keyword: "period", name: None, span: self.span(&c) };
+                            period = c.into_inner().next().and_then(|d| self.duration(d));
+                            if period.is_none() {
+                                broken.push(keyword);
+                            }
+                        }
                         Rule::program_root => root = self.part(c),
-                        Rule::recover => self.recovered(c, Rule::program_member_strict),
+                        Rule::recover => broken.extend(self.recovered(c, Rule::program_member_strict)),
                         _ => {}
                     }
                 }
-                Item::Program(Program { name: name?, period, root, span })
+                Item::Program(Program { name: name?, period, root, broken, span })
             }
             _ => return None,
         })
@@ -239,6 +250,7 @@ impl Cx<'_> {
         let mut parts = Vec::new();
         let mut layers = Vec::new();
         let mut incomplete = false;
+        let mut broken = Vec::new();
         for c in p.into_inner() {
             match c.as_rule() {
                 Rule::ident => name = Some(self.ident(c)),
@@ -246,13 +258,13 @@ impl Cx<'_> {
                 Rule::part => parts.extend(self.part(c)),
                 Rule::layer => layers.extend(self.layer(c)),
                 Rule::recover => {
-                    self.recovered(c, Rule::agent_member_strict);
+                    broken.extend(self.recovered(c, Rule::agent_member_strict));
                     incomplete = true;
                 }
                 _ => {}
             }
         }
-        Some(Agent { name: name?, params, parts, layers, incomplete, span })
+        Some(Agent { name: name?, params, parts, layers, incomplete, broken, span })
     }
 
     fn part(&self, p: Pair<'_, Rule>) -> Option<Part> {
@@ -267,10 +279,11 @@ impl Cx<'_> {
     fn named_args(&self, p: Pair<'_, Rule>) -> Vec<NamedArg> {
         p.into_inner()
             .filter_map(|a| {
-                let mut it = a.into_inner();
+                let mut it = a.into_inner().peekable();
+                let mirror = it.next_if(|p| p.as_rule() == Rule::mirror_kw).map(|p| self.span(&p));
                 let name = self.ident(it.next()?);
                 let value = self.expr(it.next()?);
-                Some(NamedArg { name, value })
+                Some(NamedArg { mirror, name, value })
             })
             .collect()
     }
@@ -281,14 +294,15 @@ impl Cx<'_> {
         let name = self.ident(it.next()?);
         let period = self.duration(it.next()?).unwrap_or(Duration { micros: 0, span });
         let mut decls = Vec::new();
+        let mut broken = Vec::new();
         for c in it {
             if c.as_rule() == Rule::recover {
-                self.recovered(c, Rule::layer_decl_strict);
+                broken.extend(self.recovered(c, Rule::layer_decl_strict));
             } else if let Some(d) = self.decl(c) {
                 decls.push(d);
             }
         }
-        Some(Layer { name, period, decls, span })
+        Some(Layer { name, period, decls, broken, span })
     }
 
     fn port_ref(&self, p: Pair<'_, Rule>) -> Option<PortRef> {
@@ -394,6 +408,7 @@ impl Cx<'_> {
         let mut name = None;
         let mut follows = None;
         let mut body = Vec::new();
+        let mut broken = Vec::new();
         for c in p.into_inner() {
             match c.as_rule() {
                 Rule::ident => name = Some(self.ident(c)),
@@ -419,11 +434,11 @@ impl Cx<'_> {
                         span: s,
                     }));
                 }
-                Rule::recover => self.recovered(c, Rule::behavior_stmt_strict),
+                Rule::recover => broken.extend(self.recovered(c, Rule::behavior_stmt_strict)),
                 _ => {}
             }
         }
-        Some(Behavior { name: name?, follows, body, span })
+        Some(Behavior { name: name?, follows, body, broken, span })
     }
 
     pub(super) fn let_stmt(&self, p: Pair<'_, Rule>) -> Option<Let> {

@@ -6,6 +6,7 @@
 //! Expressions are at most [`expr::MAX_EXPR_DEPTH`] deep, so later recursive passes are bounded.
 
 pub mod ast;
+mod broken;
 mod expr;
 mod items;
 mod prescan;
@@ -39,7 +40,9 @@ pub fn parse_file(file: FileId, text: &str) -> (ast::File, Vec<Diagnostic>) {
     let mut item_ends = Vec::new();
     let pre = prescan::prescan(file, text, &mut item_ends);
     if !pre.is_empty() {
-        return (ast::File::default(), pre);
+        // Nothing of the file is parsed, but the items it declares are still known by name.
+        let broken = broken::declared(file, text, 0, broken::ITEM);
+        return (ast::File { items: Vec::new(), broken }, pre);
     }
     let _guard = DETAIL_LOCK.lock().unwrap_or_else(PoisonError::into_inner);
     pest::set_error_detail(false);
@@ -55,9 +58,11 @@ pub fn parse_file(file: FileId, text: &str) -> (ast::File, Vec<Diagnostic>) {
     };
     let cx = Cx::new(file, text, 0);
     let mut items = Vec::new();
+    let mut broken = Vec::new();
     let mut pending = Vec::new();
     for p in parsed {
         items.extend(p.file.items);
+        broken.extend(p.file.broken);
         cx.diags.borrow_mut().extend(p.diags);
         pending.extend(p.pending);
     }
@@ -68,7 +73,7 @@ pub fn parse_file(file: FileId, text: &str) -> (ast::File, Vec<Diagnostic>) {
         }
         pest::set_error_detail(false);
     }
-    (ast::File { items }, cx.diags.into_inner())
+    (ast::File { items, broken }, cx.diags.into_inner())
 }
 
 /// Contiguous byte ranges of whole top-level items, one per thread.
@@ -154,14 +159,27 @@ impl<'t> Cx<'t> {
 
     /// A chunk the recovering grammar skipped: it is parsed again, after the whole file, with
     /// the rule it should have matched, to learn exactly where it breaks and what was expected.
-    fn recovered(&self, pair: Pair<'_, Rule>, strict: Rule) {
+    /// Returns what the chunk declares in its block (nothing, if it belongs in another block).
+    fn recovered(&self, pair: Pair<'_, Rule>, strict: Rule) -> Vec<ast::Broken> {
         let span = self.span(&pair);
         let chunk = pair.as_str();
         let first = chunk.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).next().unwrap_or("");
         if belongs_elsewhere(first, strict) {
-            return self.misplaced(span, chunk);
+            self.misplaced(span, chunk);
+            return Vec::new();
         }
         self.pending.borrow_mut().push(Pending { range: span.range(), strict });
+        let keywords = match strict {
+            Rule::item_strict => broken::ITEM,
+            Rule::agent_member_strict => broken::AGENT,
+            Rule::layer_decl_strict => broken::LAYER,
+            Rule::behavior_stmt_strict => broken::BEHAVIOR,
+            Rule::hardware_port_strict => broken::HARDWARE,
+            Rule::program_member_strict => broken::PROGRAM,
+            Rule::component_method_strict => broken::COMPONENT,
+            _ => &[],
+        };
+        broken::declared(self.file, chunk, span.start as usize, keywords)
     }
 
     fn reparse(&self, p: Pending) {
@@ -300,6 +318,10 @@ fn expected_list(error: &pest::error::Error<Rule>) -> Option<String> {
     if had_operator {
         items.push("an operator".to_string());
     }
+    if items.iter().any(|i| i == "an argument `name = value`") {
+        // An argument starts with its name (or `mirror`): the argument says it.
+        items.retain(|i| i != "an identifier" && i != "`mirror`");
+    }
     if items.iter().any(|i| i == "a type") {
         let builtins = ["`bool`", "`int`", "`real`", "`vec2`", "`vec3`", "`pose2`", "an identifier"];
         items.retain(|i| !builtins.contains(&i.as_str()));
@@ -380,7 +402,6 @@ pub(crate) fn is_keyword(word: &str) -> bool {
             | "fn"
             | "follows"
             | "hardware"
-            | "hold"
             | "if"
             | "inhibit"
             | "init"
