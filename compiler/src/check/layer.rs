@@ -410,6 +410,7 @@ pub fn check_layer<'a>(
     let (sensors, sensor_order) = crate::check::sensors::finish(&mut cx, layer);
     let used: Vec<(bool, Span)> = cx.sensors.iter().map(|s| (s.read, s.decl.name().span)).collect();
     crate::check::warnings::layer(cx.diags, layer, &actuators, &behaviors, env);
+    crate::check::writers::layer(env, cx.diags, &sensors, &actuators, &behaviors, &inhibitions);
     let LayerCx { states, locals, .. } = cx;
     let def = LayerDef {
         name: layer.name.name.clone(),
@@ -732,7 +733,7 @@ impl<'a> LayerCx<'a> {
             match stmt {
                 ast::BehaviorStmt::Let(l) => lets.push(self.let_binding(l)),
                 ast::BehaviorStmt::Activation(e, span) => {
-                    let t = self.expect(e, Ty::Real, "an activation");
+                    let t = self.activation(e);
                     self.reject_non_finite_constants(&t);
                     if let Some((_, first)) = &activation {
                         self.diags.push(
@@ -819,6 +820,18 @@ impl<'a> LayerCx<'a> {
             targets,
             span: b.span,
         }
+    }
+
+    /// An activation: a `real` (ints widen), or a `bool`, which means exactly what
+    /// `if cond { 1.0 } else { 0.0 }` means (the same typed expression, so the same code).
+    fn activation(&mut self, e: &ast::Expr) -> TExpr {
+        let t = self.expr(e);
+        if t.ty != Ty::Bool {
+            return self.coerce(t, Ty::Real, "an activation");
+        }
+        let span = t.span;
+        let real = |v| TExpr { kind: TExprKind::Real(v), ty: Ty::Real, span };
+        TExpr { kind: TExprKind::If(vec![(t, real(1.0))], Box::new(real(0.0))), ty: Ty::Real, span }
     }
 
     fn target(

@@ -10,6 +10,7 @@
 pub mod agents;
 pub mod builtins;
 pub mod consts;
+pub mod exclusive;
 pub mod expr;
 pub mod hardware;
 pub mod inhibition;
@@ -20,6 +21,7 @@ pub mod rust_names;
 pub mod sensors;
 pub mod siblings;
 pub mod warnings;
+pub mod writers;
 
 use crate::diagnostics::{Code, Diagnostic, Diagnostics};
 use crate::hir::*;
