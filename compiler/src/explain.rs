@@ -7,7 +7,8 @@
 //! `<!-- ... -->` lines (the annotations that `compiler/tests/language_doc.rs` checks the
 //! examples by) are left out, links inside the document show their text only, and the
 //! ```` ```nbh ```` fences stay. `compiler/tests/language_doc.rs` checks that every code of
-//! [`Code::ALL`] has an entry with prose, an example that gives that code, and a fix.
+//! [`Code::ALL`] has an entry with prose, an example that gives that code (except E0901, which no
+//! program gives), and a fix.
 
 use crate::diagnostics::Code;
 
@@ -195,7 +196,9 @@ two lines
         for &code in Code::ALL {
             let text = explanation(code).unwrap_or_else(|| panic!("no entry for {}", code.as_str()));
             assert!(text.starts_with(&format!("{}: {}\n\n", code.as_str(), code.title())), "{text}");
-            assert!(text.contains("```nbh\n"), "{}: no example", code.as_str());
+            // No program gives an internal compiler error, so it has no example.
+            let example_expected = code != Code::InternalError;
+            assert_eq!(text.contains("```nbh\n"), example_expected, "{}: example", code.as_str());
             assert!(text.contains("To fix it"), "{}: no fix", code.as_str());
             assert!(!text.contains("<!--"), "{}: annotation left in", code.as_str());
             assert!(!text.contains("](#"), "{}: link left in", code.as_str());

@@ -45,10 +45,12 @@ pub fn program(behaviors: usize) -> String {
             let _ =
                 writeln!(s, "            activation = w * (if rising {{ 1.0 }} else {{ 0.5 }}) + 0.1 * active(B{b})");
             s.push_str("                + (if calm { 0.05 } else { 0.0 });\n");
-            let _ = writeln!(s, "            speed <- [w, {b}.0 * 0.01, sin(active_time)] tau 0.{};", b % 9 + 1);
+            // Gains of unrelated writers sum to at most 1 (W0504).
+            let _ = writeln!(s, "            speed <- [w, {b}.0 * 0.01, sin(active_time)] tau 0.{};", b % 5 + 1);
             s.push_str("            let d = trend * w + 0.01 * out;\n");
             let _ = writeln!(s, "            gaze <- clamp(d * {b}.0, -1.0, 1.0);");
-            if b % 3 == 0 {
+            // B9 inhibits B0, so they never tie (W0506).
+            if b % 9 == 0 {
                 s.push_str("            command <- mode;\n");
             }
             s.push_str("        }\n");

@@ -27,6 +27,9 @@ fn the_readme_program_checks_clean() {
 /// Codes whose fix is a change outside the program (the file system), said in prose only.
 const FIX_IN_PROSE: &[Code] = &[Code::UseNotFound];
 
+/// Codes that no program gives (internal compiler errors): prose and "To fix it" only.
+const NO_EXAMPLE: &[Code] = &[Code::InternalError];
+
 #[test]
 fn every_code_has_an_entry_with_prose_an_example_and_a_fix() {
     let doc = read("docs/language.md");
@@ -96,10 +99,10 @@ fn entry(doc: &str, code: Code) -> Option<Entry> {
             paragraph_open = false;
         } else if !paragraph_open {
             paragraph_open = true;
-            if entry.examples.is_empty() {
-                entry.prose_before_examples += 1;
-            } else if line.starts_with("To fix it") {
+            if line.starts_with("To fix it") && (!entry.examples.is_empty() || NO_EXAMPLE.contains(&code)) {
                 entry.fix_after_first_example = true;
+            } else if entry.examples.is_empty() {
+                entry.prose_before_examples += 1;
             }
         }
         i += 1;
@@ -116,6 +119,15 @@ fn entry_problems(code: Code, entry: &Entry) -> Vec<String> {
         problems.push("no prose before the first example".to_string());
     }
     let codes_of = |expect: &str| expect.split(';').next().unwrap_or("").trim().to_string();
+    if NO_EXAMPLE.contains(&code) {
+        if !entry.examples.is_empty() {
+            problems.push("an example of a code that no program gives".to_string());
+        }
+        if !entry.fix_after_first_example {
+            problems.push("no \"To fix it\"".to_string());
+        }
+        return problems;
+    }
     match entry.examples.first() {
         None => problems.push("no example".to_string()),
         Some((expect, _)) if codes_of(expect) != code.as_str() => {

@@ -61,8 +61,11 @@ fn every_code_has_a_ui_case() {
             }
         }
     }
-    // E0424 comes from code generation, which UI tests do not run (see tests/codegen.rs).
-    let missing: Vec<&str> =
-        Code::ALL.iter().map(|c| c.as_str()).filter(|c| !seen.contains(c) && *c != "E0424").collect();
+    // No program gives an internal compiler error (E0901); `diagnostics.rs` tests its rendering.
+    let missing: Vec<&str> = Code::ALL
+        .iter()
+        .filter(|c| !seen.contains(c.as_str()) && **c != Code::InternalError)
+        .map(|c| c.as_str())
+        .collect();
     assert!(missing.is_empty(), "no UI case shows these codes: {missing:?}");
 }

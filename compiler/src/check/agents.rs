@@ -117,11 +117,14 @@ pub fn named_args(
             cx.diags.push(
                 Diagnostic::error(
                     Code::BadArguments,
-                    format!("`mirror {}` in {what}", a.name.name),
+                    format!("`mirror {}` where no mirror can be bound", a.name.name),
                     kw,
                     "no mirror to bind here",
                 )
-                .with_help("only a `part` binds mirrors of its agent; give parameters as `name = value`"),
+                .with_help(
+                    "only the arguments of a `part` bind mirrors (a program's root has no parent, a component has \
+                     no mirrors); give parameters as `name = value`",
+                ),
             );
             continue;
         }
@@ -242,7 +245,6 @@ pub fn check_agent(
                 .collect(),
         };
         let (param_args, bindings) = crate::check::parts::split(env, diags, part, child, &child_params, built);
-        let param_args: Vec<ast::NamedArg> = param_args.into_iter().cloned().collect();
         let mut cx = LayerCx::constant(env, diags, &params, "an agent argument");
         let args = named_args(&mut cx, &part.agent.name, &child_params, &param_args, part.span, "an agent argument");
         parts.push(PartDef { name: part.name.name.clone(), agent: child, args, bindings, span: part.span });

@@ -410,7 +410,7 @@ pub fn check_layer<'a>(
     let (sensors, sensor_order) = crate::check::sensors::finish(&mut cx, layer);
     let used: Vec<(bool, Span)> = cx.sensors.iter().map(|s| (s.read, s.decl.name().span)).collect();
     crate::check::warnings::layer(cx.diags, layer, &actuators, &behaviors, env);
-    crate::check::writers::layer(env, cx.diags, &sensors, &actuators, &behaviors, &inhibitions);
+    crate::check::writers::layer(env, cx.diags, layer, &sensors, &actuators, &behaviors, &inhibitions);
     let LayerCx { states, locals, .. } = cx;
     let def = LayerDef {
         name: layer.name.name.clone(),

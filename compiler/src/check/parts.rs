@@ -20,14 +20,14 @@ use crate::suggest;
 
 /// The arguments of `part`, whose agent is `child`, split into parameter arguments and mirror
 /// bindings.
-pub fn split<'p>(
+pub fn split(
     env: &Env,
     diags: &mut Diagnostics,
-    part: &'p ast::Part,
+    part: &ast::Part,
     child: AgentId,
     child_params: &[(String, Ty)],
     built: &[Option<AgentDef>],
-) -> (Vec<&'p ast::NamedArg>, Vec<(String, BindingSource)>) {
+) -> (Vec<ast::NamedArg>, Vec<(String, BindingSource)>) {
     let child_ast = env.g.agents[child.index()];
     let child_name = &child_ast.name.name;
     // The mirrors a parent may bind; unknown while the child is not checked (a part cycle).
@@ -68,7 +68,7 @@ pub fn split<'p>(
                 continue;
             }
             None => {
-                params.push(arg);
+                params.push(arg.clone());
                 continue;
             }
             Some(_) if is_unbound_mirror => {}
@@ -76,6 +76,10 @@ pub fn split<'p>(
                 let known = unbound.is_none() || ast::declares(top_broken, &["mirror"], name);
                 if !known {
                     diags.push(not_a_mirror(arg, child_name, unbound.as_deref().unwrap_or(&[]), is_param(name)));
+                }
+                // Reported; as the parameter it names, it is not also missing.
+                if is_param(name) {
+                    params.push(ast::NamedArg { mirror: None, ..arg.clone() });
                 }
                 continue;
             }

@@ -12,10 +12,12 @@
 //!   `priority` chain, with the chain's transitive pairs: `α_j ≤ 1 − â_k` when `k` inhibits `j`),
 //!   or when their activations are never above 0 at the same step (`exclusive.rs`: conditions on
 //!   the same `bool` or enum sensor, like `game == Game::Playing` and `game == Game::Set`).
-//! - W0504 and W0506 evaluate concrete *scenarios* with the inhibition rule: a set of unrelated
-//!   writers that do not exclude each other at `â = 1`, every other non-constant behavior at 0. A warning names a scenario that
-//!   the rule really produces, so it is never about something impossible under these
-//!   assumptions; a scenario that needs more than the greedy search finds is not reported.
+//! - W0504 and W0506 evaluate concrete *scenarios* with the inhibition rule: writers that do
+//!   not exclude each other at their largest desired activation (an upper bound: constants,
+//!   `if` branches, `min`, `max`, `ramp`; 1 otherwise), every other non-constant behavior at 0.
+//!   A warning names a scenario that the rule really produces, so it is never about something
+//!   impossible under these assumptions; W0504 picks the writers by a bounded branch and bound
+//!   search, so a scenario it does not reach within its budget is not reported.
 //!   Gains that depend on agent parameters are left out (they count as 0), and so are slaves:
 //!   their activation is their master's, and whether masters exclude each other is decided in
 //!   the masters' agent. An actuator with more than [`MAX_WRITERS`] writers is not checked.
@@ -28,10 +30,14 @@ use crate::check::consts;
 use crate::check::exclusive::{Guard, Guards};
 use crate::diagnostics::{Code, Diagnostic, Diagnostics};
 use crate::hir::*;
+use crate::parse::ast;
 use crate::span::Span;
 
 /// Actuators with more writers than this are not checked (the pair searches are quadratic).
 pub const MAX_WRITERS: usize = 256;
+/// How many inhibitors the scenario evaluations of one layer may look at in all; past it the
+/// remaining checks of the layer warn about nothing, so no input makes them slow.
+pub const WORK_BUDGET: usize = 1 << 22;
 
 /// Where a behavior occurs in the layer's inhibition statements.
 #[derive(Clone, Copy)]
@@ -55,6 +61,8 @@ struct Layer<'a> {
     guards: Vec<Guard>,
     /// Per behavior, the largest desired activation it can have (clamped to [0, 1]).
     most: Vec<f64>,
+    /// Statement members the scenario evaluations may still visit (see [`WORK_BUDGET`]).
+    budget: std::cell::Cell<usize>,
 }
 
 impl Layer<'_> {
@@ -75,17 +83,22 @@ impl Layer<'_> {
         })
     }
 
-    /// The final activation of `j` when the desired activations are `desired`.
+    /// The final activation of `j` when the desired activations are `desired`; 0 once the work
+    /// budget is spent (which can only hide a warning).
     fn final_activation(&self, j: usize, desired: &[f64]) -> f64 {
         let mut strongest: Option<f64> = None;
         for role in &self.roles[j] {
-            let m = match *role {
-                Role::Target(g) => self.inhibitions.groups[g].inhibitors.iter().map(|k| desired[k.index()]).fold(0.0, f64::max),
-                Role::Chain(c, p) if p > 0 => {
-                    self.inhibitions.chains[c][..p].iter().map(|k| desired[k.index()]).fold(0.0, f64::max)
-                }
+            let inhibitors = match *role {
+                Role::Target(g) => &self.inhibitions.groups[g].inhibitors[..],
+                Role::Chain(c, p) if p > 0 => &self.inhibitions.chains[c][..p],
                 _ => continue,
             };
+            let Some(left) = self.budget.get().checked_sub(inhibitors.len()) else {
+                self.budget.set(0);
+                return 0.0;
+            };
+            self.budget.set(left);
+            let m = inhibitors.iter().map(|k| desired[k.index()]).fold(0.0, f64::max);
             strongest = Some(strongest.map_or(m, |s: f64| s.max(m)));
         }
         match strongest {
@@ -94,17 +107,24 @@ impl Layer<'_> {
         }
     }
 
-    /// Desired activations of a scenario: the constants, `chosen` behaviors at the given values
-    /// (at most their largest), every other one at 0.
-    fn scenario(&self, chosen: &[(usize, f64)], desired: &mut [f64]) {
-        for (d, c) in desired.iter_mut().zip(&self.constant) {
-            *d = c.unwrap_or(0.0);
-        }
+    /// The desired activations of no scenario: the constants, every other one at 0.
+    fn base(&self) -> Vec<f64> {
+        self.constant.iter().map(|c| c.unwrap_or(0.0)).collect()
+    }
+
+    /// Runs `f` on the desired activations of a scenario: [`Self::base`] with the `chosen`
+    /// behaviors that are not constant at the given values (at most their largest).
+    fn scenario<T>(&self, chosen: &[(usize, f64)], desired: &mut [f64], f: impl FnOnce(&[f64]) -> T) -> T {
         for &(j, value) in chosen {
             if self.constant[j].is_none() {
                 desired[j] = value.min(self.most[j]);
             }
         }
+        let result = f(desired);
+        for &(j, _) in chosen {
+            desired[j] = self.constant[j].unwrap_or(0.0);
+        }
+        result
     }
 }
 
@@ -112,6 +132,7 @@ impl Layer<'_> {
 pub fn layer(
     env: &Env,
     diags: &mut Diagnostics,
+    layer_ast: &ast::Layer,
     sensors: &[SensorDef],
     actuators: &[ActuatorDef],
     behaviors: &[BehaviorDef],
@@ -138,9 +159,10 @@ pub fn layer(
     }
     let guards = behaviors.iter().map(|b| own(b).map_or_else(Guard::any, |a| cx.positive(a))).collect();
     let most = behaviors.iter().map(|b| own(b).map_or(1.0, |a| cx.most(a).clamp(0.0, 1.0))).collect();
-    let l = Layer { behaviors, inhibitions, constant, roles, guards, most };
-    never_wins(diags, &l);
-    let mut desired = vec![0.0; behaviors.len()];
+    let budget = std::cell::Cell::new(WORK_BUDGET);
+    let l = Layer { behaviors, inhibitions, constant, roles, guards, most, budget };
+    never_wins(diags, &l, layer_ast);
+    let mut desired = l.base();
     for (a, actuator) in actuators.iter().enumerate() {
         let writers: Vec<(usize, &TargetDef)> = behaviors
             .iter()
@@ -159,16 +181,28 @@ pub fn layer(
 }
 
 /// W0505: a behavior that a constant, fully active behavior inhibits.
-fn never_wins(diags: &mut Diagnostics, l: &Layer<'_>) {
+fn never_wins(diags: &mut Diagnostics, l: &Layer<'_>, layer_ast: &ast::Layer) {
+    let name_span = |b: &BehaviorDef| {
+        let decl = layer_ast.decls.iter().find_map(|d| match d {
+            ast::Decl::Behavior(x) if x.name.name == b.name => Some(x.name.span),
+            _ => None,
+        });
+        decl.unwrap_or(b.span)
+    };
     let full = |k: &BehaviorId| l.constant[k.index()].is_some_and(|c| c >= 1.0);
+    // Per statement, its first fully active inhibitor (for a chain: the first such member).
+    let group_full: Vec<Option<&BehaviorId>> =
+        l.inhibitions.groups.iter().map(|g| g.inhibitors.iter().find(|k| full(k))).collect();
+    let chain_full: Vec<Option<(usize, &BehaviorId)>> =
+        l.inhibitions.chains.iter().map(|c| c.iter().enumerate().find(|(_, k)| full(k))).collect();
     for (j, b) in l.behaviors.iter().enumerate() {
         // A constant 0 is W0503 already.
         if l.constant[j] == Some(0.0) {
             continue;
         }
         let silencer = l.roles[j].iter().find_map(|role| match *role {
-            Role::Target(g) => l.inhibitions.groups[g].inhibitors.iter().find(|k| full(k)),
-            Role::Chain(c, p) => l.inhibitions.chains[c][..p].iter().find(|k| full(k)),
+            Role::Target(g) => group_full[g],
+            Role::Chain(c, p) => chain_full[c].filter(|(at, _)| *at < p).map(|(_, k)| k),
             Role::Inhibitor(_) => None,
         });
         let Some(k) = silencer else { continue };
@@ -177,7 +211,7 @@ fn never_wins(diags: &mut Diagnostics, l: &Layer<'_>) {
             Diagnostic::warning(
                 Code::NeverWins,
                 format!("behavior `{}` can never act: `{}` inhibits it and is always fully active", b.name, k.name),
-                b.span,
+                name_span(b),
                 "never active",
             )
             .with_label(k.activation.as_ref().map_or(k.span, |a| a.span), format!("`{}` always wants 1", k.name))
@@ -211,16 +245,11 @@ fn overshoot(
     let free: Vec<(usize, f64)> =
         gains.iter().filter(|(j, _, _)| l.constant[*j].is_none()).map(|(j, tau, _)| (*j, tau * l.most[*j])).collect();
     let chosen: Vec<(usize, f64)> = strongest_set(l, free).into_iter().map(|j| (j, 1.0)).collect();
-    l.scenario(&chosen, desired);
-    let mut sum = 0.0;
-    let mut active: Vec<(usize, f64, f64, Span)> = Vec::new();
-    for &(j, tau, span) in &gains {
-        let alpha = l.final_activation(j, desired);
-        if alpha > 0.0 {
-            sum += tau * alpha;
-            active.push((j, tau, alpha, span));
-        }
-    }
+    let mut active: Vec<(usize, f64, f64, Span)> = l.scenario(&chosen, desired, |desired| {
+        let alphas = gains.iter().map(|&(j, tau, span)| (j, tau, l.final_activation(j, desired), span));
+        alphas.filter(|a| a.2 > 0.0).collect()
+    });
+    let sum: f64 = active.iter().map(|(_, tau, alpha, _)| tau * alpha).sum();
     if sum <= 1.0 + 1e-9 || active.len() < 2 {
         return;
     }
@@ -316,9 +345,10 @@ fn tie(diags: &mut Diagnostics, l: &Layer<'_>, actuator: &ActuatorDef, writers: 
                 (_, true) => vj,
                 _ => vi.min(vj),
             };
-            l.scenario(&[(i, both), (j, both)], desired);
-            let (ai, aj) = (l.final_activation(i, desired), l.final_activation(j, desired));
-            let strongest = writers.iter().map(|(k, _)| l.final_activation(*k, desired)).fold(0.0, f64::max);
+            let (ai, aj, strongest) = l.scenario(&[(i, both), (j, both)], desired, |desired| {
+                let strongest = writers.iter().map(|(k, _)| l.final_activation(*k, desired)).fold(0.0, f64::max);
+                (l.final_activation(i, desired), l.final_activation(j, desired), strongest)
+            });
             if ai != aj || ai < 0.5 || ai < strongest {
                 continue;
             }
