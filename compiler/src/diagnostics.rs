@@ -449,3 +449,44 @@ pub fn render_json(sources: &SourceMap, diagnostics: &[Diagnostic]) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_code_table_gives_each_code_one_severity() {
+        for &code in Code::ALL {
+            let want = match code.as_str().as_bytes()[0] {
+                b'W' => Severity::Warning,
+                _ if code == Code::InternalError => Severity::Bug,
+                _ => Severity::Error,
+            };
+            assert_eq!(code.severity(), want, "{}", code.as_str());
+            let d = Diagnostic::error(code, "m", Span::default(), "l");
+            assert_eq!(d.severity, want);
+            assert_eq!(d.is_error(), want != Severity::Warning, "{}", code.as_str());
+        }
+        let numbers: std::collections::BTreeSet<&str> = Code::ALL.iter().map(|c| &c.as_str()[1..]).collect();
+        assert_eq!(numbers.len(), Code::ALL.len(), "numbers are unique across letters");
+    }
+
+    #[test]
+    fn an_internal_error_renders_without_a_place_even_with_no_file() {
+        let d = Diagnostic::internal("code generation failed: oops");
+        assert_eq!((d.code, d.severity), (Code::InternalError, Severity::Bug));
+        let sources = SourceMap::new();
+        let text = render_human(&sources, std::slice::from_ref(&d), Color::Never);
+        assert_eq!(
+            text,
+            "bug[E0901]: internal compiler error: code generation failed: oops\n = note: this is a bug in the nbh \
+             compiler, not a mistake in the program\n = help: please report it, with the files that caused it\n\n"
+        );
+        let json: serde_json::Value = serde_json::from_str(render_json(&sources, &[d.clone()]).trim()).unwrap();
+        assert_eq!(json["severity"], "bug");
+        assert_eq!(json["code"], "E0901");
+        assert_eq!((json["file"].as_str(), json["line"].as_u64()), (Some(""), Some(0)));
+        assert_eq!(json["labels"].as_array().map(Vec::len), Some(0));
+        assert_eq!(summary(&[d]).as_deref(), Some("could not compile due to 1 error"));
+    }
+}

@@ -121,9 +121,9 @@ fn full_robot_model() {
     let walk = &g.agents[trunk].layers[0].behaviors[2];
     assert_eq!((walk.name.as_str(), walk.slaves), ("Walk", 4));
     // Player: every expanded edge, none reduced: chain of 6 (15) + chain of 3 (3, one shared)
-    // + 3 single edges.
+    // + 3 single edges + 7 of the two statements that keep the gait's writers apart (W0504).
     let player = g.agents.iter().find(|a| a.path == "team.player").expect("player");
-    assert_eq!(player.layers[0].inhibitions.len(), 20);
+    assert_eq!(player.layers[0].inhibitions.len(), 27);
 }
 
 #[test]

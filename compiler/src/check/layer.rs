@@ -914,3 +914,26 @@ impl<'a> LayerCx<'a> {
         Some(TargetDef { actuator: aid, value, tau, span: t.span })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    fn generated(activation: &str) -> String {
+        let src = format!(
+            "hardware {{ in flag: bool; }}\nagent A {{\n    layer main period 12 ms {{\n        input flag = flag;\n        \
+             actuator a: real = 0.0;\n        behavior B {{ activation = {activation}; a <- 1.0; }}\n    }}\n}}\n\
+             program P {{ root a: A; }}\n"
+        );
+        let mut memory = crate::loader::MemoryLoader::new([("a.nbh".to_string(), src)]);
+        let (checked, code) = crate::build_files(&["a.nbh".into()], &mut memory).unwrap();
+        assert!(checked.diagnostics.is_empty(), "{:?}", checked.diagnostics);
+        code.unwrap()
+    }
+
+    #[test]
+    fn a_bool_activation_is_the_if_of_one_and_zero() {
+        let plain = generated("flag");
+        assert_eq!(plain, generated("if flag { 1.0 } else { 0.0 }"), "the same generated code");
+        assert_eq!(generated("!flag"), generated("if !flag { 1.0 } else { 0.0 }"));
+        assert_ne!(plain, generated("if flag { 0.5 } else { 0.0 }"), "the comparison sees a difference");
+    }
+}

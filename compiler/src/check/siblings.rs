@@ -1,4 +1,4 @@
-//! Mirrors bound to an actuator of a sibling part: `part leg: Leg(pose = trunk.legs)`.
+//! Mirrors bound to an actuator of a sibling part: `part leg: Leg(mirror pose = trunk.legs)`.
 //!
 //! Guarantees (when no error is reported): the sibling is another part of the same parent; the
 //! named layer exists in it (without a name, its top layer); the actuator exists in that layer

@@ -251,7 +251,7 @@ pub struct PortRef {
 }
 
 /// `mirror gait: vec3 = gait;`, `mirror role: Role = tactics.role;`, or `mirror target: real;`
-/// (bound by each parent in its `part` declaration: `part knee: Joint(target = knee)`).
+/// (bound by each parent in its `part` declaration: `part knee: Joint(mirror target = knee)`).
 #[derive(Clone, Debug)]
 pub struct Mirror {
     pub name: Ident,
