@@ -482,7 +482,8 @@ mod tests {
             "bug[E0901]: internal compiler error: code generation failed: oops\n = note: this is a bug in the nbh \
              compiler, not a mistake in the program\n = help: please report it, with the files that caused it\n\n"
         );
-        let json: serde_json::Value = serde_json::from_str(render_json(&sources, &[d.clone()]).trim()).unwrap();
+        let json: serde_json::Value =
+            serde_json::from_str(render_json(&sources, std::slice::from_ref(&d)).trim()).unwrap();
         assert_eq!(json["severity"], "bug");
         assert_eq!(json["code"], "E0901");
         assert_eq!((json["file"].as_str(), json["line"].as_u64()), (Some(""), Some(0)));

@@ -1,7 +1,7 @@
 //! docs/language.md and the README stay true: every ```nbh block is checked, and must give exactly
 //! the diagnostic codes its `<!-- expect: ... -->` comment names (`clean` for none). Blocks marked
 //! `<!-- file: NAME -->` are support files that other blocks `use`. `<!-- expect: CODES; build -->`
-//! also generates the Rust, as `nbhc build` does (E0424 is only found there).
+//! also generates the Rust, as `nbhc build` does (a failure of code generation is only found there).
 //!
 //! The entries of §15.3 ("Every code"), which `nbhc explain` prints, are checked for their shape:
 //! one per code of `Code::ALL`, titled like the code table, with prose, an example that gives

@@ -652,7 +652,8 @@ fn masters(
                     .filter(|l| l.behaviors.iter().any(|x| x.name == m.behavior))
                     .collect();
                 let sibling_ast = env.g.agents[parent.parts[si].agent.index()];
-                let declared_broken = sibling_ast.layers.iter().any(|l| ast::declares(&l.broken, &["behavior"], &m.behavior));
+                let declared_broken =
+                    sibling_ast.layers.iter().any(|l| ast::declares(&l.broken, &["behavior"], &m.behavior));
                 match found.as_slice() {
                     // Its declaration failed to parse (reported).
                     [] if declared_broken => {}

@@ -131,7 +131,13 @@ impl Guards<'_> {
             TExprKind::Sensor(s) => self.sensor_is(*s, true, depth),
             TExprKind::Unary(UnaryOp::Not, inner) => match &inner.kind {
                 TExprKind::Sensor(s) => self.sensor_is(*s, false, depth),
-                TExprKind::Bool(b) => if *b { Guard::never() } else { Guard::any() },
+                TExprKind::Bool(b) => {
+                    if *b {
+                        Guard::never()
+                    } else {
+                        Guard::any()
+                    }
+                }
                 _ => Guard::any(),
             },
             TExprKind::Binary(BinaryOp::And, a, b) => self.holds(a, depth).and(self.holds(b, depth)),

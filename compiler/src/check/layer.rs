@@ -728,7 +728,8 @@ impl<'a> LayerCx<'a> {
         let mut lets = Vec::new();
         let mut targets: Vec<TargetDef> = Vec::new();
         let mut written: BTreeMap<ActuatorId, Span> = BTreeMap::new();
-        self.broken_lets = b.broken.iter().filter(|x| x.keyword == "let").filter_map(|x| x.name.clone()).map(|n| n.name).collect();
+        self.broken_lets =
+            b.broken.iter().filter(|x| x.keyword == "let").filter_map(|x| x.name.clone()).map(|n| n.name).collect();
         for stmt in &b.body {
             match stmt {
                 ast::BehaviorStmt::Let(l) => lets.push(self.let_binding(l)),

@@ -238,10 +238,8 @@ fn overshoot(
     desired: &mut [f64],
 ) {
     // Gains known at compile time; the others count as 0.
-    let gains: Vec<(usize, f64, Span)> = writers
-        .iter()
-        .filter_map(|(j, t)| Some((*j, consts::eval_real(t.tau.as_ref()?, env)?, t.span)))
-        .collect();
+    let gains: Vec<(usize, f64, Span)> =
+        writers.iter().filter_map(|(j, t)| Some((*j, consts::eval_real(t.tau.as_ref()?, env)?, t.span))).collect();
     let free: Vec<(usize, f64)> =
         gains.iter().filter(|(j, _, _)| l.constant[*j].is_none()).map(|(j, tau, _)| (*j, tau * l.most[*j])).collect();
     let chosen: Vec<(usize, f64)> = strongest_set(l, free).into_iter().map(|j| (j, 1.0)).collect();
@@ -322,13 +320,20 @@ fn strongest_set(l: &Layer<'_>, mut free: Vec<(usize, f64)>) -> Vec<usize> {
         }
         go(s, l, i + 1, sum);
     }
-    let mut search = Search { free: &free, rest: &rest, chosen: Vec::new(), best: (0.0, Vec::new()), budget: SEARCH_BUDGET };
+    let mut search =
+        Search { free: &free, rest: &rest, chosen: Vec::new(), best: (0.0, Vec::new()), budget: SEARCH_BUDGET };
     go(&mut search, l, 0, 0.0);
     search.best.1
 }
 
 /// W0506: two unrelated writers of a discrete actuator that can tie as its strongest writers.
-fn tie(diags: &mut Diagnostics, l: &Layer<'_>, actuator: &ActuatorDef, writers: &[(usize, &TargetDef)], desired: &mut [f64]) {
+fn tie(
+    diags: &mut Diagnostics,
+    l: &Layer<'_>,
+    actuator: &ActuatorDef,
+    writers: &[(usize, &TargetDef)],
+    desired: &mut [f64],
+) {
     for (x, &(i, ti)) in writers.iter().enumerate() {
         for &(j, tj) in &writers[x + 1..] {
             if l.exclude(i, j) {
