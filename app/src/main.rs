@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod dxl;
+mod gamecontroller;
 mod matches;
 mod penalty;
 mod run;
@@ -23,6 +24,8 @@ struct Cli {
 enum Command {
     /// Dynamixel tools: emulate a servo chain, scan a bus, read, write and ping servos.
     Dxl(dxl::DxlArgs),
+    /// A headless GameController on UDP: game states on a clock, referee commands on stdin.
+    Gamecontroller(gamecontroller::GameControllerArgs),
     /// Play a match in the simulator and print the result.
     Match(matches::MatchArgs),
     /// Penalty kicks of the home striker against the away goalie.
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
     };
     match cli.command {
         Command::Dxl(args) => dxl::run(args),
+        Command::Gamecontroller(args) => gamecontroller::run(args),
         Command::Match(args) => matches::run(args),
         Command::Penalty(args) => penalty::run(args),
         Command::Run(args) => run::run(args),

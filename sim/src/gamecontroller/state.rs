@@ -11,40 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::GameConfig;
 
-/// The primary game state, with its wire code (`STATE_*`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-pub enum GameState {
-    #[default]
-    Initial = 0,
-    Ready = 1,
-    Set = 2,
-    Playing = 3,
-    Finished = 4,
-}
-
-impl GameState {
-    /// The state of a wire code, if valid.
-    pub fn from_code(code: u8) -> Option<GameState> {
-        Some(match code {
-            0 => GameState::Initial,
-            1 => GameState::Ready,
-            2 => GameState::Set,
-            3 => GameState::Playing,
-            4 => GameState::Finished,
-            _ => return None,
-        })
-    }
-
-    /// Robots may walk (ready: to their positions; playing).
-    pub fn may_walk(self) -> bool {
-        matches!(self, GameState::Ready | GameState::Playing)
-    }
-
-    /// Robots may kick and dive.
-    pub fn may_kick(self) -> bool {
-        self == GameState::Playing
-    }
-}
+pub use nbh_net::gamecontroller::GameState;
 
 /// A side of the match. Home robots come first in the world's robot list; which goal a team
 /// defends depends on the half ([`Game::defends_negative_x`]).

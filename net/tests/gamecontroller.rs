@@ -1,9 +1,8 @@
 //! The GameController wire format: sizes and offsets of the reference, round trips, and a
 //! decoder that never panics on bad bytes.
 
-use nbh_sim::gamecontroller::packet::{PACKET_SIZE, PLAYERS, STATUS_SIZE};
-use nbh_sim::gamecontroller::{PacketError, RobotInfo, TeamInfo};
-use nbh_sim::{GameState, Packet, StatusMessage};
+use nbh_net::gamecontroller::packet::{PACKET_SIZE, PLAYERS, STATUS_SIZE};
+use nbh_net::gamecontroller::{GameState, Packet, PacketError, RobotInfo, StatusMessage, TeamInfo};
 use proptest::prelude::*;
 
 fn sample() -> Packet {
@@ -132,14 +131,14 @@ proptest! {
 }
 
 mod legacy_hl12 {
-    use nbh_sim::gamecontroller::PacketError;
-    use nbh_sim::gamecontroller::hl12::{HL_PACKET_SIZE, HL_PICKUP_OR_INCAPABLE, HL_RETURN_SIZE, HlPacket, HlReturn};
+    use nbh_net::gamecontroller::PacketError;
+    use nbh_net::gamecontroller::hl12::{HL_PACKET_SIZE, HL_PICKUP_OR_INCAPABLE, HL_RETURN_SIZE, HlPacket, HlReturn};
     use proptest::prelude::*;
 
     fn sample() -> HlPacket {
         let mut hsl = super::sample();
         hsl.teams[0].players[10] =
-            nbh_sim::gamecontroller::RobotInfo { penalty: 7, secs_till_unpenalised: 30, warnings: 1, cautions: 0 };
+            nbh_net::gamecontroller::RobotInfo { penalty: 7, secs_till_unpenalised: 30, warnings: 1, cautions: 0 };
         let mut p = HlPacket::from_hsl(&hsl);
         p.secondary_state_info = [1, 2, 3, 4];
         p.teams[1].coach_message[252] = 0xAB;

@@ -15,7 +15,7 @@
 //! booleans, return message code).
 
 use super::packet::{Packet, PacketError};
-use super::state::GameState;
+use super::GameState;
 
 /// Size of a v12 control message, bytes.
 pub const HL_PACKET_SIZE: usize = 688;

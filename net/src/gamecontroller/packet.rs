@@ -17,7 +17,7 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
-use super::state::GameState;
+use super::GameState;
 
 /// Size of a control message, bytes.
 pub const PACKET_SIZE: usize = 198;
