@@ -1,15 +1,46 @@
 //! `nbh tournament`: seeded games between two teams, sides swapped every other game, with the
 //! statistics behavior engineers compare teams by.
+//!
+//! Across machines: `--shard K/N` plays only the games k (0-based) with k % N == K − 1
+//! (round-robin, so every shard gets early and late seeds alike) and `--out FILE.jsonl` writes
+//! one JSON line per game with the tournament's setup and everything the statistics need
+//! (written atomically: the file appears whole or not at all). `nbh tournament merge FILES...`
+//! checks that the files are shards of one tournament (same setup, every game exactly once) and
+//! prints the text one run would have printed.
 
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use clap::Args;
-use nbh_app::game::{BusMode, MatchOptions, MatchOutcome, TeamName, VisionMode, play};
+use clap::{Args, Subcommand};
+use nbh_app::game::{BusMode, MatchOptions, TeamName, VisionMode, play};
+use nbh_runtime::output::AtomicFile;
 use nbh_sim::SimConfig;
+use serde::{Deserialize, Serialize};
 
 #[derive(Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct TournamentArgs {
+    #[command(subcommand)]
+    command: Option<TournamentCommand>,
+    #[command(flatten)]
+    play: PlayArgs,
+}
+
+#[derive(Subcommand)]
+enum TournamentCommand {
+    /// Merge the `--out` files of a tournament's shards and print its statistics.
+    Merge {
+        /// The shards' JSON-lines files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+}
+
+#[derive(Args)]
+struct PlayArgs {
     /// Team A (the home side in even games).
     #[arg(long, default_value = "nimbro", value_parser = TeamName::parse)]
     home: TeamName,
@@ -35,7 +66,60 @@ pub struct TournamentArgs {
     /// the Dynamixel bus master and emulator, byte by byte).
     #[arg(long, default_value = "direct", value_parser = BusMode::parse)]
     bus: BusMode,
+    /// Play only shard K of N (`3/10`): the games k with k % N == K − 1. Needs `--out`.
+    #[arg(long, value_parser = parse_shard)]
+    shard: Option<(usize, usize)>,
+    /// Write one JSON line per game to this file (for `nbh tournament merge`).
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
+
+/// `K/N` with 1 ≤ K ≤ N ≤ 100,000.
+fn parse_shard(text: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("`{text}`: a shard is K/N with 1 ≤ K ≤ N ≤ 100000, e.g. 3/10");
+    let (k, n) = text.split_once('/').ok_or_else(bad)?;
+    let (k, n) = (k.trim().parse::<usize>().map_err(|_| bad())?, n.trim().parse::<usize>().map_err(|_| bad())?);
+    if k == 0 || k > n || n > 100_000 {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+/// What makes two runs the same tournament (every shard's lines carry it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Setup {
+    home: String,
+    away: String,
+    games: usize,
+    seed: u64,
+    players: usize,
+    half_minutes: Option<f64>,
+    bus: String,
+}
+
+/// One game's line of a shard file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GameLine {
+    /// [`FORMAT`].
+    format: String,
+    setup: Setup,
+    /// The game's index, 0-based.
+    game: usize,
+    seed: u64,
+    /// Team A played home.
+    a_home: bool,
+    /// Goals, possession ticks, falls and seconds to the first touch of (home, away).
+    score: [u32; 2],
+    possession: [u64; 2],
+    falls: [u32; 2],
+    first_touch: [Option<f64>; 2],
+}
+
+const FORMAT: &str = "nbh-tournament-game/1";
+/// The largest shard file `merge` reads.
+const MAX_FILE: u64 = 256 << 20;
 
 /// Student's t quantile for a two-sided 95 % interval (normal beyond 30 degrees of freedom).
 fn t95(df: usize) -> f64 {
@@ -47,12 +131,49 @@ fn t95(df: usize) -> f64 {
 }
 
 pub fn run(args: TournamentArgs) -> ExitCode {
+    match args.command {
+        Some(TournamentCommand::Merge { files }) => merge(&files),
+        None => play_games(args.play),
+    }
+}
+
+fn bus_name(bus: BusMode) -> &'static str {
+    match bus {
+        BusMode::Direct => "direct",
+        BusMode::Emulated => "emulated",
+    }
+}
+
+fn play_games(args: PlayArgs) -> ExitCode {
     let (a, b) = (args.home, args.away);
     let bus = args.bus;
     if !(2..=100_000).contains(&args.games) || !(1..=64).contains(&args.jobs) || !(1..=11).contains(&args.players) {
         eprintln!("error: --games must be 2 to 100000, --jobs 1 to 64, --players 1 to 11");
         return ExitCode::from(2);
     }
+    let (shard, of) = args.shard.unwrap_or((1, 1));
+    if args.shard.is_some() && args.out.is_none() {
+        eprintln!("error: --shard needs --out FILE.jsonl (the shard's games, for `nbh tournament merge`)");
+        return ExitCode::from(2);
+    }
+    // Opened before the first game, so a bad path fails at once.
+    let mut out = match args.out.as_deref().map(AtomicFile::create).transpose() {
+        Ok(out) => out,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let setup = Setup {
+        home: a.name().into(),
+        away: b.name().into(),
+        games: args.games,
+        seed: args.seed,
+        players: args.players,
+        half_minutes: args.half_minutes,
+        bus: bus_name(bus).into(),
+    };
+    let mine: Vec<usize> = (0..args.games).filter(|k| k % of == shard - 1).collect();
     let config = SimConfig::kid_size();
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
@@ -67,25 +188,32 @@ pub fn run(args: TournamentArgs) -> ExitCode {
         bus,
         vision: VisionMode::Simulated,
     };
-    // Each game: (index, A's goals, B's goals, outcome seen from A).
-    let results: Vec<Result<(usize, MatchOutcome, bool), String>> = std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..args.jobs.min(args.games))
+    let results: Vec<Result<GameLine, String>> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..args.jobs.min(mine.len()))
             .map(|_| {
                 scope.spawn(|| {
-                    let mut mine = Vec::new();
+                    let mut lines = Vec::new();
                     loop {
-                        let k = next.fetch_add(1, Ordering::Relaxed);
-                        if k >= args.games {
-                            break;
-                        }
+                        let Some(&k) = mine.get(next.fetch_add(1, Ordering::Relaxed)) else { break };
                         // Sides swap every other game.
                         let a_home = k.is_multiple_of(2);
                         let (home, away) = if a_home { (a, b) } else { (b, a) };
-                        mine.push(play(&config, home, away, &options(k)).map(|o| (k, o, a_home)));
+                        let options = options(k);
+                        lines.push(play(&config, home, away, &options).map(|o| GameLine {
+                            format: FORMAT.into(),
+                            setup: setup.clone(),
+                            game: k,
+                            seed: options.seed,
+                            a_home,
+                            score: o.score,
+                            possession: o.possession,
+                            falls: o.falls,
+                            first_touch: o.first_touch,
+                        }));
                         let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                        eprint!("\rgames {d}/{}", args.games);
+                        eprint!("\rgames {d}/{}", mine.len());
                     }
-                    mine
+                    lines
                 })
             })
             .collect();
@@ -102,7 +230,105 @@ pub fn run(args: TournamentArgs) -> ExitCode {
             }
         }
     }
-    games.sort_by_key(|(k, _, _)| *k);
+    games.sort_by_key(|g| g.game);
+    if let Some(file) = out.as_mut() {
+        let written = games.iter().try_for_each(|g| {
+            let line = serde_json::to_string(g).expect("a game line serialises");
+            writeln!(file, "{line}")
+        });
+        if let Err(e) = written {
+            eprintln!("error: {}", file.error(e));
+            return ExitCode::from(2);
+        }
+    }
+    if let Some(file) = out
+        && let Err(e) = file.commit()
+    {
+        eprintln!("error: {e}");
+        return ExitCode::from(2);
+    }
+    if args.shard.is_some() {
+        let path = args.out.as_deref().unwrap_or(Path::new("")).display();
+        println!("shard {shard}/{of}: {} of {} games written to {path}", games.len(), args.games);
+        println!("merge the shards' files with `nbh tournament merge FILES...`");
+    } else {
+        print!("{}", report(&setup, &games));
+    }
+    ExitCode::SUCCESS
+}
+
+/// Reads, checks and merges shard files; prints the statistics of the whole tournament.
+fn merge(files: &[PathBuf]) -> ExitCode {
+    match merged(files) {
+        Ok((setup, games)) => {
+            print!("{}", report(&setup, &games));
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn merged(files: &[PathBuf]) -> Result<(Setup, Vec<GameLine>), String> {
+    let mut first: Option<(Setup, String)> = None;
+    let mut games: BTreeMap<usize, (GameLine, String)> = BTreeMap::new();
+    for path in files {
+        let size = std::fs::metadata(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?.len();
+        if size > MAX_FILE {
+            return Err(format!("{} has {size} bytes; a shard file is at most {MAX_FILE}", path.display()));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        for (n, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+            let at = format!("{}:{}", path.display(), n + 1);
+            let g: GameLine = serde_json::from_str(line).map_err(|e| {
+                format!("{at}: not a game line of `nbh tournament --out` ({e}); give only the shards' --out files")
+            })?;
+            if g.format != FORMAT {
+                return Err(format!("{at}: format `{}`, this nbh reads `{FORMAT}`", g.format));
+            }
+            match &first {
+                None => first = Some((g.setup.clone(), at.clone())),
+                Some((setup, from)) if *setup != g.setup => {
+                    return Err(format!(
+                        "{at} is from another tournament than {from} ({:?} vs {:?}): merge only the shards of one run",
+                        g.setup, setup
+                    ));
+                }
+                Some(_) => {}
+            }
+            let s = &g.setup;
+            if g.game >= s.games {
+                return Err(format!("{at}: game {} is outside the tournament's {} games", g.game, s.games));
+            }
+            if g.seed != s.seed.wrapping_add(g.game as u64) || g.a_home != g.game.is_multiple_of(2) {
+                return Err(format!("{at}: game {} has the wrong seed or sides: the file was edited or is corrupt", g.game));
+            }
+            if let Some((_, other)) = games.get(&g.game) {
+                return Err(format!("game {} is in {other} and in {at} (the same shard given twice?)", g.game));
+            }
+            games.insert(g.game, (g, at));
+        }
+    }
+    let Some((setup, _)) = first else {
+        return Err("the files hold no games".into());
+    };
+    let missing: Vec<String> = (0..setup.games).filter(|k| !games.contains_key(k)).map(|k| k.to_string()).collect();
+    if !missing.is_empty() {
+        let shown = missing.iter().take(10).cloned().collect::<Vec<_>>().join(", ");
+        return Err(format!(
+            "{} of the {} games are missing (games {shown}{}): a shard did not finish or its file was not given",
+            missing.len(),
+            setup.games,
+            if missing.len() > 10 { ", ..." } else { "" }
+        ));
+    }
+    Ok((setup, games.into_values().map(|(g, _)| g).collect()))
+}
+
+/// The statistics of `games` (sorted by index), as one run prints them.
+fn report(setup: &Setup, games: &[GameLine]) -> String {
     let (mut wins, mut draws, mut losses) = (0, 0, 0);
     let (mut goals_a, mut goals_b) = (0u64, 0u64);
     let mut diffs = Vec::new();
@@ -111,10 +337,10 @@ pub fn run(args: TournamentArgs) -> ExitCode {
     let (mut touch_a, mut touch_b) = (Vec::new(), Vec::new());
     // Home minus away goals, whoever plays home: shows a side bias (e.g. in same-team runs).
     let mut home_minus_away = 0i64;
-    for (_, o, a_home) in &games {
-        home_minus_away += i64::from(o.score[0]) - i64::from(o.score[1]);
-        let (ia, ib) = if *a_home { (0, 1) } else { (1, 0) };
-        let (ga, gb) = (o.score[ia], o.score[ib]);
+    for g in games {
+        home_minus_away += i64::from(g.score[0]) - i64::from(g.score[1]);
+        let (ia, ib) = if g.a_home { (0, 1) } else { (1, 0) };
+        let (ga, gb) = (g.score[ia], g.score[ib]);
         goals_a += u64::from(ga);
         goals_b += u64::from(gb);
         diffs.push(f64::from(ga) - f64::from(gb));
@@ -123,38 +349,105 @@ pub fn run(args: TournamentArgs) -> ExitCode {
             std::cmp::Ordering::Equal => draws += 1,
             std::cmp::Ordering::Less => losses += 1,
         }
-        poss_a += o.possession[ia];
-        poss_all += o.possession[0] + o.possession[1];
-        falls_a += u64::from(o.falls[ia]);
-        falls_b += u64::from(o.falls[ib]);
-        touch_a.extend(o.first_touch[ia]);
-        touch_b.extend(o.first_touch[ib]);
+        poss_a += g.possession[ia];
+        poss_all += g.possession[0] + g.possession[1];
+        falls_a += u64::from(g.falls[ia]);
+        falls_b += u64::from(g.falls[ib]);
+        touch_a.extend(g.first_touch[ia]);
+        touch_b.extend(g.first_touch[ib]);
     }
     let n = diffs.len() as f64;
     let mean = diffs.iter().sum::<f64>() / n;
     let var = diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
-    let half = t95(diffs.len() - 1) * (var / n).sqrt();
+    let half = t95(diffs.len().saturating_sub(1)) * (var / n).sqrt();
     let avg = |v: &[f64]| if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
-    println!(
-        "tournament: {} vs {}, {} games, {} v {}, seeds {}..{}",
-        a.name(),
-        b.name(),
-        games.len(),
-        args.players,
-        args.players,
-        args.seed,
-        args.seed.wrapping_add(games.len() as u64 - 1)
-    );
-    println!("{}: {wins} wins, {draws} draws, {losses} losses", a.name());
-    println!("goals: {} {goals_a}, {} {goals_b}", a.name(), b.name());
-    println!("goal difference: mean {mean:+.2}, 95% CI [{:+.2}, {:+.2}]", mean - half, mean + half);
-    println!(
-        "possession ({} touched the ball last): {:.1} %",
-        a.name(),
-        if poss_all == 0 { 0.0 } else { 100.0 * poss_a as f64 / poss_all as f64 }
-    );
-    println!("falls per game: {} {:.2}, {} {:.2}", a.name(), falls_a as f64 / n, b.name(), falls_b as f64 / n);
-    println!("time to first touch: {} {:.1} s, {} {:.1} s", a.name(), avg(&touch_a), b.name(), avg(&touch_b));
-    println!("by side: home − away goals, mean {:+.2} per game", home_minus_away as f64 / n);
-    ExitCode::SUCCESS
+    let (a, b) = (&setup.home, &setup.away);
+    let possession = if poss_all == 0 { 0.0 } else { 100.0 * poss_a as f64 / poss_all as f64 };
+    let last_seed = setup.seed.wrapping_add((games.len() as u64).saturating_sub(1));
+    let p = setup.players;
+    [
+        format!("tournament: {a} vs {b}, {} games, {p} v {p}, seeds {}..{last_seed}", games.len(), setup.seed),
+        format!("{a}: {wins} wins, {draws} draws, {losses} losses"),
+        format!("goals: {a} {goals_a}, {b} {goals_b}"),
+        format!("goal difference: mean {mean:+.2}, 95% CI [{:+.2}, {:+.2}]", mean - half, mean + half),
+        format!("possession ({a} touched the ball last): {possession:.1} %"),
+        format!("falls per game: {a} {:.2}, {b} {:.2}", falls_a as f64 / n, falls_b as f64 / n),
+        format!("time to first touch: {a} {:.1} s, {b} {:.1} s", avg(&touch_a), avg(&touch_b)),
+        format!("by side: home − away goals, mean {:+.2} per game", home_minus_away as f64 / n),
+    ]
+    .iter()
+    .map(|line| format!("{line}\n"))
+    .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_are_k_of_n() {
+        assert_eq!(parse_shard("3/10"), Ok((3, 10)));
+        assert_eq!(parse_shard("1/1"), Ok((1, 1)));
+        for bad in ["0/3", "4/3", "3", "a/b", "1/100001", ""] {
+            assert!(parse_shard(bad).unwrap_err().contains("K/N"), "{bad}");
+        }
+    }
+
+    fn line(game: usize) -> GameLine {
+        GameLine {
+            format: FORMAT.into(),
+            setup: Setup {
+                home: "a".into(),
+                away: "b".into(),
+                games: 3,
+                seed: 10,
+                players: 2,
+                half_minutes: Some(0.5),
+                bus: "direct".into(),
+            },
+            game,
+            seed: 10 + game as u64,
+            a_home: game % 2 == 0,
+            score: [game as u32, 1],
+            possession: [3, 4],
+            falls: [1, 0],
+            first_touch: [Some(1.25), None],
+        }
+    }
+
+    fn write(name: &str, lines: &[GameLine]) -> PathBuf {
+        let path = std::env::temp_dir().join(format!("nbh-merge-{}-{name}.jsonl", std::process::id()));
+        let text: String = lines.iter().map(|g| serde_json::to_string(g).unwrap() + "\n").collect();
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    #[test]
+    fn merge_checks_that_the_shards_belong_together() {
+        let a = write("a", &[line(0), line(2)]);
+        let b = write("b", &[line(1)]);
+        let (setup, games) = merged(&[b.clone(), a.clone()]).unwrap();
+        assert_eq!(games.iter().map(|g| g.game).collect::<Vec<_>>(), [0, 1, 2]);
+        assert_eq!(report(&setup, &games).lines().next(), Some("tournament: a vs b, 3 games, 2 v 2, seeds 10..12"));
+        let e = merged(std::slice::from_ref(&a)).unwrap_err();
+        assert!(e.contains("1 of the 3 games are missing (games 1)"), "{e}");
+        let e = merged(&[a.clone(), b.clone(), b.clone()]).unwrap_err();
+        assert!(e.contains("game 1 is in") && e.contains("given twice"), "{e}");
+        let mut other = line(1);
+        other.setup.seed = 11;
+        other.seed = 12;
+        let c = write("c", &[other]);
+        assert!(merged(&[a.clone(), c.clone()]).unwrap_err().contains("another tournament"));
+        let mut edited = line(1);
+        edited.seed = 99;
+        let d = write("d", &[edited]);
+        assert!(merged(&[a.clone(), d.clone()]).unwrap_err().contains("wrong seed"));
+        let junk = std::env::temp_dir().join(format!("nbh-merge-{}-junk.jsonl", std::process::id()));
+        std::fs::write(&junk, "{\"x\": 1}\n").unwrap();
+        assert!(merged(std::slice::from_ref(&junk)).unwrap_err().contains(":1: not a game line"));
+        assert!(merged(&[PathBuf::from("/no/such/shard.jsonl")]).unwrap_err().contains("cannot read"));
+        for p in [a, b, c, d, junk] {
+            let _ = std::fs::remove_file(p);
+        }
+    }
 }

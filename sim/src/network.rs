@@ -5,12 +5,21 @@
 //! then send order); a message is delivered at most once to each teammate, never to its sender
 //! or to the other team, and never before `latency` has passed; messages that are too large or
 //! that find the queue full are refused with an error and counted, never silently lost.
+//!
+//! The network carries bytes: the simulated robots send the team messages of `nbh_net` (the
+//! same codec, HMAC tag included, that robots send over UDP), signed with keys derived from
+//! [`SIM_TEAM_SECRET`].
 
 use std::collections::BTreeMap;
 use std::fmt;
 
 use crate::config::NetworkConfig;
 use crate::rng::Rng;
+
+/// The secret the simulated robots derive their team keys from (`nbh_net::team::TeamKey::derive`
+/// with the team number). Public by design: a simulation has nothing to protect, and robots take
+/// their secret from their own config.
+pub const SIM_TEAM_SECRET: &[u8] = b"nbh simulated team network";
 
 /// A delivered message.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -7,9 +7,11 @@
 //! percepts (one frame from the [`Vision`](super::Vision) seam when any camera port is due); the
 //! self-localization stand-in ([`LocalizationStandIn`]); the GameController's newest packet and
 //! the player number; the teammates' newest [`TeamMessage`]s (the network is drained every tick,
-//! as a robot's receive thread would, and the port filled when due). Out: the `RobotCommand` (walk,
-//! kick with the program's strength, dive, gaze) every tick, and, for a program that writes any
-//! of the `tell_*` ports, a team message every 96 ms with its `role` and `tell_*` outputs.
+//! as a robot's receive thread would, each datagram checked by `nbh_net`'s [`Receiver`], and the
+//! port filled when due). Out: the `RobotCommand` (walk, kick with the program's strength, dive,
+//! gaze) every tick, and, for a program that writes any of the `tell_*` ports, a team message
+//! every 96 ms with its `role` and `tell_*` outputs, encoded and signed by `nbh_net` (the same
+//! bytes a robot sends over UDP; key from [`SIM_TEAM_SECRET`]).
 //!
 //! Guarantees: deterministic (seeded noise, logical time); calls the world's noisy sensors in a
 //! fixed order (IMU, then camera) and only when due, so a program's results depend only on what it
@@ -23,15 +25,15 @@ use nbh_runtime::robot::{
 };
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_runtime::{Pose2, Vec2};
+use nbh_net::team::{MAX_PLAYER, Receiver, TeamKey, TeamMessage};
+use nbh_sim::network::SIM_TEAM_SECRET;
 use nbh_sim::rng::Rng;
 use nbh_sim::{Kick, Packet, RobotCommand, RobotState};
 
-use super::{Brain, BrainSetup, Hardware, ServoBank, TeamMessage};
+use super::{Brain, BrainSetup, Hardware, ServoBank};
 
 /// A team message every this many ticks (96 ms, about 10 Hz as HL teams send).
 const MESSAGE_TICKS: u64 = 8;
-/// Player numbers a team message may carry.
-const PLAYERS: usize = 11;
 
 /// The interface's ports the adapter serves, each with the program's use of it (`None`: unused).
 #[derive(Clone, Copy, Debug, Default)]
@@ -122,16 +124,40 @@ impl LocalizationStandIn {
     }
 }
 
-/// The newest message of each teammate, by player number − 1, with its sending tick.
-#[derive(Clone, Copy, Debug, Default)]
+/// A received team message is dropped when it arrived this much later than the sender's fastest
+/// delivery (far above the simulated network's latency and jitter).
+const MAX_MESSAGE_AGE_MS: u32 = 1_000;
+
+/// The team-message receiver of one robot and the newest message of each teammate (by player
+/// number − 1, with its sending tick).
+#[derive(Clone, Debug, Default)]
 struct MateTable {
-    newest: [Option<(u64, TeamMessage)>; PLAYERS],
+    /// Made on the first tick, when the robot's team and number are known.
+    receiver: Option<Receiver>,
+    newest: [Option<(u64, TeamMessage)>; MAX_PLAYER as usize],
+}
+
+/// Logical milliseconds of tick `tick` (the simulated robots' shared clock).
+fn millis(tick: u64, dt: f64) -> u32 {
+    (tick as f64 * dt * 1000.0).round() as u64 as u32
 }
 
 impl MateTable {
-    /// Keeps the newest valid message of each player (`sent` orders them; bad bytes are dropped).
-    fn receive(&mut self, sent: u64, bytes: &[u8]) {
-        let Ok(m) = TeamMessage::decode(bytes) else { return };
+    /// The receiver of player `number` of team `team` (the simulated network's key).
+    fn open(&mut self, team: u8, number: u8) -> &mut Receiver {
+        self.receiver.get_or_insert_with(|| {
+            let key = TeamKey::derive(SIM_TEAM_SECRET, team).expect("the simulator's team secret is long enough");
+            Receiver::new(team, number, key, MAX_MESSAGE_AGE_MS)
+        })
+    }
+
+    /// Keeps the newest accepted message of each player (its time orders them; whatever the
+    /// receiver drops is counted there).
+    fn receive(&mut self, now: u64, dt: f64, bytes: &[u8]) {
+        let Some(receiver) = self.receiver.as_mut() else { return };
+        let Ok(accepted) = receiver.accept(bytes, millis(now, dt)) else { return };
+        let m = accepted.message;
+        let sent = (f64::from(m.time_ms) / (dt * 1000.0)).round() as u64;
         let slot = &mut self.newest[usize::from(m.player - 1)];
         if slot.is_none_or(|(newest, _)| newest <= sent) {
             *slot = Some((sent, m));
@@ -173,6 +199,8 @@ pub struct InterfaceBrain {
     servos: Option<ServoBank>,
     localization: LocalizationStandIn,
     mates: MateTable,
+    /// The sequence number of the next team message.
+    sequence: u32,
     /// Bus cycles that failed (emulated bus only).
     bus_failures: u64,
 }
@@ -197,6 +225,7 @@ impl InterfaceBrain {
             servos,
             localization: LocalizationStandIn::new(setup.seed, setup.robot),
             mates: MateTable::default(),
+            sequence: 0,
             bus_failures: 0,
         })
     }
@@ -269,11 +298,16 @@ impl InterfaceBrain {
         }
     }
 
-    /// The team message of this tick, from the program's outputs.
-    fn message(&self, number: u8) -> TeamMessage {
+    /// The team message of this tick, from the program's outputs. The interface has no ports yet
+    /// for the pose covariance, the ball velocity and the ball-control claim: they go out as 0
+    /// ("not given").
+    fn message(&self, team: u8, number: u8, time_ms: u32) -> TeamMessage {
         let out = &*self.outputs;
         TeamMessage {
+            team,
             player: number,
+            sequence: self.sequence,
+            time_ms,
             role: match out.role {
                 Role::Striker => 0,
                 Role::Defender => 1,
@@ -285,6 +319,7 @@ impl InterfaceBrain {
             ball: [out.tell_ball.x as f32, out.tell_ball.y as f32],
             ball_conf: out.tell_ball_conf as f32,
             time_to_ball: out.tell_time_to_ball.min(999.0) as f32,
+            ..TeamMessage::default()
         }
     }
 }
@@ -337,15 +372,23 @@ impl Brain for InterfaceBrain {
     fn think(&mut self, hw: &mut Hardware<'_>, robot: usize, trace: Option<&mut TraceRecorder>) -> RobotCommand {
         let Some(state) = hw.world.robot(robot) else { return RobotCommand::default() };
         let tick = hw.world.tick();
+        let dt = hw.world.config().dt;
+        let team = hw.world.config().game.team_numbers[state.team.index()];
         // The network is drained every tick (a robot's receive thread); `mates` is filled when due.
+        self.mates.open(team, state.number);
         while let Some(message) = hw.network.receive(robot, tick) {
-            self.mates.receive(message.sent, &message.bytes);
+            self.mates.receive(tick, dt, &message.bytes);
         }
         self.sense(hw, robot, &state);
         self.program.step(&self.inputs, &mut self.outputs, trace);
         if self.schedule.tells && tick % MESSAGE_TICKS == robot as u64 % MESSAGE_TICKS {
+            let key = self.mates.receiver.as_ref().map(Receiver::key);
+            let bytes = key.map(|key| self.message(team, state.number, millis(tick, dt)).encode(key));
             // A refused send (queue full) is counted by the network; the next one follows.
-            let _ = hw.network.send(robot, tick, &self.message(state.number).encode());
+            if let Some(bytes) = bytes {
+                let _ = hw.network.send(robot, tick, &bytes);
+            }
+            self.sequence = self.sequence.wrapping_add(1);
         }
         command(&self.outputs)
     }
@@ -535,9 +578,11 @@ mod tests {
         // Robot 0 sends on ticks 0 and 8 to its one teammate.
         assert_eq!(bench.network.stats().queued, 2);
         let mut mates = MateTable::default();
+        mates.open(1, 2);
         while let Some(m) = bench.network.receive(1, 100) {
-            mates.receive(m.sent, &m.bytes);
+            mates.receive(100, 0.012, &m.bytes);
         }
+        assert_eq!(mates.receiver.as_ref().map(|r| r.counts().accepted), Some(2));
         let mut got = [Mate::default(); MATES];
         mates.fill(2, 100, 0.012, &mut got);
         assert!(got[0].valid && !got[1].valid);

@@ -7,7 +7,6 @@
 //! the packets and messages it received; it never reads a clock.
 
 mod interface;
-mod message;
 mod servos;
 
 use nbh_runtime::robot::TeamProgram;
@@ -15,7 +14,8 @@ use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_sim::{Packet, Percepts, RobotCommand, SimNetwork, World};
 
 pub use interface::{InterfaceBrain, LocalizationStandIn};
-pub use message::{MESSAGE_SIZE, TeamMessage};
+/// The team message is `nbh_net`'s, the one codec of robots and the simulator.
+pub use nbh_net::team::{MESSAGE_SIZE, TeamMessage};
 pub use servos::{BusMode, ServoBank, ServoReading};
 
 /// A team that can play: a program directory of `behaviors/programs/` written against the robot

@@ -177,6 +177,11 @@ impl Receiver {
         Ok(Accepted { message, age_ms })
     }
 
+    /// The key messages of this team are signed with (a sender signs with the same key).
+    pub fn key(&self) -> &TeamKey {
+        &self.key
+    }
+
     /// What was accepted and dropped so far.
     pub fn counts(&self) -> Counts {
         self.counts
