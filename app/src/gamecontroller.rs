@@ -104,7 +104,8 @@ pub fn run(args: GameControllerArgs) -> ExitCode {
         }
         config.half_duration = m * 60.0;
     }
-    let out_addr = if args.broadcast.is_ipv4() { SocketAddr::from(([0, 0, 0, 0], 0)) } else { "[::]:0".parse().expect("address") };
+    let out_addr =
+        if args.broadcast.is_ipv4() { SocketAddr::from(([0, 0, 0, 0], 0)) } else { "[::]:0".parse().expect("address") };
     let (sender, mut listener) = match (Endpoint::bind(out_addr), Endpoint::bind(args.listen)) {
         (Ok(s), Ok(l)) => (s, l),
         (Err(e), _) => {
@@ -112,14 +113,21 @@ pub fn run(args: GameControllerArgs) -> ExitCode {
             return ExitCode::from(2);
         }
         (_, Err(e)) => {
-            eprintln!("error: cannot listen for robots on {}: {e} (another GameController running? try --listen with another port)", args.listen);
+            eprintln!(
+                "error: cannot listen for robots on {}: {e} (another GameController running? try --listen with another port)",
+                args.listen
+            );
             return ExitCode::from(2);
         }
     };
     let listening = listener.local_addr().map_or_else(|_| args.listen.to_string(), |a| a.to_string());
     let mut controller = Controller::new(&config, TICK.as_secs_f64(), args.players);
     let mut out = std::io::stdout();
-    let _ = writeln!(out, "gamecontroller: teams {} and {}, broadcasting to {}, listening on {listening}", args.teams[0], args.teams[1], args.broadcast);
+    let _ = writeln!(
+        out,
+        "gamecontroller: teams {} and {}, broadcasting to {}, listening on {listening}",
+        args.teams[0], args.teams[1], args.broadcast
+    );
     let _ = writeln!(out, "{}", controller.status());
     let _ = out.flush();
 

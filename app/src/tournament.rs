@@ -303,7 +303,10 @@ fn merged(files: &[PathBuf]) -> Result<(Setup, Vec<GameLine>), String> {
                 return Err(format!("{at}: game {} is outside the tournament's {} games", g.game, s.games));
             }
             if g.seed != s.seed.wrapping_add(g.game as u64) || g.a_home != g.game.is_multiple_of(2) {
-                return Err(format!("{at}: game {} has the wrong seed or sides: the file was edited or is corrupt", g.game));
+                return Err(format!(
+                    "{at}: game {} has the wrong seed or sides: the file was edited or is corrupt",
+                    g.game
+                ));
             }
             if let Some((_, other)) = games.get(&g.game) {
                 return Err(format!("game {} is in {other} and in {at} (the same shard given twice?)", g.game));

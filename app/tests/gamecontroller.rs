@@ -79,7 +79,14 @@ fn a_headless_gamecontroller_follows_the_referee_on_loopback() {
     assert_eq!((p.state, p.teams[0].team_number, p.teams[1].team_number), (GameState::Initial, 12, 34));
     assert_eq!(p.secs_remaining, 60);
 
-    let status = StatusMessage { player_num: 3, team_num: 12, fallen: true, pose: [100.0, 0.0, 0.5], ball_age: 2.0, ball: [0.0; 2] };
+    let status = StatusMessage {
+        player_num: 3,
+        team_num: 12,
+        fallen: true,
+        pose: [100.0, 0.0, 0.5],
+        ball_age: 2.0,
+        ball: [0.0; 2],
+    };
     robot.send_to(&status.encode(), listen).unwrap();
     robot.send_to(b"not a status message", listen).unwrap();
     line_with(&lines, "robot 12#3 heard from");

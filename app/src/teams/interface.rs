@@ -18,6 +18,7 @@
 //! reads; no allocation per tick.
 
 use nbh_hal::body::Side;
+use nbh_net::team::{MAX_PLAYER, Receiver, TeamKey, TeamMessage};
 use nbh_runtime::builtins::wrap_angle;
 use nbh_runtime::ports::{PortDirection, PortSchema, find};
 use nbh_runtime::robot::{
@@ -25,7 +26,6 @@ use nbh_runtime::robot::{
 };
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_runtime::{Pose2, Vec2};
-use nbh_net::team::{MAX_PLAYER, Receiver, TeamKey, TeamMessage};
 use nbh_sim::network::SIM_TEAM_SECRET;
 use nbh_sim::rng::Rng;
 use nbh_sim::{Kick, Packet, RobotCommand, RobotState};

@@ -14,8 +14,8 @@
 //! decoder that never panics and names what it rejects (length, header, version, state,
 //! booleans, return message code).
 
-use super::packet::{Packet, PacketError};
 use super::GameState;
+use super::packet::{Packet, PacketError};
 
 /// Size of a v12 control message, bytes.
 pub const HL_PACKET_SIZE: usize = 688;

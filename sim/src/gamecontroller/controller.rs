@@ -45,7 +45,8 @@ impl Command {
     pub fn parse(line: &str, teams: [u8; 2]) -> Result<Command, String> {
         let words: Vec<&str> = line.split_whitespace().take(4).collect();
         let team = |word: Option<&&str>| -> Result<Team, String> {
-            let word = word.ok_or_else(|| format!("`{line}` names no team; teams are {} and {}", teams[0], teams[1]))?;
+            let word =
+                word.ok_or_else(|| format!("`{line}` names no team; teams are {} and {}", teams[0], teams[1]))?;
             match word.parse::<u8>() {
                 Ok(n) if n == teams[0] => Ok(Team::Home),
                 Ok(n) if n == teams[1] => Ok(Team::Away),
@@ -148,12 +149,10 @@ impl Controller {
                 *slot = Some((PENALTY_SECONDS / self.dt).round() as u64);
                 Ok(None)
             }
-            Command::Unpenalize(team, player) => {
-                match self.penalties[team.index()][usize::from(player - 1)].take() {
-                    Some(_) => Ok(None),
-                    None => Err(format!("player {player} of team {} is not penalized", self.number(team))),
-                }
-            }
+            Command::Unpenalize(team, player) => match self.penalties[team.index()][usize::from(player - 1)].take() {
+                Some(_) => Ok(None),
+                None => Err(format!("player {player} of team {} is not penalized", self.number(team))),
+            },
             Command::Status | Command::Quit => Ok(None),
         }
     }
@@ -178,7 +177,8 @@ impl Controller {
             for (record, penalty) in info.players.iter_mut().zip(&self.penalties[t]) {
                 if let Some(left) = penalty {
                     let secs = (*left as f64 * self.dt).ceil().min(255.0) as u8;
-                    *record = RobotInfo { penalty: PENALTY_PICK_UP, secs_till_unpenalised: secs, ..RobotInfo::default() };
+                    *record =
+                        RobotInfo { penalty: PENALTY_PICK_UP, secs_till_unpenalised: secs, ..RobotInfo::default() };
                 }
             }
         }
@@ -258,7 +258,10 @@ mod tests {
         // Ready 30 s and set 5 s (the defaults), then 2 s of playing.
         let seen: Vec<_> = ticks(&mut c, 300 + 50 + 20).iter().map(|t| t.to).collect();
         assert_eq!(seen, [GameState::Set, GameState::Playing, GameState::Finished]);
-        assert_eq!(c.apply(Command::Goal(Team::Home)).unwrap_err(), "a goal counts only while playing; the game is in finished");
+        assert_eq!(
+            c.apply(Command::Goal(Team::Home)).unwrap_err(),
+            "a goal counts only while playing; the game is in finished"
+        );
         // The break (10 s), then the second half waits in initial again.
         let seen: Vec<_> = ticks(&mut c, 1000).iter().map(|t| t.to).collect();
         assert_eq!(seen, [GameState::Initial]);
@@ -285,7 +288,11 @@ mod tests {
         c.apply(Command::Unpenalize(Team::Home, 2)).unwrap();
         assert_eq!(c.packet().teams[0].players[1], RobotInfo::default());
         assert!(c.apply(Command::Unpenalize(Team::Home, 2)).unwrap_err().contains("not penalized"));
-        assert!(c.status().starts_with("state ready, first half, 0:02 left, score 12 0 : 1 34, kick-off 12"), "{}", c.status());
+        assert!(
+            c.status().starts_with("state ready, first half, 0:02 left, score 12 0 : 1 34, kick-off 12"),
+            "{}",
+            c.status()
+        );
     }
 
     #[test]
