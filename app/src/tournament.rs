@@ -193,8 +193,7 @@ fn play_games(args: PlayArgs) -> ExitCode {
             .map(|_| {
                 scope.spawn(|| {
                     let mut lines = Vec::new();
-                    loop {
-                        let Some(&k) = mine.get(next.fetch_add(1, Ordering::Relaxed)) else { break };
+                    while let Some(&k) = mine.get(next.fetch_add(1, Ordering::Relaxed)) {
                         // Sides swap every other game.
                         let a_home = k.is_multiple_of(2);
                         let (home, away) = if a_home { (a, b) } else { (b, a) };
@@ -410,7 +409,7 @@ mod tests {
             },
             game,
             seed: 10 + game as u64,
-            a_home: game % 2 == 0,
+            a_home: game.is_multiple_of(2),
             score: [game as u32, 1],
             possession: [3, 4],
             falls: [1, 0],

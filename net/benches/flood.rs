@@ -40,7 +40,7 @@ fn measure(flood: bool) {
                 let due = (start.elapsed().as_secs_f64() * 10_000.0) as usize;
                 while sent < due {
                     // Half forged (the tag is computed), half random-length junk.
-                    let bytes: &[u8] = if sent % 2 == 0 { &forged } else { &forged[..sent % 119] };
+                    let bytes: &[u8] = if sent.is_multiple_of(2) { &forged } else { &forged[..sent % 119] };
                     let _ = attacker.send_to(bytes, to);
                     sent += 1;
                 }

@@ -40,7 +40,7 @@ fn f32_at(b: &[u8], at: usize) -> f32 {
 #[test]
 fn layout_follows_the_documented_offsets() {
     assert_eq!(MESSAGE_SIZE, 120);
-    assert!(MESSAGE_SIZE <= MAX_DATAGRAM);
+    const { assert!(MESSAGE_SIZE <= MAX_DATAGRAM) };
     assert_eq!(team_port(12), 10_012);
     let b = sample().encode(&key(12));
     assert_eq!(&b[0..12], &[b'N', b'B', b'T', b'M', 1, 12, 3, 1, 0b11, 0, 0, 0]);
