@@ -20,6 +20,17 @@ use quote::quote;
 use crate::hir::*;
 use names::ident;
 
+/// The trace columns of a layer, as generated code records them: `(name, ColumnKind variant)`.
+pub fn trace_columns(layer: &LayerDef) -> Vec<(String, &'static str)> {
+    layer::columns(layer)
+}
+
+/// Per hardware port of `hir`, the period in base ticks the program's `PORTS` gives it (0:
+/// unused).
+pub fn port_periods(hir: &Hir, ir: &crate::ir::Ir) -> Vec<u64> {
+    robot::port_periods(hir, ir)
+}
+
 /// Generates the Rust for every program of `hir` (which must have checked without errors).
 /// `sources` are the file names shown in the header.
 pub fn generate(hir: &Hir, sources: &[String]) -> Result<String, String> {

@@ -287,11 +287,7 @@ fn extern_io(hir: &Hir, types: &HardwareTypes) -> Result<TokenStream, String> {
 /// greatest common divisor when the elements of an array belong to layers of different periods),
 /// `None` when no layer instance is.
 fn port_schema(hir: &Hir, ir: &Ir) -> Vec<TokenStream> {
-    let mut periods: Vec<u64> = vec![0; hir.ports.len()];
-    for b in ir.inputs.iter().chain(&ir.outputs) {
-        let p = &mut periods[b.port.index()];
-        *p = gcd(*p, ir.layers[b.layer.index()].period_ticks);
-    }
+    let periods = port_periods(hir, ir);
     hir.ports
         .iter()
         .zip(periods)
@@ -323,6 +319,16 @@ fn port_schema(hir: &Hir, ir: &Ir) -> Vec<TokenStream> {
             })
         })
         .collect()
+}
+
+/// Per port, the gcd of the periods of the layers bound to it; 0 when none is.
+pub(super) fn port_periods(hir: &Hir, ir: &Ir) -> Vec<u64> {
+    let mut periods: Vec<u64> = vec![0; hir.ports.len()];
+    for b in ir.inputs.iter().chain(&ir.outputs) {
+        let p = &mut periods[b.port.index()];
+        *p = gcd(*p, ir.layers[b.layer.index()].period_ticks);
+    }
+    periods
 }
 
 /// `gcd(0, p) = p`.
