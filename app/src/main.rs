@@ -29,7 +29,8 @@ enum Command {
     Penalty(penalty::PenaltyArgs),
     /// Play seeded games between two teams (sides swapped every other game) and print statistics.
     Tournament(tournament::TournamentArgs),
-    /// Run a compiled program on the virtual clock and write its trace (MCAP, CSV, plot).
+    /// Run a program (compiled, or `.nbh` files in the interpreter) on the virtual clock and
+    /// write its trace (MCAP, CSV, plot).
     Run(run::RunArgs),
     /// The vision pipeline on image files: detect objects, fit a colour calibration.
     Vision(vision::VisionArgs),

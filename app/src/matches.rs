@@ -11,19 +11,21 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
-use nbh_app::game::{BusMode, MatchOptions, TeamName, VisionMode, play};
+use nbh_app::game::{BusMode, MatchOptions, VisionMode, play};
 use nbh_runtime::output::AtomicFile;
 use nbh_runtime::trace::{McapOptions, McapSink, TraceStream};
 use nbh_sim::SimConfig;
 
 #[derive(Args)]
 pub struct MatchArgs {
-    /// Home team (defends −x).
-    #[arg(long, default_value = "nimbro", value_parser = TeamName::parse)]
-    home: TeamName,
-    /// Away team.
-    #[arg(long, default_value = "chaser", value_parser = TeamName::parse)]
-    away: TeamName,
+    /// Home team (defends −x): a team's name, or a path to its `.nbh` files (a directory, files, or
+    /// `PATH:Program`), checked and run by the interpreter.
+    #[arg(long, default_value = "nimbro")]
+    home: String,
+    /// Away team: a team's name, or a path to its `.nbh` files (a directory, files, or
+    /// `PATH:Program`), checked and run by the interpreter.
+    #[arg(long, default_value = "chaser")]
+    away: String,
     /// Players per team (1 to 11).
     #[arg(long, default_value_t = 2)]
     players: usize,
@@ -56,7 +58,14 @@ pub struct MatchArgs {
 }
 
 pub fn run(args: MatchArgs) -> ExitCode {
-    let (home, away) = (args.home, args.away);
+    let home = match nbh_app::cli::team(&args.home, "home") {
+        Ok(t) => t,
+        Err(code) => return code,
+    };
+    let away = match nbh_app::cli::team(&args.away, "away") {
+        Ok(t) => t,
+        Err(code) => return code,
+    };
     let vision = args.vision;
     let bus = args.bus;
     if !(1..=11).contains(&args.players) {

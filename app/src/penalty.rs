@@ -4,17 +4,19 @@
 use std::process::ExitCode;
 
 use clap::Args;
-use nbh_app::game::{BusMode, PenaltyResult, TeamName, penalty};
+use nbh_app::game::{BusMode, PenaltyResult, penalty};
 use nbh_sim::SimConfig;
 
 #[derive(Args)]
 pub struct PenaltyArgs {
-    /// The striker's team.
-    #[arg(long, default_value = "nimbro", value_parser = TeamName::parse)]
-    home: TeamName,
-    /// The goalie's team.
-    #[arg(long, default_value = "osaka", value_parser = TeamName::parse)]
-    away: TeamName,
+    /// The striker's team: a team's name, or a path to its `.nbh` files (a directory, files, or
+    /// `PATH:Program`), checked and run by the interpreter.
+    #[arg(long, default_value = "nimbro")]
+    home: String,
+    /// The goalie's team: a team's name, or a path to its `.nbh` files (a directory, files, or
+    /// `PATH:Program`), checked and run by the interpreter.
+    #[arg(long, default_value = "osaka")]
+    away: String,
     /// Number of kicks (1 to 10,000).
     #[arg(long, default_value_t = 10)]
     kicks: usize,
@@ -28,7 +30,14 @@ pub struct PenaltyArgs {
 }
 
 pub fn run(args: PenaltyArgs) -> ExitCode {
-    let (home, away) = (args.home, args.away);
+    let home = match nbh_app::cli::team(&args.home, "home") {
+        Ok(t) => t,
+        Err(code) => return code,
+    };
+    let away = match nbh_app::cli::team(&args.away, "away") {
+        Ok(t) => t,
+        Err(code) => return code,
+    };
     let bus = args.bus;
     if !(1..=10_000).contains(&args.kicks) {
         eprintln!("error: --kicks must be between 1 and 10000, not {}", args.kicks);

@@ -5,17 +5,19 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clap::Args;
-use nbh_app::game::{BusMode, MatchOptions, MatchOutcome, TeamName, VisionMode, play};
+use nbh_app::game::{BusMode, MatchOptions, MatchOutcome, VisionMode, play};
 use nbh_sim::SimConfig;
 
 #[derive(Args)]
 pub struct TournamentArgs {
-    /// Team A (the home side in even games).
-    #[arg(long, default_value = "nimbro", value_parser = TeamName::parse)]
-    home: TeamName,
-    /// Team B.
-    #[arg(long, default_value = "chaser", value_parser = TeamName::parse)]
-    away: TeamName,
+    /// Team A (the home side in even games): a team's name, or a path to its `.nbh` files (a directory, files, or
+    /// `PATH:Program`), checked and run by the interpreter.
+    #[arg(long, default_value = "nimbro")]
+    home: String,
+    /// Team B: a team's name, or a path to its `.nbh` files (a directory, files, or
+    /// `PATH:Program`), checked and run by the interpreter.
+    #[arg(long, default_value = "chaser")]
+    away: String,
     /// Number of games (2 to 100,000).
     #[arg(long, default_value_t = 20)]
     games: usize,
@@ -47,7 +49,14 @@ fn t95(df: usize) -> f64 {
 }
 
 pub fn run(args: TournamentArgs) -> ExitCode {
-    let (a, b) = (args.home, args.away);
+    let a = match nbh_app::cli::team(&args.home, "home") {
+        Ok(t) => t,
+        Err(code) => return code,
+    };
+    let b = match nbh_app::cli::team(&args.away, "away") {
+        Ok(t) => t,
+        Err(code) => return code,
+    };
     let bus = args.bus;
     if !(2..=100_000).contains(&args.games) || !(1..=64).contains(&args.jobs) || !(1..=11).contains(&args.players) {
         eprintln!("error: --games must be 2 to 100000, --jobs 1 to 64, --players 1 to 11");

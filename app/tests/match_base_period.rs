@@ -3,7 +3,7 @@
 
 use std::process::Command;
 
-use nbh_app::game::{BusMode, MatchOptions, TeamName, VisionMode, penalty, play};
+use nbh_app::game::{BusMode, MatchOptions, VisionMode, penalty, play};
 use nbh_sim::SimConfig;
 
 fn options() -> MatchOptions {
@@ -26,17 +26,17 @@ fn a_match_with_another_step_than_12_ms_is_refused() {
     config.dt = 0.01;
     config.validate().unwrap(); // a valid simulator step, just not the programs'
     for (home, away, named) in
-        [(TeamName::Nimbro, TeamName::Chaser, "nimbro"), (TeamName::Osaka, TeamName::Nimbro, "osaka")]
+        [(team("nimbro"), team("chaser"), "nimbro"), (team("osaka"), team("nimbro"), "osaka")]
     {
         let e = play(&config, home, away, &options()).err().expect("refused");
         assert!(e.contains("`dt` = 0.01 s") && e.contains(&format!("team `{named}`")), "{e}");
         assert!(e.contains("(12 ms)") && e.contains("set `dt = 0.012`"), "{e}");
     }
-    let e = penalty(&config, TeamName::Chaser, TeamName::Nimbro, 1, BusMode::Direct).expect_err("refused");
+    let e = penalty(&config, team("chaser"), team("nimbro"), 1, BusMode::Direct).expect_err("refused");
     assert!(e.contains("`dt` = 0.01 s") && e.contains("team `chaser`"), "{e}");
     // The programs' own period passes.
     config.dt = 0.012;
-    assert!(penalty(&config, TeamName::Chaser, TeamName::Nimbro, 1, BusMode::Direct).is_ok());
+    assert!(penalty(&config, team("chaser"), team("nimbro"), 1, BusMode::Direct).is_ok());
 }
 
 #[test]
@@ -53,4 +53,8 @@ fn nbh_match_exits_2_on_a_step_that_is_not_the_base_period() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("`dt` = 0.024 s") && stderr.contains("(12 ms)"), "{stderr}");
     assert!(!String::from_utf8_lossy(&out.stdout).contains("INITIAL → READY"), "no tick was played");
+}
+
+fn team(name: &str) -> nbh_app::game::TeamName {
+    nbh_app::game::TeamName::parse(name).expect("a team of behaviors/programs/")
 }

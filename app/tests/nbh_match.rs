@@ -77,7 +77,7 @@ fn mcap_holds_the_world_and_every_robots_traces() {
 
 #[test]
 fn match_traces_read_back_exactly_as_recorded() {
-    use nbh_app::game::{BusMode, MatchOptions, TeamName, VisionMode, play};
+    use nbh_app::game::{BusMode, MatchOptions, VisionMode, play};
     use nbh_runtime::trace::{McapOptions, McapSink, MemorySink, TraceStream, TraceTable, read_mcap};
     let sink = (
         McapSink::new(std::io::Cursor::new(Vec::new()), "nimbro vs chaser", McapOptions::default()).unwrap(),
@@ -95,7 +95,7 @@ fn match_traces_read_back_exactly_as_recorded() {
         bus: BusMode::Direct,
         vision: VisionMode::default(),
     };
-    let outcome = play(&nbh_sim::SimConfig::kid_size(), TeamName::Nimbro, TeamName::Chaser, &options).unwrap();
+    let outcome = play(&nbh_sim::SimConfig::kid_size(), team("nimbro"), team("chaser"), &options).unwrap();
     let (mcap, memory) = stream.finish(outcome.traces.unwrap().recorders).unwrap();
     let (back, kept) = (read_mcap(&mcap.into_inner().into_inner()).unwrap(), memory.into_trace());
     assert_eq!(back.program, "nimbro vs chaser");
@@ -227,4 +227,8 @@ fn a_match_with_the_emulated_dynamixel_bus_runs_to_the_end() {
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.lines().last().is_some_and(|l| l.starts_with("result: nimbro ")), "{stdout}");
+}
+
+fn team(name: &str) -> nbh_app::game::TeamName {
+    nbh_app::game::TeamName::parse(name).expect("a team of behaviors/programs/")
 }

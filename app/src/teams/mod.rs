@@ -1,16 +1,16 @@
 //! The teams that can play in the simulator, and the simulated hardware their programs run on.
 //!
-//! Each team is a `.nbh` program written against the robot interface (`behaviors/lib/robot.nbh`)
-//! and compiled by `nbh-behaviors`, which lists them in `nbh_behaviors::TEAMS`; a [`Brain`] is one
-//! robot's instance of it plus the one adapter from the simulator to the interface
-//! ([`InterfaceBrain`]). Guarantees: a brain is a deterministic function of the seed, the world and
+//! Each team is a `.nbh` program written against the robot interface (`behaviors/lib/robot.nbh`),
+//! compiled by `nbh-behaviors`, which lists them in `nbh_behaviors::TEAMS`, or loaded from a path
+//! and run by the interpreter ([`TeamName::load`]); a [`Brain`] is one robot's instance of it plus
+//! the one adapter from the simulator to the interface ([`InterfaceBrain`]), the same for both. Guarantees: a brain is a deterministic function of the seed, the world and
 //! the packets and messages it received; it never reads a clock.
 
 mod interface;
 mod message;
 mod servos;
 
-use nbh_runtime::robot::TeamProgram;
+use nbh_runtime::robot::RobotProgram;
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_sim::{Packet, Percepts, RobotCommand, SimNetwork, World};
 
@@ -19,35 +19,108 @@ pub use message::{MESSAGE_SIZE, TeamMessage};
 pub use servos::{BusMode, ServoBank, ServoReading};
 
 /// A team that can play: a program directory of `behaviors/programs/` written against the robot
-/// interface (an index into `nbh_behaviors::TEAMS`, so adding a team is adding a directory).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct TeamName(usize);
+/// interface, compiled (an index into `nbh_behaviors::TEAMS`, so adding a team is adding a
+/// directory), or `.nbh` files loaded from a path and run by the interpreter (`nbh_interp`).
+#[derive(Clone, Copy)]
+pub struct TeamName(TeamSource);
+
+#[derive(Clone, Copy)]
+enum TeamSource {
+    Compiled(usize),
+    /// Loaded once per process and kept for its lifetime (teams are few; brains share the plan).
+    Interpreted(&'static InterpretedTeam),
+}
+
+/// A team loaded from `.nbh` files, checked and built for the interpreter.
+pub struct InterpretedTeam {
+    /// The directory's (or first file's) name.
+    name: String,
+    plan: std::sync::Arc<nbh_interp::Plan>,
+}
+
+impl PartialEq for TeamName {
+    fn eq(&self, other: &Self) -> bool {
+        match (self.0, other.0) {
+            (TeamSource::Compiled(a), TeamSource::Compiled(b)) => a == b,
+            (TeamSource::Interpreted(a), TeamSource::Interpreted(b)) => std::ptr::eq(a, b),
+            _ => false,
+        }
+    }
+}
+
+impl Eq for TeamName {}
+
+impl std::fmt::Debug for TeamName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "TeamName({})", self.name())
+    }
+}
 
 impl TeamName {
-    /// Every team, in name order.
+    /// Every compiled team, in name order.
     pub fn all() -> impl Iterator<Item = TeamName> {
-        (0..nbh_behaviors::TEAMS.len()).map(TeamName)
+        (0..nbh_behaviors::TEAMS.len()).map(|i| TeamName(TeamSource::Compiled(i)))
     }
 
+    /// A compiled team by name.
     pub fn parse(name: &str) -> Result<TeamName, String> {
         Self::all().find(|t| t.name() == name).ok_or_else(|| {
             let known: Vec<&str> = Self::all().map(TeamName::name).collect();
-            format!("unknown team `{name}`; the teams are: {}", known.join(", "))
+            format!(
+                "unknown team `{name}`; the teams are: {}, or a path to a team's `.nbh` files (a directory, \
+                 or `PATH:Program` to choose one of several programs)",
+                known.join(", ")
+            )
         })
     }
 
-    fn program(self) -> &'static TeamProgram {
-        &nbh_behaviors::TEAMS[self.0]
+    /// A team from a command-line argument: a compiled team's name, or a path whose `.nbh` files
+    /// are checked and built for the interpreter (see [`TeamName::load`]).
+    pub fn resolve(arg: &str) -> Result<TeamName, nbh_interp::LoadFailure> {
+        if nbh_interp::Source::looks_like_path(arg) {
+            Self::load(&nbh_interp::Source::parse(arg), nbh_compiler::diagnostics::Color::Never).map(|(t, _)| t)
+        } else {
+            Self::parse(arg).map_err(nbh_interp::LoadFailure::Unreadable)
+        }
     }
 
-    /// The team's directory name.
+    /// A team from `.nbh` files: checked (errors are the compiler's diagnostics), its program
+    /// chosen, built for the interpreter, and written against the robot interface. Also returns
+    /// the load (program, files, warnings) for messages.
+    pub fn load(
+        source: &nbh_interp::Source,
+        color: nbh_compiler::diagnostics::Color,
+    ) -> Result<(TeamName, nbh_interp::Loaded), nbh_interp::LoadFailure> {
+        let loaded = nbh_interp::load(source, color)?;
+        loaded.plan.on_interface().map_err(|e| nbh_interp::LoadFailure::Rejected(format!("error: {e}")))?;
+        let path = source.paths.first().cloned().unwrap_or_default();
+        let stem = if path.is_dir() { path.file_name() } else { path.file_stem() };
+        let name = stem.map_or_else(|| loaded.program.clone(), |n| n.to_string_lossy().into_owned());
+        let team: &'static InterpretedTeam =
+            Box::leak(Box::new(InterpretedTeam { name, plan: std::sync::Arc::clone(&loaded.plan) }));
+        Ok((TeamName(TeamSource::Interpreted(team)), loaded))
+    }
+
+    /// The team's name: its directory's.
     pub fn name(self) -> &'static str {
-        self.program().name
+        match self.0 {
+            TeamSource::Compiled(i) => nbh_behaviors::TEAMS[i].name,
+            TeamSource::Interpreted(t) => &t.name,
+        }
+    }
+
+    /// Whether the team runs in the interpreter.
+    pub fn interpreted(self) -> bool {
+        matches!(self.0, TeamSource::Interpreted(_))
     }
 
     /// A new brain for robot `setup.robot` of the world (its team's program in its initial state).
     pub fn brain(self, setup: &BrainSetup) -> Result<Box<dyn Brain>, String> {
-        Ok(Box::new(InterfaceBrain::new((self.program().new)(), setup)?))
+        let program: RobotProgram = match self.0 {
+            TeamSource::Compiled(i) => (nbh_behaviors::TEAMS[i].new)(),
+            TeamSource::Interpreted(t) => Box::new(nbh_interp::InterfaceProgram::new(std::sync::Arc::clone(&t.plan))?),
+        };
+        Ok(Box::new(InterfaceBrain::new(program, setup)?))
     }
 }
 
