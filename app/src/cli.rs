@@ -23,7 +23,7 @@ pub fn diagnostic_color() -> nbh_compiler::diagnostics::Color {
 pub fn team(arg: &str, side: &str) -> Result<TeamName, ExitCode> {
     if !nbh_interp::Source::looks_like_path(arg) {
         return TeamName::parse(arg).map_err(|e| {
-            eprintln!("error: {e}");
+            eprintln!("error: {e}, or a path to a team's `.nbh` files (a directory, or `PATH:Program`)");
             ExitCode::from(2)
         });
     }

@@ -181,7 +181,10 @@ fn interpret(args: &RunArgs) -> ExitCode {
         ExitCode::from(code)
     };
     if args.realtime {
-        return fail(2, "error: --realtime paces the compiled programs (`example`, `kid-size`); a program given by path runs on the virtual clock");
+        return fail(
+            2,
+            "error: --realtime paces the compiled programs (`example`, `kid-size`); a program given by path runs on the virtual clock",
+        );
     }
     let source = nbh_interp::Source::parse(&args.program);
     let loaded = match nbh_interp::load(&source, nbh_app::cli::diagnostic_color()) {

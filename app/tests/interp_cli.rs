@@ -48,7 +48,10 @@ fn a_team_from_a_temporary_directory_plays_a_match() {
     let (stdout, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
     let team = dir.file_name().expect("name").to_string_lossy().into_owned();
-    assert!(stdout.contains(&format!("home: team `{team}` = program `Mine` of `{home}` (5 files), interpreted")), "{stdout}");
+    assert!(
+        stdout.contains(&format!("home: team `{team}` = program `Mine` of `{home}` (5 files), interpreted")),
+        "{stdout}"
+    );
     assert!(stdout.contains(&format!("result: {team} ")), "{stdout}");
     // `PATH:Program` chooses the program, also when there is only one.
     let chosen = format!("{home}:Mine");
@@ -62,7 +65,10 @@ fn a_team_from_a_temporary_directory_plays_a_match() {
 #[test]
 fn a_broken_team_is_refused_with_the_compilers_diagnostics_before_the_match() {
     let dir = temp_dir("broken");
-    copy_nimbro(&dir, |name, t| if name == "joints.nbh" { t.replace("activation = 1;", "activation = true;") } else { t });
+    copy_nimbro(
+        &dir,
+        |name, t| if name == "joints.nbh" { t.replace("activation = 1;", "activation = true;") } else { t },
+    );
     let home = dir.display().to_string();
     for command in ["match", "tournament", "penalty"] {
         let out = nbh(&[command, "--home", "chaser", "--away", &home]);
@@ -75,7 +81,10 @@ fn a_broken_team_is_refused_with_the_compilers_diagnostics_before_the_match() {
     }
     // Two programs: the error says how to choose one.
     let two = temp_dir("two");
-    copy_nimbro(&two, |name, t| if name == "robot.nbh" { t + "\nprogram Other { period 12 ms; root team: Team; }\n" } else { t });
+    copy_nimbro(
+        &two,
+        |name, t| if name == "robot.nbh" { t + "\nprogram Other { period 12 ms; root team: Team; }\n" } else { t },
+    );
     let out = nbh(&["match", "--home", &two.display().to_string()]);
     let (_, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
@@ -135,7 +144,16 @@ fn run_feeds_any_program_from_csv_and_mcap_inputs_per_port() {
     let csv = dir.join("in.csv");
     std::fs::write(&csv, "tick,t,inputs/x:sensor,inputs/flag:sensor\n0,0.0,1.5,1\n10,0.12,2.5,0\n").expect("csv");
     let out_csv = dir.join("out.csv");
-    let out = nbh(&["run", &program, "--ticks", "20", "--inputs", &csv.display().to_string(), "--csv", &out_csv.display().to_string()]);
+    let out = nbh(&[
+        "run",
+        &program,
+        "--ticks",
+        "20",
+        "--inputs",
+        &csv.display().to_string(),
+        "--csv",
+        &out_csv.display().to_string(),
+    ]);
     let (stdout, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
     assert!(stdout.contains("program `P` of") && stdout.contains("inputs: 2 columns of"), "{stdout}");
@@ -163,7 +181,16 @@ fn run_feeds_any_program_from_csv_and_mcap_inputs_per_port() {
     rec.row(0, 5).copy_from_slice(&[0.25, 0.0, 0.0, 0.75]);
     let mcap = dir.join("in.mcap");
     nbh_runtime::trace::write_mcap(&rec, std::fs::File::create(&mcap).expect("file")).expect("mcap");
-    let out = nbh(&["run", &program, "--ticks", "8", "--inputs", &mcap.display().to_string(), "--csv", &out_csv.display().to_string()]);
+    let out = nbh(&[
+        "run",
+        &program,
+        "--ticks",
+        "8",
+        "--inputs",
+        &mcap.display().to_string(),
+        "--csv",
+        &out_csv.display().to_string(),
+    ]);
     let (stdout, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
     let trace = nbh_runtime::trace::read_trace(&out_csv).expect("the trace");
@@ -172,9 +199,15 @@ fn run_feeds_any_program_from_csv_and_mcap_inputs_per_port() {
 
     // Bad inputs files: named column, type and tick; nothing runs.
     for (body, want) in [
-        ("tick,t,inputs/z:sensor\n0,0.0,1\n", "column `inputs/z` is no input of program `P`; its input columns are x, flag, mode, v[0].x, v[0].y, v[1].x, v[1].y"),
+        (
+            "tick,t,inputs/z:sensor\n0,0.0,1\n",
+            "column `inputs/z` is no input of program `P`; its input columns are x, flag, mode, v[0].x, v[0].y, v[1].x, v[1].y",
+        ),
         ("tick,t,inputs/flag:sensor\n0,0.0,1\n3,0.036,0.5\n", "input `flag` at tick 3: a bool must be 0 or 1, not 0.5"),
-        ("tick,t,inputs/mode:sensor\n0,0.0,2\n", "input `mode` at tick 0: an enum must be a variant index from 0 to 1, not 2"),
+        (
+            "tick,t,inputs/mode:sensor\n0,0.0,2\n",
+            "input `mode` at tick 0: an enum must be a variant index from 0 to 1, not 2",
+        ),
         ("tick,t,a/x:sensor,b/x:sensor\n0,0.0,1,2\n", "input `x` is given by two columns"),
         ("tick,t,inputs/x\n", "has no `:<kind>`"),
     ] {

@@ -25,9 +25,7 @@ fn a_match_with_another_step_than_12_ms_is_refused() {
     let mut config = SimConfig::kid_size();
     config.dt = 0.01;
     config.validate().unwrap(); // a valid simulator step, just not the programs'
-    for (home, away, named) in
-        [(team("nimbro"), team("chaser"), "nimbro"), (team("osaka"), team("nimbro"), "osaka")]
-    {
+    for (home, away, named) in [(team("nimbro"), team("chaser"), "nimbro"), (team("osaka"), team("nimbro"), "osaka")] {
         let e = play(&config, home, away, &options()).err().expect("refused");
         assert!(e.contains("`dt` = 0.01 s") && e.contains(&format!("team `{named}`")), "{e}");
         assert!(e.contains("(12 ms)") && e.contains("set `dt = 0.012`"), "{e}");

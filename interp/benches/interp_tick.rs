@@ -100,7 +100,9 @@ fn main() {
     assert_eq!(out_c, out_i, "the same ticks give the same outputs");
     let (g, i) = (median(gen_times), median(int_times));
     let (instances, words) = loaded.plan.size();
-    println!("nimbro robot tick ({instances} layer instances, {words} frame words), medians of {ROUNDS} interleaved batches of {BATCH} ticks:");
+    println!(
+        "nimbro robot tick ({instances} layer instances, {words} frame words), medians of {ROUNDS} interleaved batches of {BATCH} ticks:"
+    );
     println!("  generated:   {:>8.2} µs", g.as_secs_f64() * 1e6);
     println!("  interpreted: {:>8.2} µs", i.as_secs_f64() * 1e6);
     println!("  ratio:       {:>8.2}x (target ≤ 10x)", i.as_secs_f64() / g.as_secs_f64());

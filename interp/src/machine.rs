@@ -326,7 +326,8 @@ pub fn run(code: &LayerCode, ops: &[Op], dt: f64, ctx: &mut Ctx<'_>) {
                 }
             }
             Op::JumpUnlessPositive { a, to } => {
-                if !(r!(a) > 0.0) {
+                let positive = r!(a) > 0.0;
+                if !positive {
                     pc = to as usize;
                 }
             }

@@ -514,7 +514,7 @@ impl Machine {
         let plan = &*self.plan;
         let (mem, st) = (&mut self.mem, &mut self.state);
         let n = self.tick;
-        let due = |i: &Instance| i.period == 1 || n % i.period == 0;
+        let due = |i: &Instance| i.period == 1 || n.is_multiple_of(i.period);
         // Sense, bottom-up.
         for step in &plan.sense {
             if !due(&plan.instances[step.layer]) {

@@ -66,11 +66,7 @@ impl TeamName {
     pub fn parse(name: &str) -> Result<TeamName, String> {
         Self::all().find(|t| t.name() == name).ok_or_else(|| {
             let known: Vec<&str> = Self::all().map(TeamName::name).collect();
-            format!(
-                "unknown team `{name}`; the teams are: {}, or a path to a team's `.nbh` files (a directory, \
-                 or `PATH:Program` to choose one of several programs)",
-                known.join(", ")
-            )
+            format!("unknown team `{name}`; the teams are: {}", known.join(", "))
         })
     }
 

@@ -364,12 +364,12 @@ impl Compiler<'_> {
         &mut self,
         target: NativeTarget,
         what: &str,
-        params: &[Ty],
-        ret: Ty,
+        declared: (&[Ty], Ty),
         shapes: (Vec<Shape>, Shape),
         args: &[TExpr],
         dst: Slot,
     ) -> Result<(), String> {
+        let (params, ret) = declared;
         check_arity(what, params.len(), shapes.0.len())?;
         // Arguments are evaluated left to right, as Rust evaluates call arguments.
         let slots: Vec<Slot> = args.iter().map(|a| self.value(a)).collect::<Result<_, _>>()?;
@@ -403,8 +403,7 @@ impl Compiler<'_> {
         self.site(
             NativeTarget::Function(native),
             &what,
-            &params,
-            def.ret,
+            (&params, def.ret),
             ((native.params)(), (native.ret)()),
             args,
             dst,
@@ -429,7 +428,6 @@ impl Compiler<'_> {
         let params: Vec<Ty> = m.params.iter().map(|(_, t)| *t).collect();
         let what = format!("`{}.{}` (`extern component {}`)", inst.name, m.name, def.name);
         let target = NativeTarget::Method { component, method: index as u32 };
-        self.site(target, &what, &params, m.ret, ((nm.params)(), (nm.ret)()), args, dst)
+        self.site(target, &what, (&params, m.ret), ((nm.params)(), (nm.ret)()), args, dst)
     }
-
 }
