@@ -434,3 +434,38 @@ pub fn run(code: &LayerCode, ops: &[Op], dt: f64, ctx: &mut Ctx<'_>) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `first`/`last` over several words fold like the runtime's accumulators over the value.
+    #[test]
+    fn word_accumulators_fold_like_the_runtimes() {
+        let init = Vec2::new(-1.0, -2.0);
+        let mut init_words = [0; 2];
+        init.put(&mut init_words);
+        for first in [true, false] {
+            let kind = if first { AccKind::First(2) } else { AccKind::Last(2) };
+            let mut words = Accumulator::new(kind, &init_words);
+            let (mut f, mut l) = (First::new(init), Last::new(init));
+            // Takes after 0, 1, 3, 0 and 2 samples.
+            let mut k = 0.0;
+            for samples in [0, 1, 3, 0, 2] {
+                for _ in 0..samples {
+                    k += 1.0;
+                    let v = Vec2::new(k, -k);
+                    let mut w = [0; 2];
+                    v.put(&mut w);
+                    words.push(&w);
+                    f.push(v);
+                    l.push(v);
+                }
+                let mut out = [0; 2];
+                words.take(&mut out);
+                let want = if first { f.take() } else { l.take() };
+                assert_eq!(Vec2::take(&out), want, "first {first} after {samples} samples");
+            }
+        }
+    }
+}
