@@ -88,8 +88,9 @@ fn every_valid_program_of_the_repository_builds_and_runs() {
                 }
                 // Examples of `extern` declarations name natives that exist only on paper (rustc
                 // would refuse them too): refused, saying which.
-                Err(e) if e.message().contains("the interpreter has no such native")
-                    || e.message().contains("but the native takes") =>
+                Err(e)
+                    if e.message().contains("the interpreter has no such native")
+                        || e.message().contains("but the native takes") =>
                 {
                     refused.push(name.clone());
                 }
@@ -120,7 +121,11 @@ program P { root a: A; }
     let e = load_sources(&[("radar.nbh", unknown)], None).err().expect("refused");
     assert!(matches!(e, LoadFailure::Rejected(_)));
     assert_eq!(e.exit_code(), 1);
-    assert!(e.message().contains("`extern component Radar` = \"my_crate::Radar\": the interpreter has no such native component"), "{e}");
+    assert!(
+        e.message()
+            .contains("`extern component Radar` = \"my_crate::Radar\": the interpreter has no such native component"),
+        "{e}"
+    );
     assert!(e.message().contains("nbh_hal::body::GaitEngine"), "it names what it knows: {e}");
 
     let reordered = "
