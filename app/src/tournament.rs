@@ -15,7 +15,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clap::{Args, Subcommand};
-use nbh_app::game::{BusMode, MatchOptions, TeamName, VisionMode, play};
+use nbh_app::game::{BusMode, MatchOptions, MatchOutcome, VisionMode, play};
 use nbh_runtime::output::AtomicFile;
 use nbh_sim::SimConfig;
 use serde::{Deserialize, Serialize};
@@ -41,12 +41,14 @@ enum TournamentCommand {
 
 #[derive(Args)]
 struct PlayArgs {
-    /// Team A (the home side in even games).
-    #[arg(long, default_value = "nimbro", value_parser = TeamName::parse)]
-    home: TeamName,
-    /// Team B.
-    #[arg(long, default_value = "chaser", value_parser = TeamName::parse)]
-    away: TeamName,
+    /// Team A (the home side in even games): a team's name, or a path to its `.nbh` files (a directory, files, or
+    /// `PATH:Program`), checked and run by the interpreter.
+    #[arg(long, default_value = "nimbro")]
+    home: String,
+    /// Team B: a team's name, or a path to its `.nbh` files (a directory, files, or
+    /// `PATH:Program`), checked and run by the interpreter.
+    #[arg(long, default_value = "chaser")]
+    away: String,
     /// Number of games (2 to 100,000).
     #[arg(long, default_value_t = 20)]
     games: usize,
@@ -145,7 +147,14 @@ fn bus_name(bus: BusMode) -> &'static str {
 }
 
 fn play_games(args: PlayArgs) -> ExitCode {
-    let (a, b) = (args.home, args.away);
+    let a = match nbh_app::cli::team(&args.home, "home") {
+        Ok(t) => t,
+        Err(code) => return code,
+    };
+    let b = match nbh_app::cli::team(&args.away, "away") {
+        Ok(t) => t,
+        Err(code) => return code,
+    };
     let bus = args.bus;
     if !(2..=100_000).contains(&args.games) || !(1..=64).contains(&args.jobs) || !(1..=11).contains(&args.players) {
         eprintln!("error: --games must be 2 to 100000, --jobs 1 to 64, --players 1 to 11");
