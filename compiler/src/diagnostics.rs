@@ -1,7 +1,8 @@
 //! The one diagnostic type of the compiler, its stable error codes, and its renderers.
 //!
 //! Every pass reports problems as [`Diagnostic`]s into a [`Diagnostics`] sink and keeps going.
-//! Codes are stable: E01xx syntax, E02xx names, E03xx types, E04xx structure, W05xx warnings.
+//! Codes are stable: E01xx syntax, E02xx names, E03xx types, E04xx structure, W05xx warnings,
+//! E06xx tests.
 //! This module is the only place that talks to codespan-reporting; it renders for terminals
 //! (coloured or plain) and as JSON lines for editors and CI.
 
@@ -99,6 +100,12 @@ codes! {
     ActuatorNeverWritten = "W0501", "actuator that no behavior writes";
     SensorNeverRead = "W0502", "sensor that nothing reads";
     ActivationAlwaysZero = "W0503", "behavior whose activation is always 0";
+    // E06xx: tests
+    TestProgram = "E0601", "test without a program to run";
+    TestPath = "E0602", "unknown or ambiguous path in a test";
+    TestWrite = "E0603", "test writes something other than an input";
+    TestTime = "E0604", "invalid time in a test";
+    NotInTest = "E0605", "expression not available in a test";
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]

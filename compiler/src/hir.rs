@@ -84,6 +84,9 @@ pub struct Hir {
     pub programs: Vec<ProgramDef>,
     /// The value of each `const` item (`None` where it could not be computed: reported).
     pub const_values: Vec<Option<crate::check::consts::Value>>,
+    /// The `test` blocks that checked, lowered; they never change the program (codegen ignores
+    /// them).
+    pub tests: Vec<crate::testplan::TestPlan>,
 }
 
 impl Hir {

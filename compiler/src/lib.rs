@@ -9,7 +9,8 @@
 //! 4. [`check`]: names, types, rates, inhibition, master/slave, phases → [`hir::Hir`];
 //! 5. [`lower`]: one program → the instance-level [`ir::Ir`] with its static schedule;
 //! 6. [`codegen`]: HIR and IR → Rust source (quote → syn → prettyplease);
-//! 7. [`diagnostics`]: every problem as one [`diagnostics::Diagnostic`] type with stable codes,
+//! 7. [`testplan`]: each `test` block, checked with the program, as a plan for a runner;
+//! 8. [`diagnostics`]: every problem as one [`diagnostics::Diagnostic`] type with stable codes,
 //!    rendered for terminals or as JSON.
 //!
 //! The library has no CLI dependencies: `behaviors/build.rs` links it directly.
@@ -28,6 +29,7 @@ pub mod resolve;
 pub mod span;
 pub mod suggest;
 pub mod synth;
+pub mod testplan;
 
 use std::path::PathBuf;
 
@@ -41,6 +43,9 @@ pub struct Checked {
     pub hir: hir::Hir,
     /// Sorted by position; errors and warnings.
     pub diagnostics: Vec<Diagnostic>,
+    /// Files that hold `test` blocks and nothing of a program (only tests and `use`s): the
+    /// generated code does not name them, so adding tests beside a program changes none of it.
+    pub test_files: Vec<span::FileId>,
 }
 
 impl Checked {
@@ -68,7 +73,18 @@ pub fn check_files(roots: &[PathBuf], loader: &mut (dyn Loader + Send)) -> Resul
         if diagnostics.iter().any(Diagnostic::is_error) {
             diagnostics.retain(Diagnostic::is_error);
         }
-        Ok(Checked { sources: loaded.sources, hir, diagnostics })
+        let test_files = loaded
+            .files
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| {
+                use parse::ast::Item;
+                f.items.iter().any(|i| matches!(i, Item::Test(_)))
+                    && f.items.iter().all(|i| matches!(i, Item::Test(_) | Item::Use(_)))
+            })
+            .map(|(i, _)| span::FileId(i as u32))
+            .collect();
+        Ok(Checked { sources: loaded.sources, hir, diagnostics, test_files })
     })
 }
 
@@ -82,7 +98,12 @@ pub fn build_files(
     if checked.has_errors() {
         return Ok((checked, None));
     }
-    let names: Vec<String> = checked.sources.files().map(|(_, f)| f.name.clone()).collect();
+    let names: Vec<String> = checked
+        .sources
+        .files()
+        .filter(|(id, _)| !checked.test_files.contains(id))
+        .map(|(_, f)| f.name.clone())
+        .collect();
     let hir = &checked.hir;
     let code = codegen::generate(hir, &names);
     match code {
@@ -110,6 +131,7 @@ pub fn check_sources(sources: &[(&str, &str)]) -> Checked {
         Err(e) => Checked {
             sources: SourceMap::new(),
             hir: hir::Hir::default(),
+            test_files: Vec::new(),
             diagnostics: vec![Diagnostic::error(
                 diagnostics::Code::UseNotFound,
                 e.to_string(),

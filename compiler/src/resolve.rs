@@ -40,6 +40,9 @@ pub struct Globals<'a> {
     pub hardware: Vec<&'a ast::Hardware>,
     pub agents: Vec<&'a ast::Agent>,
     pub programs: Vec<&'a ast::Program>,
+    /// Every `test` block, in order. Tests are not in the namespace: they name nothing that a
+    /// program could use.
+    pub tests: Vec<&'a ast::Test>,
 }
 
 /// Names the language defines itself.
@@ -76,6 +79,7 @@ impl<'a> Globals<'a> {
                     }
                     ast::Item::Agent(a) => register!(agents, a, |i| Global::Agent(AgentId(i)), "agent"),
                     ast::Item::Program(p) => register!(programs, p, Global::Program, "program"),
+                    ast::Item::Test(t) => g.tests.push(t),
                 }
             }
         }

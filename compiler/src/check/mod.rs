@@ -4,7 +4,7 @@
 //! blocks' Rust types) → agents, children
 //! first (each layer: sensors, actuators, behaviors, inhibition, sensor order) → the hierarchy
 //! between agents (periods, mirrors, masters and slaves) → programs (instance trees, physical
-//! bindings) → warnings. Every step reports into one [`Diagnostics`] and keeps going, so one
+//! bindings) → `test` blocks → warnings. Every step reports into one [`Diagnostics`] and keeps going, so one
 //! run reports every problem; a step skips only what an earlier error made meaningless.
 
 pub mod agents;
@@ -17,6 +17,7 @@ pub mod layer;
 pub mod programs;
 pub mod sensors;
 pub mod siblings;
+pub mod tests;
 pub mod warnings;
 
 use crate::diagnostics::{Code, Diagnostic, Diagnostics};
@@ -79,10 +80,12 @@ pub fn check(files: &[ast::File], diags: &mut Diagnostics) -> Hir {
     }
     agents::hierarchy(&env, diags, &built);
     let programs = programs::check(&env, diags, &built, recursive);
+    let tests = tests::check(&env, diags, &built, &programs, recursive);
     warnings::unused_sensors(diags, &built, &uses);
     hir.agents = built.into_iter().zip(&g.agents).map(|(a, ast)| a.unwrap_or_else(|| empty_agent(ast))).collect();
     hir.programs = programs;
     hir.const_values = const_values;
+    hir.tests = tests;
     hir
 }
 

@@ -28,6 +28,7 @@ pub enum Item {
     Hardware(Hardware),
     Agent(Agent),
     Program(Program),
+    Test(Test),
 }
 
 #[derive(Clone, Debug)]
@@ -163,6 +164,57 @@ pub struct Program {
     pub name: Ident,
     pub period: Option<Duration>,
     pub root: Option<Part>,
+    pub span: Span,
+}
+
+/// `test "name" { program P; at 0 s: ball.conf = 0.0; after 1 s: expect active(Search) > 0.9; }`:
+/// inputs over time and expectations on a program's activations, actuators and outputs.
+#[derive(Clone, Debug)]
+pub struct Test {
+    pub name: String,
+    /// The name's string literal, quotes included.
+    pub name_span: Span,
+    /// Every `program NAME;` of the test (the check wants at most one).
+    pub programs: Vec<Ident>,
+    pub steps: Vec<TestStep>,
+    pub span: Span,
+}
+
+/// `at 1 s: ACTION, ACTION;`
+#[derive(Clone, Debug)]
+pub struct TestStep {
+    pub time: TestTime,
+    pub actions: Vec<TestAction>,
+    pub span: Span,
+}
+
+/// When a step happens. Durations here may be 0 (`at 0 s`).
+#[derive(Clone, Copy, Debug)]
+pub enum TestTime {
+    /// `at T`: T after the start of the test.
+    At(Duration),
+    /// `after T`: T after the previous step's time (the end of a `during` range).
+    After(Duration),
+    /// `during A .. B`: every tick from A to B after the start, both included.
+    During(Duration, Duration),
+}
+
+#[derive(Clone, Debug)]
+pub enum TestAction {
+    /// `expect CONDITION`
+    Expect(Expr),
+    /// `port[index].field.field = value`
+    Write(TestWrite),
+}
+
+#[derive(Clone, Debug)]
+pub struct TestWrite {
+    pub port: Ident,
+    pub index: Option<Expr>,
+    pub fields: Vec<Ident>,
+    pub value: Expr,
+    /// The written place, `port[index].fields`.
+    pub place: Span,
     pub span: Span,
 }
 

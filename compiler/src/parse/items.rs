@@ -156,6 +156,7 @@ impl Cx<'_> {
                 }
                 Item::Program(Program { name: name?, period, root, span })
             }
+            Rule::test_item => Item::Test(self.test(p)?),
             _ => return None,
         })
     }
@@ -205,6 +206,11 @@ impl Cx<'_> {
     }
 
     pub(super) fn duration(&self, p: Pair<'_, Rule>) -> Option<Duration> {
+        self.duration_from(p, 1)
+    }
+
+    /// A duration of at least `min_micros` (1 for periods, 0 for the times of a test).
+    fn duration_from(&self, p: Pair<'_, Rule>, min_micros: u64) -> Option<Duration> {
         let span = self.span(&p);
         let text = p.as_str().to_string();
         let mut it = p.into_inner();
@@ -217,19 +223,94 @@ impl Cx<'_> {
         };
         let value: f64 = number.as_str().replace('_', "").parse().ok()?;
         let micros = value * scale;
-        if !(micros.is_finite() && (1.0..=1e12).contains(&micros) && (micros - micros.round()).abs() < 1e-6) {
+        let min = min_micros as f64;
+        if !(micros.is_finite() && (min..=1e12).contains(&micros) && (micros - micros.round()).abs() < 1e-6) {
+            let help = if min_micros == 0 {
+                "times in a test are exact: write e.g. `0 s`, `1.5 s` or `250 ms`"
+            } else {
+                "periods are exact: write e.g. `12 ms`, `24 ms` or `500 us`"
+            };
             self.report(
                 Diagnostic::error(
                     Code::BadDuration,
-                    format!("`{text}` is not a whole number of microseconds ≥ 1 µs"),
+                    format!("`{text}` is not a whole number of microseconds ≥ {min_micros} µs"),
                     span,
                     "invalid duration",
                 )
-                .with_help("periods are exact: write e.g. `12 ms`, `24 ms` or `500 us`"),
+                .with_help(help),
             );
             return None;
         }
         Some(Duration { micros: micros.round() as u64, span })
+    }
+
+    fn test(&self, p: Pair<'_, Rule>) -> Option<Test> {
+        let span = self.span(&p);
+        let mut name = None;
+        let mut programs = Vec::new();
+        let mut steps = Vec::new();
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::string => name = Some((unquote(c.as_str()), self.span(&c))),
+                Rule::test_program => programs.extend(c.into_inner().next().map(|i| self.ident(i))),
+                Rule::test_step => steps.extend(self.test_step(c)),
+                Rule::recover => self.recovered(c, Rule::test_member_strict),
+                _ => {}
+            }
+        }
+        let (name, name_span) = name?;
+        Some(Test { name, name_span, programs, steps, span })
+    }
+
+    fn test_step(&self, p: Pair<'_, Rule>) -> Option<TestStep> {
+        let span = self.span(&p);
+        let mut it = p.into_inner();
+        let when = it.next()?;
+        let rule = when.as_rule();
+        // Each time rule is its word, then one or two durations; a bad duration was reported.
+        let mut times = when.into_inner().skip(1).map(|d| self.duration_from(d, 0));
+        let time = match rule {
+            Rule::test_at => TestTime::At(times.next()??),
+            Rule::test_after => TestTime::After(times.next()??),
+            _ => TestTime::During(times.next()??, times.next()??),
+        };
+        let mut actions = Vec::new();
+        for a in it {
+            match a.as_rule() {
+                Rule::test_expect => actions.extend(a.into_inner().nth(1).map(|e| TestAction::Expect(self.expr(e)))),
+                Rule::test_write => actions.extend(self.test_write(a).map(TestAction::Write)),
+                _ => {}
+            }
+        }
+        Some(TestStep { time, actions, span })
+    }
+
+    fn test_write(&self, p: Pair<'_, Rule>) -> Option<TestWrite> {
+        let span = self.span(&p);
+        let mut port = None;
+        let mut index = None;
+        let mut fields = Vec::new();
+        let mut value = None;
+        let mut place = span;
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::ident => {
+                    place = self.span(&c);
+                    port = Some(self.ident(c));
+                }
+                Rule::test_field => {
+                    place = place.to(self.span(&c));
+                    fields.extend(c.into_inner().next().map(|i| self.ident(i)));
+                }
+                Rule::test_index => {
+                    place = place.to(self.span(&c));
+                    index = c.into_inner().next().map(|e| self.expr(e));
+                }
+                Rule::expr => value = Some(self.expr(c)),
+                _ => {}
+            }
+        }
+        Some(TestWrite { port: port?, index, fields, value: value?, place, span })
     }
 
     fn agent(&self, p: Pair<'_, Rule>) -> Option<Agent> {

@@ -158,7 +158,10 @@ impl<'t> Cx<'t> {
         let span = self.span(&pair);
         let chunk = pair.as_str();
         let first = chunk.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).next().unwrap_or("");
-        if belongs_elsewhere(first, strict) {
+        // `test "name" { ... }` inside another item (`test` is no keyword: only the string says so).
+        let misplaced_test =
+            first == "test" && strict != Rule::item_strict && chunk.get(4..).unwrap_or("").trim_start().starts_with('"');
+        if belongs_elsewhere(first, strict) || misplaced_test {
             return self.misplaced(span, chunk);
         }
         self.pending.borrow_mut().push(Pending { range: span.range(), strict });
@@ -167,7 +170,15 @@ impl<'t> Cx<'t> {
     fn reparse(&self, p: Pending) {
         let chunk = self.text.get(p.range.clone()).unwrap_or("");
         match NbhParser::parse(p.strict, chunk) {
-            Err(error) => self.pest_error(&error, p.range.start),
+            Err(error) => {
+                // The shape of a test's step is new to most readers: show it when nothing more
+                // precise applies.
+                let fallback = (p.strict == Rule::test_member_strict).then_some(
+                    "a step of a test is `at TIME: expect CONDITION;` or `at TIME: port.field = VALUE;` \
+                     (also `after TIME:` and `during FROM .. TO:`), actions separated by `,`",
+                );
+                self.pest_error_with(&error, p.range.start, fallback)
+            }
             // The chunk parses on its own but not in this position.
             Ok(_) => self.misplaced(Span::new(self.file, p.range.start, p.range.end), chunk),
         }
@@ -183,6 +194,7 @@ impl<'t> Cx<'t> {
             "part" | "layer" => {
                 (format!("`{first}` belongs in an agent"), "move it into an `agent NAME { ... }` block")
             }
+            "test" => ("`test` blocks are items".to_string(), "move it to the top level of a file, outside every other item"),
             "activation" | "let" => {
                 (format!("`{first}` belongs in a behavior"), "move it into a `behavior NAME { ... }` block")
             }
@@ -192,6 +204,11 @@ impl<'t> Cx<'t> {
     }
 
     fn pest_error(&self, error: &pest::error::Error<Rule>, offset: usize) {
+        self.pest_error_with(error, offset, None)
+    }
+
+    /// A syntax error; `fallback` is the help when no more precise one applies.
+    fn pest_error_with(&self, error: &pest::error::Error<Rule>, offset: usize, fallback: Option<&str>) {
         let located = match error.location {
             InputLocation::Pos(p) => p,
             InputLocation::Span((s, _)) => s,
@@ -215,7 +232,7 @@ impl<'t> Cx<'t> {
             (None, found) => format!("unexpected {found}"),
         };
         let mut d = Diagnostic::error(Code::SyntaxError, message, Span::new(self.file, at, end), "unexpected here");
-        if let Some(help) = syntax_help(self.text, at, &expected) {
+        if let Some(help) = syntax_help(self.text, at, &expected).or(fallback.map(str::to_string)) {
             d = d.with_help(help);
         }
         self.report(d);
