@@ -277,14 +277,15 @@ impl<'a, 'e> TestCx<'a, 'e> {
         let errors_before = self.diags.error_count();
         let mut writes = Vec::new();
         let mut expectations = Vec::new();
-        // The time the next `after` counts from, and the last tick any step uses.
-        let mut now: u64 = 0;
+        // Where the previous step starts and ends (the next `after` counts from its end), and
+        // the last tick any step uses.
+        let mut previous = Previous { start: 0, end: 0 };
         let mut last_tick: Option<u64> = None;
         for step in &test.steps {
             // A step at a bad time (reported) still has its actions checked.
-            let (first, last) = match self.time(step, now, base) {
-                Some((first, last, end)) => {
-                    now = end;
+            let (first, last) = match self.time(step, previous, base) {
+                Some((first, last, start, end)) => {
+                    previous = Previous { start, end };
                     last_tick = Some(last_tick.map_or(last, |t| t.max(last)));
                     (first, last)
                 }
@@ -326,8 +327,8 @@ impl<'a, 'e> TestCx<'a, 'e> {
         })
     }
 
-    /// The first and last tick of `step` and the time the next `after` counts from.
-    fn time(&mut self, step: &ast::TestStep, now: u64, base: u64) -> Option<(u64, u64, u64)> {
+    /// The first and last tick of `step`, and its start and end in µs.
+    fn time(&mut self, step: &ast::TestStep, previous: Previous, base: u64) -> Option<(u64, u64, u64, u64)> {
         let too_late = |this: &mut Self, micros: u64, span: Span| {
             let limit = testplan::MAX_TEST_MICROS / 1_000_000;
             this.diags.push(
@@ -344,7 +345,11 @@ impl<'a, 'e> TestCx<'a, 'e> {
             this.diags.push(
                 Diagnostic::error(
                     Code::TestTime,
-                    format!("this step, at {}, comes before the previous one, at {}", micros_text(micros), micros_text(now)),
+                    format!(
+                        "this step, at {}, comes before the previous one, at {}",
+                        micros_text(micros),
+                        micros_text(previous.start)
+                    ),
                     span,
                     "earlier than the step before",
                 )
@@ -354,7 +359,7 @@ impl<'a, 'e> TestCx<'a, 'e> {
         let (start, end, span) = match step.time {
             ast::TestTime::At(t) => (t.micros, t.micros, t.span),
             ast::TestTime::After(d) => {
-                let t = now.saturating_add(d.micros);
+                let t = previous.end.saturating_add(d.micros);
                 (t, t, d.span)
             }
             ast::TestTime::During(a, b) => {
@@ -377,7 +382,7 @@ impl<'a, 'e> TestCx<'a, 'e> {
             too_late(self, end, span);
             return None;
         }
-        if start < now {
+        if start < previous.start {
             before_previous(self, start, span);
             return None;
         }
@@ -404,7 +409,7 @@ impl<'a, 'e> TestCx<'a, 'e> {
             );
             return None;
         }
-        Some((first, last, end))
+        Some((first, last, start, end))
     }
 
     fn write(&mut self, w: &ast::TestWrite, tick: u64) -> Option<Write> {
@@ -841,6 +846,13 @@ impl<'a, 'e> TestCx<'a, 'e> {
         self.operands.push(Operand { source, ty, text, span });
         self.operands.len() - 1
     }
+}
+
+/// The time span of the step before, in µs (a point: `start == end`).
+#[derive(Clone, Copy)]
+struct Previous {
+    start: u64,
+    end: u64,
 }
 
 enum Found {
