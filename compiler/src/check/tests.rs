@@ -69,6 +69,9 @@ fn select_program(env: &Env, diags: &mut Diagnostics, test: &ast::Test, programs
     let name = match test.programs.as_slice() {
         [] => match declared.as_slice() {
             [only] => only.to_string(),
+            // A program whose declaration failed (a duplicate name) is not declared: the error
+            // about it says what is wrong, and this one would only follow from it.
+            [] if diags.has_errors() => return None,
             [] => {
                 diags.push(
                     Diagnostic::error(
