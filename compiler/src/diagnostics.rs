@@ -282,36 +282,60 @@ pub enum Color {
 
 /// Renders diagnostics as rustc-style text, with ANSI colours or plain.
 pub fn render_human(sources: &SourceMap, diagnostics: &[Diagnostic], color: Color) -> String {
+    let as_codespan: Vec<cs::Diagnostic<FileId>> = diagnostics.iter().map(to_codespan).collect();
+    emit(sources, &as_codespan, color)
+}
+
+/// A problem found by running a program rather than by compiling it (a `test` expectation that
+/// failed): shown like a diagnostic, at its place in the source, but without a code.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Finding {
+    pub message: String,
+    pub primary: Label,
+    pub secondary: Vec<Label>,
+    pub notes: Vec<String>,
+}
+
+/// Renders findings like [`render_human`] renders diagnostics: `error: message`, the source.
+pub fn render_findings(sources: &SourceMap, findings: &[Finding], color: Color) -> String {
+    let as_diagnostics: Vec<cs::Diagnostic<FileId>> = findings
+        .iter()
+        .map(|f| {
+            let mut labels = vec![cs::Label::primary(f.primary.span.file, f.primary.span.range()).with_message(&f.primary.message)];
+            labels.extend(
+                f.secondary.iter().map(|l| cs::Label::secondary(l.span.file, l.span.range()).with_message(&l.message)),
+            );
+            let notes = f.notes.iter().map(|n| format!("note: {n}")).collect();
+            cs::Diagnostic::error().with_message(&f.message).with_labels(labels).with_notes(notes)
+        })
+        .collect();
+    emit(sources, &as_diagnostics, color)
+}
+
+fn emit(sources: &SourceMap, diagnostics: &[cs::Diagnostic<FileId>], color: Color) -> String {
     let config = term::Config::default();
     let files = FilesView(sources);
     let mut out = Vec::new();
-    for d in diagnostics {
-        let cs = to_codespan(d);
+    for cs in diagnostics {
         let result = match color {
             Color::Always => {
                 let mut buffer = termcolor::Buffer::ansi();
-                let r = term::emit_to_write_style(&mut buffer, &config, &files, &cs);
+                let r = term::emit_to_write_style(&mut buffer, &config, &files, cs);
                 out.extend_from_slice(buffer.as_slice());
                 r
             }
-            Color::Never => term::emit_to_io_write(&mut out, &config, &files, &cs),
+            Color::Never => term::emit_to_io_write(&mut out, &config, &files, cs),
         };
         if let Err(error) = result {
             // Only reachable if a span points outside its file: say so rather than lose the error.
+            let severity = if cs.severity == cs::Severity::Warning { "warning" } else { "error" };
+            let code = cs.code.as_ref().map(|c| format!("[{c}]")).unwrap_or_default();
             out.extend_from_slice(
-                format!("{}[{}]: {} (could not show source: {error})\n", severity_word(d), d.code.as_str(), d.message)
-                    .as_bytes(),
+                format!("{severity}{code}: {} (could not show source: {error})\n", cs.message).as_bytes(),
             );
         }
     }
     String::from_utf8_lossy(&out).into_owned()
-}
-
-fn severity_word(d: &Diagnostic) -> &'static str {
-    match d.severity {
-        Severity::Error => "error",
-        Severity::Warning => "warning",
-    }
 }
 
 /// The summary line printed after the diagnostics, like cargo's.

@@ -13,7 +13,8 @@
 //! 5. [`interface`]: a program written against the robot interface as a `DynProgram`;
 //!    [`inputs`]: the inputs of `nbh run` from a CSV or MCAP file, per port;
 //! 6. [`natives`]: the hal functions and components `extern` declarations name; [`trace`]: the
-//!    one module that calls the trace recorder.
+//!    one module that calls the trace recorder;
+//! 7. [`test_runner`]: the `test` blocks of `.nbh` files run on the interpreter (`nbhc test`).
 //!
 //! Guarantees: a program that checks without errors either builds (and then runs without
 //! allocating, without panicking, and gives the generated program's outputs and traces bit for
@@ -30,9 +31,10 @@ pub mod machine;
 pub mod natives;
 pub mod program;
 pub mod reflect;
+pub mod test_runner;
 pub mod trace;
 
 pub use interface::InterfaceProgram;
 pub use load::{LoadFailure, Loaded, Source, load};
-pub use program::{Machine, Plan, Port};
+pub use program::{Item, Machine, Plan, Port};
 pub use reflect::Word;

@@ -403,6 +403,29 @@ impl Plan {
     pub fn size(&self) -> (usize, usize) {
         (self.instances.len(), self.image.len())
     }
+
+    /// The first word, in a robot's memory ([`Machine::memory`]), of an item of layer instance
+    /// `layer` (an index of the IR's `layers`), for reading values from outside (`nbhc test`);
+    /// `None` for an index out of range.
+    pub fn word_of(&self, layer: usize, item: Item) -> Option<usize> {
+        let inst = self.instances.get(layer)?;
+        let code = &self.codes[inst.code];
+        let slot = match item {
+            Item::Sensor(i) => code.sensors.get(i as usize),
+            Item::Actuator(i) => code.actuators.get(i as usize),
+            Item::Activation(i) => code.alpha.get(i as usize),
+        };
+        slot.map(|s| inst.base + *s as usize)
+    }
+}
+
+/// An item of a layer, by its index in the layer definition, for [`Plan::word_of`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Item {
+    Sensor(u32),
+    Actuator(u32),
+    /// A behavior's final activation α of the layer's latest step.
+    Activation(u32),
 }
 
 /// The state of a robot that is not words, and the scratch space of a step.
@@ -497,6 +520,11 @@ impl Machine {
     /// The output buffer: every `out` port's words, written after each tick.
     pub fn outputs(&self) -> &[Word] {
         &self.outputs
+    }
+
+    /// Every layer instance's words (see [`Plan::word_of`]).
+    pub fn memory(&self) -> &[Word] {
+        &self.mem
     }
 
     /// Base ticks done.

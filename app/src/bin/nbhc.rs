@@ -4,7 +4,9 @@
 //! are errors, 2 for usage or I/O problems. `nbhc build FILE... -o DIR` also writes the
 //! generated Rust; `nbhc graph FILE... --format dot|svg -o OUT [--program NAME]` draws the
 //! agent and layer hierarchy (docs/graph.md); `nbhc plot TRACE -o OUT.svg|png` plots a trace;
-//! `nbhc explain CODE` prints the explanation of a diagnostic code (docs/language.md §15.3).
+//! `nbhc explain CODE` prints the explanation of a diagnostic code (docs/language.md §15.3);
+//! `nbhc test FILE|DIR...` runs the `test` blocks in the interpreter (docs/language.md §19): exit 0
+//! when every test passes, 1 when one fails, 2 when the files do not check or cannot be read.
 
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
@@ -75,6 +77,16 @@ enum Command {
         #[arg(long)]
         program: Option<String>,
     },
+    /// Check .nbh files and run their `test` blocks in the interpreter (docs/language.md §19).
+    Test {
+        /// The files, or directories of `.nbh` files (one compilation, with what they `use`).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Colour of the report and of diagnostics: on terminals by default, never when piped or
+        /// with NO_COLOR set.
+        #[arg(long, value_enum, default_value_t = ColorChoice::Auto)]
+        color: ColorChoice,
+    },
     /// Explain a diagnostic code with an example and its fix, e.g. `nbhc explain E0401`.
     Explain {
         /// The code, like E0401 or W0501 (any case; the number alone, 0401, also works).
@@ -129,7 +141,49 @@ fn main() -> ExitCode {
         Command::Plot { trace, output, from, to, desired } => plot(&trace, &output, from, to, desired),
         Command::Graph { files, format, out, program } => graph(&files, format, &out, program.as_deref()),
         Command::Explain { code } => explain(&code),
+        Command::Test { files, color } => test(&files, color),
     }
+}
+
+/// `nbhc test`: the report on standard output; diagnostics on standard error, as `check` prints
+/// them. Files that do not check run no test (exit 2).
+fn test(paths: &[PathBuf], color: ColorChoice) -> ExitCode {
+    let files = match nbh_interp::load::files_of(paths) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let checked = match load(&files) {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    let human = OutputArgs { message_format: MessageFormat::Human, color, deny_warnings: false };
+    if checked.has_errors() {
+        report(&checked, &human);
+        eprintln!("error: no test runs: fix the errors above first");
+        return ExitCode::from(2);
+    }
+    if !checked.diagnostics.is_empty() {
+        report(&checked, &human);
+    }
+    let outcome = match nbh_interp::test_runner::run(&checked) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let color = match color {
+        ColorChoice::Always => Color::Always,
+        ColorChoice::Never => Color::Never,
+        ColorChoice::Auto if std::io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none() => Color::Always,
+        ColorChoice::Auto => Color::Never,
+    };
+    let text = nbh_interp::test_runner::render(&checked, &outcome, color);
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+    ExitCode::from(if outcome.failed() == 0 { 0 } else { 1 })
 }
 
 /// Loads and checks `files`; a file that cannot be read is reported here (exit 2).
