@@ -301,7 +301,8 @@ pub fn render_findings(sources: &SourceMap, findings: &[Finding], color: Color) 
     let as_diagnostics: Vec<cs::Diagnostic<FileId>> = findings
         .iter()
         .map(|f| {
-            let mut labels = vec![cs::Label::primary(f.primary.span.file, f.primary.span.range()).with_message(&f.primary.message)];
+            let mut labels =
+                vec![cs::Label::primary(f.primary.span.file, f.primary.span.range()).with_message(&f.primary.message)];
             labels.extend(
                 f.secondary.iter().map(|l| cs::Label::secondary(l.span.file, l.span.range()).with_message(&l.message)),
             );

@@ -55,13 +55,29 @@ pub struct Operand {
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Source {
     /// An `in` port (not an array): what the test wrote, else its default.
-    Input { port: PortId },
+    Input {
+        port: PortId,
+    },
     /// An `out` port (not an array): what the program wrote after the tick.
-    Output { port: PortId },
-    Sensor { instance: String, layer: u32, sensor: SensorId },
-    Actuator { instance: String, layer: u32, actuator: ActuatorId },
+    Output {
+        port: PortId,
+    },
+    Sensor {
+        instance: String,
+        layer: u32,
+        sensor: SensorId,
+    },
+    Actuator {
+        instance: String,
+        layer: u32,
+        actuator: ActuatorId,
+    },
     /// `active(path)`: the behavior's final activation of its layer's latest step.
-    Activation { instance: String, layer: u32, behavior: BehaviorId },
+    Activation {
+        instance: String,
+        layer: u32,
+        behavior: BehaviorId,
+    },
 }
 
 /// `port[index].fields... = value` before tick `tick`.

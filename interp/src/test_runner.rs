@@ -339,7 +339,13 @@ fn no_value(why: NoValue) -> (String, Option<Span>) {
         NoValue::Overflow(span) => ("this overflows 64-bit `int`".to_string(), Some(span)),
         NoValue::DivisionByZero(span) => ("this divides by zero".to_string(), Some(span)),
         NoValue::NotFinite { span, value } => {
-            let is = if value.is_nan() { "NaN" } else if value > 0.0 { "infinite" } else { "negative infinite" };
+            let is = if value.is_nan() {
+                "NaN"
+            } else if value > 0.0 {
+                "infinite"
+            } else {
+                "negative infinite"
+            };
             (format!("this is {is}"), Some(span))
         }
     }

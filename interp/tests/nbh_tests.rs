@@ -59,7 +59,10 @@ fn every_shipped_team_and_the_example_pass_their_tests() {
     }
     // The teams carry tests of their main behaviors; none may lose them unnoticed.
     let count = |name: &str| counts.iter().find(|(n, _)| n == name).map_or(0, |(_, c)| *c);
-    assert!(count("nimbro") >= 10 && count("chaser") >= 6 && count("osaka") >= 5 && count("striker") >= 2, "{counts:?}");
+    assert!(
+        count("nimbro") >= 10 && count("chaser") >= 6 && count("osaka") >= 5 && count("striker") >= 2,
+        "{counts:?}"
+    );
 }
 
 /// A program whose values a test can predict tick by tick: a counter of its own steps, an input

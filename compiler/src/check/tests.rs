@@ -337,7 +337,10 @@ impl<'a, 'e> TestCx<'a, 'e> {
             this.diags.push(
                 Diagnostic::error(
                     Code::TestTime,
-                    format!("this step is {} after the start of the test, more than the limit of {limit} s", micros_text(micros)),
+                    format!(
+                        "this step is {} after the start of the test, more than the limit of {limit} s",
+                        micros_text(micros)
+                    ),
                     span,
                     "too late",
                 )
@@ -370,7 +373,11 @@ impl<'a, 'e> TestCx<'a, 'e> {
                     self.diags.push(
                         Diagnostic::error(
                             Code::TestTime,
-                            format!("the range ends at {} before it starts at {}", micros_text(b.micros), micros_text(a.micros)),
+                            format!(
+                                "the range ends at {} before it starts at {}",
+                                micros_text(b.micros),
+                                micros_text(a.micros)
+                            ),
                             a.span.to(b.span),
                             "an empty range",
                         )
@@ -426,7 +433,9 @@ impl<'a, 'e> TestCx<'a, 'e> {
                     w.port.span,
                     match other {
                         Some(g) => format!("this is {}", crate::resolve::describe(g)),
-                        None if self.tree.items.contains_key(&w.port.name) => "inside the program, not a port".to_string(),
+                        None if self.tree.items.contains_key(&w.port.name) => {
+                            "inside the program, not a port".to_string()
+                        }
                         None => "not an input port".to_string(),
                     },
                 )
@@ -466,7 +475,11 @@ impl<'a, 'e> TestCx<'a, 'e> {
                                 e.span,
                                 "out of range",
                             )
-                            .with_help(format!("indices of `{}` go from 0 to {}", port.name, size - 1)),
+                            .with_help(format!(
+                                "indices of `{}` go from 0 to {}",
+                                port.name,
+                                size - 1
+                            )),
                         );
                         return None;
                     }
@@ -506,7 +519,9 @@ impl<'a, 'e> TestCx<'a, 'e> {
                     read.span,
                     "not a constant",
                 )
-                .with_help("write a literal or a `const`: a test states its inputs, it does not compute them from the program"),
+                .with_help(
+                    "write a literal or a `const`: a test states its inputs, it does not compute them from the program",
+                ),
             );
             return None;
         }
@@ -517,7 +532,10 @@ impl<'a, 'e> TestCx<'a, 'e> {
     /// The field indices of `port.a.b` and the type of the place, typed by the expression
     /// checker (`#0.a.b` with `#0` of the port's type), so fields follow the language's rules.
     fn place_fields(&mut self, w: &ast::TestWrite, port_ty: Ty) -> Option<(Vec<u32>, Ty)> {
-        let mut place = ast::Expr { kind: ExprKind::Name(ast::Ident { name: operand_name(0), span: w.port.span }), span: w.port.span };
+        let mut place = ast::Expr {
+            kind: ExprKind::Name(ast::Ident { name: operand_name(0), span: w.port.span }),
+            span: w.port.span,
+        };
         for f in &w.fields {
             let span = place.span.to(f.span);
             place = ast::Expr { kind: ExprKind::Field(Box::new(place), f.clone()), span };
@@ -567,7 +585,12 @@ impl<'a, 'e> TestCx<'a, 'e> {
             Ok(v) => Some(v),
             Err(why) => {
                 let d = consts::no_value_diagnostic(why, what).unwrap_or_else(|| {
-                    Diagnostic::error(Code::NotConstant, format!("{what} cannot be computed at compile time"), e.span, "not computable")
+                    Diagnostic::error(
+                        Code::NotConstant,
+                        format!("{what} cannot be computed at compile time"),
+                        e.span,
+                        "not computable",
+                    )
                 });
                 self.diags.push(d);
                 None
@@ -582,8 +605,13 @@ impl<'a, 'e> TestCx<'a, 'e> {
         if self.diags.error_count() > errors_before {
             return None;
         }
-        let params: Vec<(String, Ty)> = self.operands.iter().enumerate().map(|(i, o)| (operand_name(i), o.ty)).collect();
-        let condition = LayerCx::constant(self.env, self.diags, &params, "an expectation").expect(&rewritten, Ty::Bool, "an expectation");
+        let params: Vec<(String, Ty)> =
+            self.operands.iter().enumerate().map(|(i, o)| (operand_name(i), o.ty)).collect();
+        let condition = LayerCx::constant(self.env, self.diags, &params, "an expectation").expect(
+            &rewritten,
+            Ty::Bool,
+            "an expectation",
+        );
         if condition.ty == Ty::Error || self.diags.error_count() > errors_before {
             return None;
         }
@@ -630,7 +658,9 @@ impl<'a, 'e> TestCx<'a, 'e> {
             ExprKind::Name(_) | ExprKind::Field(..) if path_of(e).is_some() => return self.value_path(e),
             ExprKind::Call(name, args) => match name.name.as_str() {
                 "active" => return self.activation(name, args, span),
-                n if crate::check::builtins::SPECIAL.contains(&n) || (matches!(n, "min" | "max") && args.len() == 1) => {
+                n if crate::check::builtins::SPECIAL.contains(&n)
+                    || (matches!(n, "min" | "max") && args.len() == 1) =>
+                {
                     let what = match n {
                         "prev" => "`prev` (the history of a value inside the program)".to_string(),
                         "since" | "hysteresis" | "active_time" => format!("the timer `{n}`"),
@@ -698,7 +728,9 @@ impl<'a, 'e> TestCx<'a, 'e> {
                             head.span,
                             "an array port",
                         )
-                        .with_help("read an element through the sensor or actuator bound to it, by its path in the program"),
+                        .with_help(
+                            "read an element through the sensor or actuator bound to it, by its path in the program",
+                        ),
                     );
                     return ast::Expr { kind: ExprKind::Error, span: e.span };
                 }
@@ -738,15 +770,23 @@ impl<'a, 'e> TestCx<'a, 'e> {
         };
         let Some(path) = path else {
             self.diags.push(
-                Diagnostic::error(Code::TestPath, "`active` takes the path of one behavior", span, "not a behavior's path")
-                    .with_help("write e.g. `active(Search)` or `active(player.soccer.Search)`"),
+                Diagnostic::error(
+                    Code::TestPath,
+                    "`active` takes the path of one behavior",
+                    span,
+                    "not a behavior's path",
+                )
+                .with_help("write e.g. `active(Search)` or `active(player.soccer.Search)`"),
             );
             return ast::Expr { kind: ExprKind::Error, span };
         };
         match self.find(&path.segments, |kind| matches!(kind, ItemKind::Behavior(_))) {
             Found::One(source, ty) => {
                 let operand = self.operand(source, ty, format!("active({})", path.text()), span);
-                ast::Expr { kind: ExprKind::Name(ast::Ident { name: operand_name(operand), span: name.span.to(span) }), span }
+                ast::Expr {
+                    kind: ExprKind::Name(ast::Ident { name: operand_name(operand), span: name.span.to(span) }),
+                    span,
+                }
             }
             Found::Reported => ast::Expr { kind: ExprKind::Error, span },
             Found::None => {
@@ -778,7 +818,9 @@ impl<'a, 'e> TestCx<'a, 'e> {
                     what,
                 );
                 d = match other.kind {
-                    ItemKind::Behavior(_) => d.with_help(format!("a behavior is not a value: its activation is `active({text})`")),
+                    ItemKind::Behavior(_) => {
+                        d.with_help(format!("a behavior is not a value: its activation is `active({text})`"))
+                    }
                     _ => d.with_help("`active` takes a behavior; read a sensor or an actuator by its path alone"),
                 };
                 self.diags.push(d);
@@ -824,9 +866,13 @@ impl<'a, 'e> TestCx<'a, 'e> {
             if let Some(h) = suggest::help(last, names.chain(ports)) {
                 d = d.with_help(h);
             } else if behavior {
-                d = d.with_help("`active` takes a behavior of the program's instance tree, e.g. `active(player.soccer.Search)`");
+                d = d.with_help(
+                    "`active` takes a behavior of the program's instance tree, e.g. `active(player.soccer.Search)`",
+                );
             } else {
-                d = d.with_help("a test reads ports, and the sensors and actuators of the program's instance tree by their path");
+                d = d.with_help(
+                    "a test reads ports, and the sensors and actuators of the program's instance tree by their path",
+                );
             }
         }
         self.diags.push(d);
@@ -918,7 +964,12 @@ fn walk_ast<'e>(e: &'e ast::Expr, f: &mut dyn FnMut(&'e ast::Expr)) {
             block(otherwise, f);
         }
         ExprKind::Block(b) => block(b, f),
-        ExprKind::Int(_) | ExprKind::Real(_) | ExprKind::Bool(_) | ExprKind::Name(_) | ExprKind::Variant(..) | ExprKind::Error => {}
+        ExprKind::Int(_)
+        | ExprKind::Real(_)
+        | ExprKind::Bool(_)
+        | ExprKind::Name(_)
+        | ExprKind::Variant(..)
+        | ExprKind::Error => {}
     }
 }
 

@@ -159,8 +159,9 @@ impl<'t> Cx<'t> {
         let chunk = pair.as_str();
         let first = chunk.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).next().unwrap_or("");
         // `test "name" { ... }` inside another item (`test` is no keyword: only the string says so).
-        let misplaced_test =
-            first == "test" && strict != Rule::item_strict && chunk.get(4..).unwrap_or("").trim_start().starts_with('"');
+        let misplaced_test = first == "test"
+            && strict != Rule::item_strict
+            && chunk.get(4..).unwrap_or("").trim_start().starts_with('"');
         if belongs_elsewhere(first, strict) || misplaced_test {
             return self.misplaced(span, chunk);
         }
@@ -194,7 +195,9 @@ impl<'t> Cx<'t> {
             "part" | "layer" => {
                 (format!("`{first}` belongs in an agent"), "move it into an `agent NAME { ... }` block")
             }
-            "test" => ("`test` blocks are items".to_string(), "move it to the top level of a file, outside every other item"),
+            "test" => {
+                ("`test` blocks are items".to_string(), "move it to the top level of a file, outside every other item")
+            }
             "activation" | "let" => {
                 (format!("`{first}` belongs in a behavior"), "move it into a `behavior NAME { ... }` block")
             }
