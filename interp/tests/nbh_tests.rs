@@ -146,3 +146,28 @@ fn failed_expectations_are_shown_at_their_place_with_the_values_they_read() {
     assert_eq!(failures, [(0, 0, 1), (1, 5, 2), (2, 1, 1), (2, 9, 1)]);
     insta::assert_snapshot!(report);
 }
+
+#[test]
+fn the_tests_in_the_language_reference_pass() {
+    let doc = std::fs::read_to_string(workspace().join("docs/language.md")).unwrap();
+    let lines: Vec<&str> = doc.lines().collect();
+    let mut ran = 0;
+    let mut i = 0;
+    while i < lines.len() {
+        if lines[i].trim() == "<!-- expect: clean -->" && lines.get(i + 1).is_some_and(|l| l.starts_with("```nbh")) {
+            let start = i + 2;
+            let end = start + lines[start..].iter().position(|l| l.starts_with("```")).unwrap();
+            let body = lines[start..end].join("\n") + "\n";
+            if body.contains("\ntest \"") {
+                let name = format!("language_md_line{start}.nbh");
+                let checked = check_sources(&[(name.as_str(), body.as_str())]);
+                let (outcome, report) = run(&checked);
+                assert_eq!(outcome.failed(), 0, "docs/language.md line {start}:\n{report}");
+                ran += outcome.passed();
+            }
+            i = end;
+        }
+        i += 1;
+    }
+    assert!(ran >= 7, "only {ran} tests in docs/language.md");
+}
