@@ -44,6 +44,9 @@ pub struct Globals<'a> {
     pub programs: Vec<&'a ast::Program>,
     /// Names declared by items that are not in `names` because their error was reported.
     pub broken: std::collections::BTreeSet<String>,
+    /// Every `test` block, in order. Tests are not in the namespace: they name nothing that a
+    /// program could use.
+    pub tests: Vec<&'a ast::Test>,
 }
 
 /// Names the language defines itself.
@@ -82,6 +85,7 @@ impl<'a> Globals<'a> {
                     }
                     ast::Item::Agent(a) => register!(agents, a, |i| Global::Agent(AgentId(i)), "agent"),
                     ast::Item::Program(p) => register!(programs, p, Global::Program, "program"),
+                    ast::Item::Test(t) => g.tests.push(t),
                 }
             }
         }

@@ -4,7 +4,7 @@
 //! blocks' Rust types) → agents, children
 //! first (each layer: sensors, actuators, behaviors, inhibition, sensor order) → the hierarchy
 //! between agents (periods, mirrors, masters and slaves) → programs (instance trees, physical
-//! bindings) → warnings. Every step reports into one [`Diagnostics`] and keeps going, so one
+//! bindings) → `test` blocks → warnings. Every step reports into one [`Diagnostics`] and keeps going, so one
 //! run reports every problem; a step skips only what an earlier error made meaningless.
 
 pub mod agents;
@@ -20,6 +20,7 @@ pub mod programs;
 pub mod rust_names;
 pub mod sensors;
 pub mod siblings;
+pub mod tests;
 pub mod warnings;
 pub mod writers;
 
@@ -83,10 +84,12 @@ pub fn check(files: &[ast::File], diags: &mut Diagnostics) -> Hir {
     agents::hierarchy(&env, diags, &built);
     let programs = programs::check(&env, diags, &built, &in_cycle);
     rust_names::clashes(&env, diags, &built);
+    let tests = tests::check(&env, diags, &built, &programs, in_cycle.iter().any(|&c| c));
     warnings::unused_sensors(diags, &built, &uses);
     hir.agents = built.into_iter().zip(&g.agents).map(|(a, ast)| a.unwrap_or_else(|| empty_agent(ast))).collect();
     hir.programs = programs;
     hir.const_values = const_values;
+    hir.tests = tests;
     hir
 }
 
