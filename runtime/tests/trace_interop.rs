@@ -49,7 +49,8 @@ fn main() {
 }
 
 /// The MCAP libraries' own Python reader and ROS 2 decoder (PyPI `mcap`, `mcap-ros2-support`, the
-/// code Foxglove's team maintains) read the file: every message, every field, bit-exact.
+/// code Foxglove's team maintains) read the file: chunk and data-section CRCs, summary and
+/// statistics, and every message, every field, bit-exact.
 fn python_mcap_ros2_support_decodes_the_trace() {
     let dir = std::env::temp_dir().join(format!("nbh-runtime-python-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -59,10 +60,19 @@ fn python_mcap_ros2_support_decodes_the_trace() {
     let script = r#"
 import struct, sys
 from mcap.reader import make_reader
+from mcap.records import Chunk, DataEnd, Footer
+from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
-reader = make_reader(open(sys.argv[1], "rb"), decoder_factories=[DecoderFactory()])
+# Every record in file order, with the chunk and data-section CRCs checked.
+records = list(StreamReader(open(sys.argv[1], "rb"), validate_crcs=True, emit_chunks=True).records)
+assert isinstance(records[-1], Footer) and any(isinstance(r, DataEnd) for r in records)
+chunks = [r for r in records if isinstance(r, Chunk)]
+assert all(c.compression == "zstd" and c.uncompressed_crc != 0 for c in chunks)
+reader = make_reader(open(sys.argv[1], "rb"), validate_crcs=True, decoder_factories=[DecoderFactory()])
 summary = reader.get_summary()
-assert len(summary.chunk_indexes) >= 3
+assert len(summary.chunk_indexes) == len(chunks) >= 3
+assert summary.statistics.chunk_count == len(chunks)
+assert summary.statistics.message_count == sum(summary.statistics.channel_message_counts.values()) == 700
 bits = lambda x: struct.unpack("<Q", struct.pack("<d", x))[0]
 for schema, channel, message, m in reader.iter_decoded_messages():
     assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"

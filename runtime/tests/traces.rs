@@ -214,6 +214,62 @@ fn mcap_is_indexed_zstd_cdr_that_an_independent_decoder_reads() {
     assert_eq!((count, rows), (600, [600, 300]));
 }
 
+/// Without compression, nbh's own MCAP writer gives exactly the bytes of the `mcap` crate's writer
+/// fed the same records: header, schema and channel records in the next chunk, chunks with their
+/// CRCs, message indexes, data-end CRC, summary (schemas, channels, statistics, chunk indexes),
+/// summary offsets and footer CRC. (Compressed chunks differ only in their zstd frames.)
+#[test]
+fn the_mcap_writer_writes_what_the_mcap_crate_writes() {
+    let stored = McapOptions { zstd_level: 0 };
+    let stream = TraceStream::new(McapSink::new(Cursor::new(Vec::new()), "demo", stored).unwrap()).unwrap();
+    let layout = || TraceLayout::from_schema(&DEMO_SCHEMA);
+    let (mut a, mut b) = (stream.recorder(layout().under("home1")).unwrap(), stream.recorder(layout().under("away1")).unwrap());
+    let (mut pa, mut pb) = (DemoPlant::new(), DemoPlant::new());
+    let (mut ca, mut cb) = (VirtualClock::new(), VirtualClock::new());
+    let (mut da, mut db) = (DemoProgram::new(), DemoProgram::new());
+    for _ in 0..3 {
+        ca.run(&mut da, &mut pa, 300, Some(&mut a));
+        cb.run(&mut db, &mut pb, 200, Some(&mut b));
+    }
+    let ours = stream.finish([a, b]).unwrap().into_inner().into_inner();
+
+    let mut theirs = Cursor::new(Vec::new());
+    let mut writer = mcap::WriteOptions::new()
+        .library(concat!("nbh-runtime ", env!("CARGO_PKG_VERSION")))
+        .profile("")
+        .compression(None)
+        .chunk_size(None)
+        .create(&mut theirs)
+        .unwrap();
+    let (mut chunks, mut messages) = (0, 0);
+    for record in mcap::read::LinearReader::new(&ours).unwrap() {
+        let mcap::records::Record::Chunk { header, data } = record.unwrap() else { continue };
+        for inner in mcap::read::ChunkReader::new(header, &data).unwrap() {
+            match inner.unwrap() {
+                mcap::records::Record::Schema { header, data } => {
+                    assert_eq!(writer.add_schema(&header.name, &header.encoding, &data).unwrap(), header.id);
+                }
+                mcap::records::Record::Channel(c) => {
+                    let id = writer.add_channel(c.schema_id, &c.topic, &c.message_encoding, &c.metadata).unwrap();
+                    assert_eq!(id, c.id);
+                }
+                mcap::records::Record::Message { header, data } => {
+                    writer.write_to_known_channel(&header, &data).unwrap();
+                    messages += 1;
+                }
+                other => panic!("a chunk holds a {other:?}"),
+            }
+        }
+        // Our chunks end where the crate's writer is told to end them.
+        writer.flush().unwrap();
+        chunks += 1;
+    }
+    writer.finish().unwrap();
+    drop(writer);
+    assert_eq!((chunks, messages), (7, 1_500), "chunks of 256 ticks per table, one message per tick");
+    assert_eq!(ours, theirs.into_inner());
+}
+
 static ODD: TraceSchema = TraceSchema {
     program: "odd",
     base_period_us: 8_000,

@@ -38,7 +38,7 @@
 //! mapping is deterministic; the original names travel in the channel metadata (`nbh.layers`),
 //! so readers recover them exactly.
 //!
-//! Guarantees: [`encode`] and [`decode`] are inverse; [`decode`] checks the header and the length
+//! Guarantees: [`decode`] reads exactly what [`TickMessage`] encodes; it checks the header and the length
 //! and never panics.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -217,17 +217,60 @@ pub(super) fn table_codec(program: &str, layers: &[(&str, Vec<(&str, &str)>)], t
     }
 }
 
-/// Appends the CDR message of one tick to `out`: the tick, the `stepped` words, every value.
-#[inline]
-pub(super) fn encode(tick: u64, stepped: &[u64], values: &[f64], out: &mut Vec<u8>) {
-    out.reserve(ENCAPSULATION.len() + 8 * (1 + stepped.len() + values.len()));
-    out.extend_from_slice(&ENCAPSULATION);
-    out.extend_from_slice(&tick.to_le_bytes());
-    for w in stepped {
-        out.extend_from_slice(&w.to_le_bytes());
+/// A table's current message, kept from tick to tick: each tick sets the tick, clears the
+/// `stepped` mask and overwrites the rows of the layers that stepped; the other layers keep their
+/// previous values (NaN before their first row).
+pub(super) struct TickMessage {
+    bytes: Vec<u8>,
+    /// Byte offset of each layer's first value.
+    offsets: Vec<usize>,
+    /// Columns of each layer.
+    widths: Vec<usize>,
+}
+
+impl TickMessage {
+    /// The message of a table with `mask_words` mask words and layers of `widths` columns.
+    pub(super) fn new(mask_words: usize, widths: &[usize]) -> Self {
+        let mut bytes = ENCAPSULATION.to_vec();
+        bytes.resize(ENCAPSULATION.len() + 8 * (1 + mask_words), 0);
+        let mut offsets = Vec::with_capacity(widths.len());
+        for &w in widths {
+            offsets.push(bytes.len());
+            for _ in 0..w {
+                bytes.extend_from_slice(&f64::NAN.to_le_bytes());
+            }
+        }
+        Self { bytes, offsets, widths: widths.to_vec() }
     }
-    for v in values {
-        out.extend_from_slice(&v.to_le_bytes());
+
+    /// Starts the message of `tick`: no layer stepped yet.
+    #[inline]
+    pub(super) fn start(&mut self, tick: u64) {
+        let mask_end = self.offsets.first().copied().unwrap_or(self.bytes.len());
+        self.bytes[4..12].copy_from_slice(&tick.to_le_bytes());
+        self.bytes[12..mask_end].fill(0);
+    }
+
+    /// Puts layer `layer`'s row (as many values as it has columns) into the message and marks
+    /// the layer as stepped; false if `values` has another length.
+    #[inline]
+    pub(super) fn set_row(&mut self, layer: usize, values: &[f64]) -> bool {
+        if values.len() != self.widths[layer] {
+            return false;
+        }
+        let at = self.offsets[layer];
+        // Little-endian f64s, every bit kept; the loop compiles to a plain copy.
+        for (out, v) in self.bytes[at..at + 8 * values.len()].chunks_exact_mut(8).zip(values) {
+            out.copy_from_slice(&v.to_le_bytes());
+        }
+        // Bit l % 64 of little-endian word l / 64 is bit l % 8 of byte l / 8 within the word.
+        self.bytes[12 + 8 * (layer / 64) + (layer % 64) / 8] |= 1 << (layer % 8);
+        true
+    }
+
+    /// The encoded message.
+    pub(super) fn bytes(&self) -> &[u8] {
+        &self.bytes
     }
 }
 
@@ -346,9 +389,16 @@ mod tests {
     #[test]
     fn messages_round_trip_bit_exact() {
         let values = [f64::NAN, -0.0, f64::from_bits(0x7ff8_dead_beef_0001), 1e-300, f64::INFINITY];
-        let mut out = Vec::new();
-        encode(42, &[0b101], &values, &mut out);
+        // Layers 0 and 2 of three step at tick 42: layer 1 keeps its row of tick 41.
+        let mut message = TickMessage::new(1, &[2, 1, 2]);
+        message.start(41);
+        assert!(message.set_row(1, &[7.0]));
+        message.start(42);
+        assert!(!message.set_row(0, &values[..1]), "a row of the wrong width is refused");
+        assert!(message.set_row(0, &values[..2]) && message.set_row(2, &values[3..]));
+        let mut out = message.bytes().to_vec();
         assert_eq!(out.len(), 4 + 8 * 7);
+        let values = [values[0], values[1], 7.0, values[3], values[4]];
         assert_eq!(&out[..20], &[0, 1, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 5, 0, 0, 0, 0, 0, 0, 0]);
         let d = decode(&out, 1, 5).unwrap();
         assert_eq!((d.tick, d.stepped.as_slice()), (42, &[5][..]));
@@ -357,5 +407,11 @@ mod tests {
         assert!(decode(&out, 1, 4).err().unwrap().contains("a tick of 4 values has 52"));
         out[1] = 0;
         assert!(decode(&out, 1, 5).err().unwrap().contains("not the little-endian CDR header"));
+        // Bit l % 64 of word l / 64, past the first byte and the first word.
+        let mut wide = TickMessage::new(2, &[0; 70]);
+        wide.start(0);
+        assert!(wide.set_row(9, &[]) && wide.set_row(69, &[]));
+        let d = decode(wide.bytes(), 2, 0).unwrap();
+        assert_eq!(d.stepped, [1 << 9, 1 << 5]);
     }
 }

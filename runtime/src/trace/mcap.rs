@@ -15,21 +15,19 @@
 //! or thread timing: compression runs on one thread), whether they are streamed or exported from
 //! a table; memory is bounded by one chunk's indexes and the compressor's state.
 
-use std::collections::BTreeMap;
-use std::io::{Seek, Write};
+use std::io::Write;
 
-use mcap::records::MessageHeader;
 use serde_json::{Value, json};
 
 use super::cdr;
 use super::error::TraceError;
+use super::mcap_file::{Chunks, McapFile};
 use super::sink::TraceSink;
 use super::stream::DEFAULT_SLAB_TICKS;
 use super::table::TraceTable;
 use crate::clock::Tick;
 
-/// The first bytes of every MCAP file.
-pub(super) const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+pub(super) use super::mcap_file::MAGIC;
 
 const HELP_WRITE: &str = "check the disk and the path";
 
@@ -49,70 +47,63 @@ impl Default for McapOptions {
     }
 }
 
-/// Per table: its channel, its message layout and the values each layer holds.
+/// Per table: its channel, its message layout and the message it holds from tick to tick.
 struct TableChannel {
     channel: u16,
     codec: cdr::TableCodec,
     sequence: u32,
-    /// Every layer's current row (NaN before its first step), layers one after the other.
-    held: Vec<f64>,
-    /// Offset of each layer's columns in `held`.
-    offsets: Vec<usize>,
-    stepped: Vec<u64>,
+    message: cdr::TickMessage,
 }
 
 /// A [`TraceSink`] that writes MCAP to `W`.
-pub struct McapSink<W: Write + Seek> {
-    writer: mcap::Writer<W>,
+pub struct McapSink<W: Write> {
+    /// `None` once finished (or failed).
+    file: Option<McapFile<W>>,
+    /// The output once finished.
+    done: Option<W>,
     program: String,
     base_period_us: Option<u64>,
     tables: Vec<TableChannel>,
     layers: usize,
     types: cdr::TypeNames,
-    /// The message being encoded, reused.
-    message: Vec<u8>,
 }
 
-fn write_error(e: mcap::McapError) -> TraceError {
-    // The crate's message is generic ("I/O error from writing"); its source says what happened.
-    let mut what = format!("cannot write the MCAP trace: {e}");
-    let mut source = std::error::Error::source(&e);
-    while let Some(s) = source {
-        what.push_str(&format!(": {s}"));
-        source = s.source();
-    }
-    TraceError::new("", what, HELP_WRITE)
+fn write_error(e: std::io::Error) -> TraceError {
+    TraceError::new("", format!("cannot write the MCAP trace: {e}"), HELP_WRITE)
 }
 
-impl<W: Write + Seek> McapSink<W> {
+fn finished() -> TraceError {
+    TraceError::new("", "the MCAP trace was written to after it was finished", "report this as an nbh bug")
+}
+
+impl<W: Write> McapSink<W> {
     /// Starts an MCAP file in `out` for the trace of `program`.
     pub fn new(out: W, program: &str, options: McapOptions) -> Result<Self, TraceError> {
-        let compression = (options.zstd_level > 0).then_some(mcap::Compression::Zstd);
-        let writer = mcap::WriteOptions::new()
-            .library(concat!("nbh-runtime ", env!("CARGO_PKG_VERSION")))
-            .profile("")
-            .compression(compression)
-            .compression_level(options.zstd_level)
-            // One thread: zstd's multi-threaded mode would make the bytes depend on it.
-            .compression_threads(0)
-            // Chunks end where `end_chunk` says (one per slab), not at a byte count.
-            .chunk_size(None)
-            .create(out)
-            .map_err(write_error)?;
+        let chunks = match options.zstd_level {
+            0 => Chunks::Stored,
+            level => Chunks::Zstd(i32::try_from(level.min(22)).unwrap_or(22)),
+        };
+        let library = concat!("nbh-runtime ", env!("CARGO_PKG_VERSION"));
+        let file = McapFile::new(out, "", library, chunks).map_err(write_error)?;
         Ok(Self {
-            writer,
+            file: Some(file),
+            done: None,
             program: program.to_owned(),
             base_period_us: None,
             tables: Vec::new(),
             layers: 0,
             types: cdr::TypeNames::default(),
-            message: Vec::new(),
         })
     }
 
-    /// The output, once [`TraceSink::finish`] has run.
+    /// The output: complete once [`TraceSink::finish`] has run, cut short otherwise.
     pub fn into_inner(self) -> W {
-        self.writer.into_inner()
+        match (self.done, self.file) {
+            (Some(out), _) => out,
+            (None, Some(file)) => file.into_inner(),
+            // `file` is taken only to finish, which leaves `done` or fails with the file gone.
+            (None, None) => unreachable!("an MCAP sink without its output"),
+        }
     }
 
     /// Writes one message per merged tick of rows `from[l]..to[l]` of `rows` (table `table`) into
@@ -125,42 +116,38 @@ impl<W: Write + Seek> McapSink<W> {
         to: &[usize],
     ) -> Result<(), TraceError> {
         let period = rows.base_period_us();
-        let Self { writer, tables, message, .. } = self;
+        let Self { file, tables, .. } = self;
+        let file = file.as_mut().ok_or_else(finished)?;
         let t = &mut tables[table];
         super::merged_rows(rows, from, to, |tick, cells| {
-            t.stepped.fill(0);
+            t.message.start(tick);
             for (l, cell) in cells.iter().enumerate() {
-                if let Some((_, values)) = cell {
-                    let width = t.codec.widths[l];
-                    if values.len() != width {
-                        return Err(TraceError::new(
-                            format!("layer {}", rows.layer_path(l)),
-                            format!("a row has {} values, the layer {width} columns", values.len()),
-                            "report this as an nbh bug",
-                        ));
-                    }
-                    t.held[t.offsets[l]..t.offsets[l] + width].copy_from_slice(values);
-                    t.stepped[l / 64] |= 1 << (l % 64);
+                if let Some((_, values)) = cell
+                    && !t.message.set_row(l, values)
+                {
+                    return Err(TraceError::new(
+                        format!("layer {}", rows.layer_path(l)),
+                        format!("a row has {} values, the layer {} columns", values.len(), t.codec.widths[l]),
+                        "report this as an nbh bug",
+                    ));
                 }
             }
-            message.clear();
-            cdr::encode(tick, &t.stepped, &t.held, message);
             let nanos = Tick::new(tick, period).nanos();
-            let header =
-                MessageHeader { channel_id: t.channel, sequence: t.sequence, log_time: nanos, publish_time: nanos };
+            let message = t.message.bytes();
+            file.message(t.channel, t.sequence, nanos, nanos, |out| out.extend_from_slice(message));
             // MCAP sequences are u32; they wrap after 4e9 messages, which only labels them.
             t.sequence = t.sequence.wrapping_add(1);
-            writer.write_to_known_channel(&header, message).map_err(write_error)
+            Ok(())
         })
     }
 
     /// Ends the current chunk (compressing it and writing its indexes).
     fn end_chunk(&mut self) -> Result<(), TraceError> {
-        self.writer.flush().map_err(write_error)
+        self.file.as_mut().ok_or_else(finished)?.end_chunk().map_err(write_error)
     }
 }
 
-impl<W: Write + Seek> TraceSink for McapSink<W> {
+impl<W: Write> TraceSink for McapSink<W> {
     fn add_table(&mut self, table: &dyn TraceTable) -> Result<(), TraceError> {
         let base = table.base_period_us();
         match self.base_period_us {
@@ -192,25 +179,14 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
                 "record each program under its own path prefix (`TraceLayout::under`)",
             ));
         }
-        let schema_id =
-            self.writer.add_schema(&codec.schema_name, "ros2msg", codec.schema_text.as_bytes()).map_err(write_error)?;
+        let file = self.file.as_mut().ok_or_else(finished)?;
+        let schema_id = file.add_schema(&codec.schema_name, "ros2msg", codec.schema_text.as_bytes());
         let metadata = channel_metadata(&self.program, table, self.layers);
-        let channel = self.writer.add_channel(schema_id, &codec.topic, "cdr", &metadata).map_err(write_error)?;
-        let mut offsets = Vec::with_capacity(codec.widths.len());
-        let mut width = 0;
-        for w in &codec.widths {
-            offsets.push(width);
-            width += w;
-        }
+        let metadata: Vec<(&str, &str)> = metadata.iter().map(|(k, v)| (*k, v.as_str())).collect();
+        let channel = file.add_channel(schema_id, &codec.topic, "cdr", &metadata);
         self.layers += table.layer_count();
-        self.tables.push(TableChannel {
-            channel,
-            sequence: 0,
-            held: vec![f64::NAN; width],
-            offsets,
-            stepped: vec![0; codec.mask_words],
-            codec,
-        });
+        let message = cdr::TickMessage::new(codec.mask_words, &codec.widths);
+        self.tables.push(TableChannel { channel, sequence: 0, message, codec });
         Ok(())
     }
 
@@ -228,18 +204,19 @@ impl<W: Write + Seek> TraceSink for McapSink<W> {
     }
 
     fn finish(&mut self) -> Result<(), TraceError> {
-        self.writer.finish().map_err(write_error)?;
+        let file = self.file.take().ok_or_else(finished)?;
+        self.done = Some(file.finish().map_err(write_error)?);
         Ok(())
     }
 }
 
 /// Writes `table` as MCAP to `out`: the same bytes as streaming its rows slab by slab.
-pub fn write_mcap<W: Write + Seek>(table: &impl TraceTable, out: W) -> Result<(), TraceError> {
+pub fn write_mcap<W: Write>(table: &impl TraceTable, out: W) -> Result<(), TraceError> {
     write_mcap_with(table, out, McapOptions::default())
 }
 
 /// [`write_mcap`] with other options.
-pub fn write_mcap_with<W: Write + Seek>(
+pub fn write_mcap_with<W: Write>(
     table: &impl TraceTable,
     out: W,
     options: McapOptions,
@@ -270,8 +247,9 @@ pub fn write_mcap_with<W: Write + Seek>(
 }
 
 /// `nbh.program`, `nbh.base_period_us`, `nbh.layer` (index of the table's first layer in the
-/// file) and `nbh.layers`: per layer its path, period, dropped rows and columns (names, kinds).
-fn channel_metadata(program: &str, table: &dyn TraceTable, first_layer: usize) -> BTreeMap<String, String> {
+/// file) and `nbh.layers`: per layer its path, period, dropped rows and columns (names, kinds);
+/// in key order.
+fn channel_metadata(program: &str, table: &dyn TraceTable, first_layer: usize) -> [(&'static str, String); 4] {
     let layers: Vec<Value> = (0..table.layer_count())
         .map(|l| {
             let columns: Vec<Value> = (0..table.column_count(l))
@@ -288,10 +266,10 @@ fn channel_metadata(program: &str, table: &dyn TraceTable, first_layer: usize) -
             })
         })
         .collect();
-    BTreeMap::from([
-        ("nbh.program".into(), program.to_owned()),
-        ("nbh.base_period_us".into(), table.base_period_us().to_string()),
-        ("nbh.layer".into(), first_layer.to_string()),
-        ("nbh.layers".into(), Value::Array(layers).to_string()),
-    ])
+    [
+        ("nbh.base_period_us", table.base_period_us().to_string()),
+        ("nbh.layer", first_layer.to_string()),
+        ("nbh.layers", Value::Array(layers).to_string()),
+        ("nbh.program", program.to_owned()),
+    ]
 }

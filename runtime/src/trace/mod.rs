@@ -14,10 +14,12 @@ mod cdr;
 mod csv;
 mod error;
 mod mcap;
+mod mcap_file;
 mod mcap_read;
 mod recorder;
 mod schema;
 mod sink;
+mod slab;
 mod stream;
 mod table;
 

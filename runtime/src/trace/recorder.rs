@@ -6,11 +6,13 @@
 //! - **ring** ([`TraceRecorder::new`]): each layer keeps a ring of `ceil(capacity_ticks /
 //!   period_ticks)` rows (at least one); when it is full the oldest row is overwritten and counted
 //!   in [`TraceRecorder::dropped`], so a long run keeps its newest `capacity_ticks` ticks;
-//! - **stream** ([`TraceStream::recorder`](super::TraceStream::recorder)): the rings hold one *slab*
-//!   of `slab_ticks` base ticks (`[k·slab, (k+1)·slab)`); the first row of a later slab (or a row
-//!   that finds its layer's ring full) hands the whole slab to the stream's writer thread and
-//!   takes an empty one back from a fixed pool, so memory stays bounded whatever the run's length
-//!   and nothing is dropped (when the writer lags, the hand-off waits for a free slab).
+//! - **stream** ([`TraceStream::recorder`](super::TraceStream::recorder)): one [`Slab`] holds the
+//!   rows of `slab_ticks` base ticks (`[k·slab, (k+1)·slab)`), every layer's rows appended to one
+//!   log in the order they are recorded; the first row of a later slab (or a row that finds the
+//!   slab full) hands the whole slab to the stream's writer thread and takes an empty one back
+//!   from a fixed pool, so memory stays bounded whatever the run's length and nothing is dropped
+//!   (when the writer lags, the hand-off waits for a free slab). Reading a stream recorder's rows
+//!   as a [`TraceTable`] scans its slab (O(rows)); the writer indexes each slab once instead.
 //!
 //! The caller writes every column of a row it starts: slots read NaN until first used, debug
 //! builds reset every new row to NaN (so a column the program forgot shows up as missing), release
@@ -21,6 +23,7 @@ use std::sync::Arc;
 
 use super::error::TraceError;
 use super::schema::{TraceLayout, TraceSchema};
+use super::slab::Slab;
 use super::stream::StreamLink;
 use super::table::TraceTable;
 
@@ -67,25 +70,10 @@ impl LayerRing {
         (self.ticks[slot], &self.values[slot * self.width..(slot + 1) * self.width])
     }
 
-    /// Rows held.
-    pub(super) fn held(&self) -> usize {
-        self.len
-    }
-
-    /// Counts `rows` more rows as lost.
-    pub(super) fn count_lost(&mut self, rows: usize) {
-        self.dropped += rows as u64;
-    }
-
-    /// Forgets the rows, keeping the buffers and the dropped count.
-    pub(super) fn forget_rows(&mut self) {
-        self.len = 0;
-        self.next = 0;
-    }
-
     /// Forgets the rows and the dropped count, keeping the buffers.
     pub(super) fn clear(&mut self) {
-        self.forget_rows();
+        self.len = 0;
+        self.next = 0;
         self.dropped = 0;
     }
 }
@@ -144,10 +132,80 @@ impl TraceTable for RingRows<'_> {
 #[derive(Debug)]
 pub struct TraceRecorder {
     layout: Arc<TraceLayout>,
-    layers: Vec<LayerRing>,
-    /// First base tick of the next slab (`u64::MAX` in ring mode: never reached).
+    store: Store,
+}
+
+/// Where a recorder keeps its rows.
+#[derive(Debug)]
+enum Store {
+    /// A ring per layer (ring mode).
+    Ring(Vec<LayerRing>),
+    /// The current slab of a stream (stream mode).
+    Stream(StreamRows),
+}
+
+/// A stream recorder's rows and its end of the stream.
+#[derive(Debug)]
+struct StreamRows {
+    /// Columns of each layer.
+    widths: Box<[usize]>,
+    slab: Slab,
+    /// First base tick of the next slab.
     slab_end: u64,
-    stream: Option<StreamLink>,
+    /// `None` once the recorder has ended its stream: later rows are dropped.
+    link: Option<StreamLink>,
+    /// Rows lost per layer (the writer had stopped, or the stream had ended).
+    dropped: Vec<u64>,
+}
+
+impl StreamRows {
+    #[inline]
+    fn row(&mut self, layer: usize, tick: u64) -> &mut [f64] {
+        let width = self.widths[layer];
+        if tick >= self.slab_end || !self.slab.has_room(width) {
+            self.next_slab(tick);
+        }
+        let cols = self.slab.push(layer, tick, width);
+        // Resetting costs more than the rest of the row (measured: +60 % on the demo tick instead
+        // of +5 %), and generated code writes every column; debug builds reset so tests see a
+        // forgotten column as NaN.
+        if cfg!(debug_assertions) {
+            cols.fill(f64::NAN);
+        }
+        cols
+    }
+
+    /// Hands the current slab to the stream (or, detached, drops its rows) and starts the one
+    /// holding `tick`. Out of line: it runs once per slab, and keeping it out of `row` keeps
+    /// `row` small enough to inline.
+    #[cold]
+    #[inline(never)]
+    fn next_slab(&mut self, tick: u64) {
+        self.hand_off();
+        let slab = self.link.as_ref().map_or(u64::MAX, StreamLink::slab_ticks);
+        self.slab_end = (tick / slab).saturating_add(1).saturating_mul(slab);
+    }
+
+    /// Sends the rows held to the writer, or counts them as dropped when it cannot take them.
+    fn hand_off(&mut self) {
+        if self.slab.rows() == 0 {
+            return;
+        }
+        if let Some(link) = &mut self.link
+            && link.hand_off(&mut self.slab)
+        {
+            return;
+        }
+        for layer in self.slab.layers() {
+            self.dropped[layer] += 1;
+        }
+        self.slab.clear();
+    }
+
+    /// Rows of layer `layer` held.
+    fn len(&self, layer: usize) -> usize {
+        self.slab.layers().filter(|&l| l == layer).count()
+    }
 }
 
 impl TraceRecorder {
@@ -161,13 +219,16 @@ impl TraceRecorder {
     /// A ring recorder for layers named at run time (see [`TraceRecorder::new`]).
     pub fn with_layout(layout: TraceLayout, capacity_ticks: u64) -> Result<Self, TraceError> {
         layout.validate()?;
-        let layers = rings_for(&layout, capacity_ticks);
-        Ok(Self { layout: Arc::new(layout), layers, slab_end: u64::MAX, stream: None })
+        let rings = rings_for(&layout, capacity_ticks);
+        Ok(Self { layout: Arc::new(layout), store: Store::Ring(rings) })
     }
 
-    /// A stream recorder: `rings` hold one slab, `link` takes full slabs away.
-    pub(super) fn streaming(layout: Arc<TraceLayout>, rings: Vec<LayerRing>, link: StreamLink) -> Self {
-        Self { layout, layers: rings, slab_end: 0, stream: Some(link) }
+    /// A stream recorder: `slab` holds the rows until `link` takes them away.
+    pub(super) fn streaming(layout: Arc<TraceLayout>, slab: Slab, link: StreamLink) -> Self {
+        let widths = layout.layers.iter().map(|l| l.columns.len()).collect();
+        let dropped = vec![0; layout.layers.len()];
+        let rows = StreamRows { widths, slab, slab_end: 0, link: Some(link), dropped };
+        Self { layout, store: Store::Stream(rows) }
     }
 
     /// What this recorder records.
@@ -182,73 +243,78 @@ impl TraceRecorder {
     /// If `layer` is out of range: codegen passes only constant, valid indices.
     #[inline]
     pub fn row(&mut self, layer: usize, tick: u64) -> &mut [f64] {
-        if tick >= self.slab_end || (self.layers[layer].len == self.layers[layer].capacity && self.stream.is_some()) {
-            self.next_slab(tick);
+        match &mut self.store {
+            Store::Ring(rings) => ring_row(&mut rings[layer], tick),
+            Store::Stream(stream) => stream.row(layer, tick),
         }
-        let ring = &mut self.layers[layer];
-        let slot = ring.next;
-        // A compare instead of `%`: a division would cost more than the rest of the row.
-        ring.next = if slot + 1 == ring.capacity { 0 } else { slot + 1 };
-        if ring.len == ring.capacity {
-            ring.dropped += 1;
-        } else {
-            ring.len += 1;
-        }
-        ring.ticks[slot] = tick;
-        let cols = &mut ring.values[slot * ring.width..(slot + 1) * ring.width];
-        // Resetting costs more than the rest of the row (measured: +60 % on the demo tick instead
-        // of +5 %), and generated code writes every column; debug builds reset so tests see a
-        // forgotten column as NaN.
-        if cfg!(debug_assertions) {
-            cols.fill(f64::NAN);
-        }
-        cols
-    }
-
-    /// Hands the current slab to the stream and starts the one holding `tick`. Out of line: it
-    /// runs once per slab, and keeping it out of `row` keeps `row` small enough to inline.
-    #[cold]
-    #[inline(never)]
-    fn next_slab(&mut self, tick: u64) {
-        let Some(link) = self.stream.as_mut() else { return };
-        if self.layers.iter().any(|r| r.len > 0) {
-            link.hand_off(&mut self.layers);
-        }
-        let slab = link.slab_ticks();
-        self.slab_end = (tick / slab).saturating_add(1).saturating_mul(slab);
     }
 
     /// Hands the rows not yet handed off to the stream (see
-    /// [`TraceStream::finish`](super::TraceStream::finish)); the recorder is detached afterwards.
+    /// [`TraceStream::finish`](super::TraceStream::finish)); the recorder is detached afterwards
+    /// (its later rows are dropped).
     pub(super) fn end_stream(&mut self) -> Option<StreamLink> {
-        let mut link = self.stream.take()?;
-        if self.layers.iter().any(|r| r.len > 0) {
-            link.hand_off(&mut self.layers);
-        }
-        self.slab_end = u64::MAX;
-        Some(link)
+        let Store::Stream(stream) = &mut self.store else { return None };
+        stream.hand_off();
+        stream.slab_end = u64::MAX;
+        stream.link.take()
     }
 
     /// Forgets every row (and dropped count), keeping the buffers.
     pub fn clear(&mut self) {
-        self.layers.iter_mut().for_each(LayerRing::clear);
+        match &mut self.store {
+            Store::Ring(rings) => rings.iter_mut().for_each(LayerRing::clear),
+            Store::Stream(stream) => {
+                stream.slab.clear();
+                stream.dropped.fill(0);
+            }
+        }
     }
 
-    /// Rows layer `layer` holds (in stream mode: of the slab not yet handed off).
+    /// Rows layer `layer` holds (in stream mode: of the slab not yet handed off, counted by a
+    /// scan of the slab).
     pub fn len(&self, layer: usize) -> usize {
-        self.layers[layer].len
+        match &self.store {
+            Store::Ring(rings) => rings[layer].len,
+            Store::Stream(stream) => stream.len(layer),
+        }
     }
 
     /// True if no layer holds a row.
     pub fn is_empty(&self) -> bool {
-        self.layers.iter().all(|l| l.len == 0)
+        match &self.store {
+            Store::Ring(rings) => rings.iter().all(|l| l.len == 0),
+            Store::Stream(stream) => stream.slab.rows() == 0,
+        }
     }
 
     /// Rows of layer `layer` overwritten because its ring was full (ring mode), or lost because
-    /// the stream's writer had stopped (stream mode).
+    /// the stream's writer had stopped or the stream had ended (stream mode).
     pub fn dropped(&self, layer: usize) -> u64 {
-        self.layers[layer].dropped
+        match &self.store {
+            Store::Ring(rings) => rings[layer].dropped,
+            Store::Stream(stream) => stream.dropped[layer],
+        }
     }
+}
+
+/// Starts a row of a ring (ring mode of [`TraceRecorder::row`]).
+#[inline]
+fn ring_row(ring: &mut LayerRing, tick: u64) -> &mut [f64] {
+    let slot = ring.next;
+    // A compare instead of `%`: a division would cost more than the rest of the row.
+    ring.next = if slot + 1 == ring.capacity { 0 } else { slot + 1 };
+    if ring.len == ring.capacity {
+        ring.dropped += 1;
+    } else {
+        ring.len += 1;
+    }
+    ring.ticks[slot] = tick;
+    let cols = &mut ring.values[slot * ring.width..(slot + 1) * ring.width];
+    // See `StreamRows::row`.
+    if cfg!(debug_assertions) {
+        cols.fill(f64::NAN);
+    }
+    cols
 }
 
 impl TraceTable for TraceRecorder {
@@ -259,7 +325,7 @@ impl TraceTable for TraceRecorder {
         self.layout.base_period_us
     }
     fn layer_count(&self) -> usize {
-        self.layers.len()
+        self.layout.layers.len()
     }
     fn layer_path(&self, layer: usize) -> &str {
         &self.layout.layers[layer].path
@@ -268,20 +334,26 @@ impl TraceTable for TraceRecorder {
         self.layout.layers[layer].period_ticks
     }
     fn column_count(&self, layer: usize) -> usize {
-        self.layers[layer].width
+        self.layout.layers[layer].columns.len()
     }
     fn column(&self, layer: usize, column: usize) -> (&str, super::ColumnKind) {
         let c = &self.layout.layers[layer].columns[column];
         (&c.name, c.kind)
     }
     fn row_count(&self, layer: usize) -> usize {
-        self.layers[layer].len
+        self.len(layer)
     }
+    /// In stream mode, a scan of the slab (O(rows)).
     fn row_at(&self, layer: usize, row: usize) -> (u64, &[f64]) {
-        self.layers[layer].row_at(row)
+        match &self.store {
+            Store::Ring(rings) => rings[layer].row_at(row),
+            Store::Stream(stream) => {
+                stream.slab.find(&stream.widths, layer, row).expect("row index below `row_count`")
+            }
+        }
     }
     fn dropped_rows(&self, layer: usize) -> u64 {
-        self.layers[layer].dropped
+        self.dropped(layer)
     }
 }
 

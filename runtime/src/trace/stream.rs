@@ -3,8 +3,8 @@
 //!
 //! Guarantees: memory is bounded by [`SLABS_PER_RECORDER`] slabs per recorder, whatever the run's
 //! length; the hot path (`TraceRecorder::row`) never allocates, never blocks and makes no system
-//! call: once per slab it swaps its rings for empty ones from its pool (waiting only when the
-//! writer is that far behind) and sends the full ones over a channel. Encoding, compression and
+//! call: once per slab it swaps its slab for an empty one from its pool (waiting only when the
+//! writer is that far behind) and sends the full one over a channel. Encoding, compression and
 //! file I/O happen on the writer thread. The sink sees tables in the order they joined and each
 //! table's slabs in tick order, so the output is deterministic when the recorders of a stream
 //! step on one thread (a match, `nbh run`). A sink error stops the writing (rows are then
@@ -17,9 +17,10 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
 use super::error::TraceError;
-use super::recorder::{LayerRing, RingRows, TraceRecorder, rings_for};
+use super::recorder::{RingRows, TraceRecorder, rings_for};
 use super::schema::TraceLayout;
 use super::sink::TraceSink;
+use super::slab::{Slab, SlabIndex, SlabRows};
 
 /// Base ticks per slab by default: 256 ticks (3 s at 12 ms) of the full KidSize robot are 0.7 MB
 /// of rows, small enough to stay in the caches while the rows are written and large enough that
@@ -31,9 +32,9 @@ pub const SLABS_PER_RECORDER: usize = 3;
 
 enum Job {
     /// A recorder joined: its layout and where to return its slabs.
-    Table { layout: Arc<TraceLayout>, back: Sender<Vec<LayerRing>> },
+    Table { layout: Arc<TraceLayout>, back: Sender<Slab> },
     /// A slab of table `table`, to write and return.
-    Rows { table: usize, rows: Vec<LayerRing> },
+    Rows { table: usize, rows: Slab },
     /// Finish the sink and end the thread.
     Finish,
     /// End the thread without finishing the sink (the stream was dropped).
@@ -46,7 +47,7 @@ pub(super) struct StreamLink {
     table: usize,
     slab_ticks: u64,
     jobs: Sender<Job>,
-    spares: Receiver<Vec<LayerRing>>,
+    spares: Receiver<Slab>,
     /// Set once the writer thread is gone: slabs are then cleared and counted as dropped.
     broken: bool,
     stream: usize,
@@ -68,32 +69,27 @@ impl StreamLink {
         self.slab_ticks
     }
 
-    /// Sends the rows in `rings` to the writer and leaves empty rings in their place.
-    pub(super) fn hand_off(&mut self, rings: &mut Vec<LayerRing>) {
-        if !self.broken {
-            match self.spares.recv() {
-                Ok(spare) => {
-                    let full = std::mem::replace(rings, spare);
-                    match self.jobs.send(Job::Rows { table: self.table, rows: full }) {
-                        Ok(()) => return,
-                        Err(mpsc::SendError(job)) => {
-                            self.broken = true;
-                            if let Job::Rows { rows, .. } = job {
-                                // Those rows are lost: count them on the rings that stay.
-                                for (ring, lost) in rings.iter_mut().zip(&rows) {
-                                    ring.count_lost(lost.held());
-                                }
-                            }
-                            return;
-                        }
-                    }
-                }
-                Err(_) => self.broken = true,
-            }
+    /// Sends the rows in `slab` to the writer and leaves an empty slab in its place; false (and
+    /// `slab` unchanged) if the writer has stopped, so the caller counts the rows as lost.
+    pub(super) fn hand_off(&mut self, slab: &mut Slab) -> bool {
+        if self.broken {
+            return false;
         }
-        for ring in rings.iter_mut() {
-            ring.count_lost(ring.held());
-            ring.forget_rows();
+        let Ok(spare) = self.spares.recv() else {
+            self.broken = true;
+            return false;
+        };
+        let full = std::mem::replace(slab, spare);
+        match self.jobs.send(Job::Rows { table: self.table, rows: full }) {
+            Ok(()) => true,
+            Err(mpsc::SendError(job)) => {
+                self.broken = true;
+                // Put the rows back, so the caller counts them.
+                if let Job::Rows { rows, .. } = job {
+                    *slab = rows;
+                }
+                false
+            }
         }
     }
 }
@@ -149,7 +145,7 @@ impl TraceTap {
         let (back, spares) = mpsc::channel();
         for _ in 1..SLABS_PER_RECORDER {
             // Cannot fail: `spares` is alive.
-            let _ = back.send(rings_for(&layout, self.slab_ticks));
+            let _ = back.send(Slab::for_layout(&layout, self.slab_ticks));
         }
         let mut tables = self.tables.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         self.jobs.send(Job::Table { layout: Arc::clone(&layout), back }).map_err(|_| {
@@ -166,8 +162,8 @@ impl TraceTap {
             broken: false,
             stream: self.id,
         };
-        let rings = rings_for(&layout, self.slab_ticks);
-        Ok(TraceRecorder::streaming(layout, rings, link))
+        let slab = Slab::for_layout(&layout, self.slab_ticks);
+        Ok(TraceRecorder::streaming(layout, slab, link))
     }
 
     /// Base ticks per slab.
@@ -228,7 +224,9 @@ impl<S> Drop for TraceStream<S> {
 
 /// The writer thread: passes tables and slabs to the sink until told to finish.
 fn write_slabs<S: TraceSink>(mut sink: S, queue: &Receiver<Job>) -> Result<S, TraceError> {
-    let mut tables: Vec<(Arc<TraceLayout>, Sender<Vec<LayerRing>>)> = Vec::new();
+    let mut tables: Vec<(Arc<TraceLayout>, Sender<Slab>)> = Vec::new();
+    // Where each layer's rows are in the slab being written (reused).
+    let mut index = SlabIndex::default();
     let mut error = None;
     loop {
         // Every sender gone (stream and recorders dropped) ends the thread like `Abandon`.
@@ -244,9 +242,10 @@ fn write_slabs<S: TraceSink>(mut sink: S, queue: &Receiver<Job>) -> Result<S, Tr
             Job::Rows { table, mut rows } => {
                 let Some((layout, back)) = tables.get(table) else { continue };
                 if error.is_none() {
-                    error = sink.write_rows(table, &RingRows { layout, rings: &rows }).err();
+                    index.build(layout, &rows);
+                    error = sink.write_rows(table, &SlabRows { layout, slab: &rows, index: &index }).err();
                 }
-                rows.iter_mut().for_each(LayerRing::clear);
+                rows.clear();
                 // The recorder may be gone already: then the slab is freed here.
                 let _ = back.send(rows);
             }
