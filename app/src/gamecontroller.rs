@@ -148,7 +148,9 @@ pub fn run(args: GameControllerArgs) -> ExitCode {
             if let Some(t) = controller.tick() {
                 let _ = writeln!(out, "{} -> {}: {}", t.from.label(), t.to.label(), controller.status());
             }
-            if tick.is_multiple_of(period_ticks) && sender.send_to(&controller.packet().encode(), args.broadcast).is_err() {
+            if tick.is_multiple_of(period_ticks)
+                && sender.send_to(&controller.packet().encode(), args.broadcast).is_err()
+            {
                 send_errors += 1;
             }
         }

@@ -49,7 +49,7 @@ fn a_team_from_a_temporary_directory_plays_a_match() {
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
     let team = dir.file_name().expect("name").to_string_lossy().into_owned();
     assert!(
-        stdout.contains(&format!("home: team `{team}` = program `Mine` of `{home}` (5 files), interpreted")),
+        stdout.contains(&format!("home: team `{team}` = program `Mine` of `{home}` (6 files), interpreted")),
         "{stdout}"
     );
     assert!(stdout.contains(&format!("result: {team} ")), "{stdout}");
@@ -65,10 +65,9 @@ fn a_team_from_a_temporary_directory_plays_a_match() {
 #[test]
 fn a_broken_team_is_refused_with_the_compilers_diagnostics_before_the_match() {
     let dir = temp_dir("broken");
-    copy_nimbro(
-        &dir,
-        |name, t| if name == "joints.nbh" { t.replace("activation = 1;", "activation = true;") } else { t },
-    );
+    copy_nimbro(&dir, |name, t| {
+        if name == "joints.nbh" { t.replace("activation = 1;", "activation = no_such_sensor;") } else { t }
+    });
     let home = dir.display().to_string();
     for command in ["match", "tournament", "penalty"] {
         let out = nbh(&[command, "--home", "chaser", "--away", &home]);

@@ -368,7 +368,11 @@ fn emit(sources: &SourceMap, diagnostics: &[cs::Diagnostic<FileId>], color: Colo
         };
         if let Err(error) = result {
             // Only reachable if a span points outside its file: say so rather than lose the error.
-            let severity = if cs.severity == cs::Severity::Warning { "warning" } else { "error" };
+            let severity = match cs.severity {
+                cs::Severity::Warning => "warning",
+                cs::Severity::Bug => "bug",
+                _ => "error",
+            };
             let code = cs.code.as_ref().map(|c| format!("[{c}]")).unwrap_or_default();
             out.extend_from_slice(
                 format!("{severity}{code}: {} (could not show source: {error})\n", cs.message).as_bytes(),
@@ -376,14 +380,6 @@ fn emit(sources: &SourceMap, diagnostics: &[cs::Diagnostic<FileId>], color: Colo
         }
     }
     String::from_utf8_lossy(&out).into_owned()
-}
-
-fn severity_word(d: &Diagnostic) -> &'static str {
-    match d.severity {
-        Severity::Error => "error",
-        Severity::Warning => "warning",
-        Severity::Bug => "bug",
-    }
 }
 
 /// The summary line printed after the diagnostics, like cargo's.

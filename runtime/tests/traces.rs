@@ -223,7 +223,8 @@ fn the_mcap_writer_writes_what_the_mcap_crate_writes() {
     let stored = McapOptions { zstd_level: 0 };
     let stream = TraceStream::new(McapSink::new(Cursor::new(Vec::new()), "demo", stored).unwrap()).unwrap();
     let layout = || TraceLayout::from_schema(&DEMO_SCHEMA);
-    let (mut a, mut b) = (stream.recorder(layout().under("home1")).unwrap(), stream.recorder(layout().under("away1")).unwrap());
+    let (mut a, mut b) =
+        (stream.recorder(layout().under("home1")).unwrap(), stream.recorder(layout().under("away1")).unwrap());
     let (mut pa, mut pb) = (DemoPlant::new(), DemoPlant::new());
     let (mut ca, mut cb) = (VirtualClock::new(), VirtualClock::new());
     let (mut da, mut db) = (DemoProgram::new(), DemoProgram::new());

@@ -265,7 +265,10 @@ impl Cx<'_> {
                 Rule::string => name = Some((unquote(c.as_str()), self.span(&c))),
                 Rule::test_program => programs.extend(c.into_inner().next().map(|i| self.ident(i))),
                 Rule::test_step => steps.extend(self.test_step(c)),
-                Rule::recover => self.recovered(c, Rule::test_member_strict),
+                Rule::recover => {
+                    // A test declares no names: nothing to keep from a broken member.
+                    self.recovered(c, Rule::test_member_strict);
+                }
                 _ => {}
             }
         }

@@ -216,11 +216,7 @@ pub fn write_mcap<W: Write>(table: &impl TraceTable, out: W) -> Result<(), Trace
 }
 
 /// [`write_mcap`] with other options.
-pub fn write_mcap_with<W: Write>(
-    table: &impl TraceTable,
-    out: W,
-    options: McapOptions,
-) -> Result<(), TraceError> {
+pub fn write_mcap_with<W: Write>(table: &impl TraceTable, out: W, options: McapOptions) -> Result<(), TraceError> {
     let mut sink = McapSink::new(out, table.program(), options)?;
     sink.add_table(table)?;
     let layers = table.layer_count();

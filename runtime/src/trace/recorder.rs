@@ -347,9 +347,7 @@ impl TraceTable for TraceRecorder {
     fn row_at(&self, layer: usize, row: usize) -> (u64, &[f64]) {
         match &self.store {
             Store::Ring(rings) => rings[layer].row_at(row),
-            Store::Stream(stream) => {
-                stream.slab.find(&stream.widths, layer, row).expect("row index below `row_count`")
-            }
+            Store::Stream(stream) => stream.slab.find(&stream.widths, layer, row).expect("row index below `row_count`"),
         }
     }
     fn dropped_rows(&self, layer: usize) -> u64 {
