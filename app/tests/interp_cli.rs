@@ -59,6 +59,22 @@ fn a_team_from_a_temporary_directory_plays_a_match() {
     let (stdout, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
     assert!(stdout.contains("penalties: "), "{stdout}");
+    let out = nbh(&[
+        "tournament",
+        "--home",
+        &home,
+        "--away",
+        "osaka",
+        "--games",
+        "2",
+        "--players",
+        "1",
+        "--half-minutes",
+        "0.05",
+    ]);
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
+    assert!(stdout.contains(&format!("home: team `{team}` = program `Mine`")), "{stdout}");
     std::fs::remove_dir_all(&dir).expect("cleanup");
 }
 
