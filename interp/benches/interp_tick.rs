@@ -7,7 +7,9 @@
 //! - loading the team: reading, parsing and checking its files, lowering and compiling it for the
 //!   interpreter (target < 100 ms), median of repeated loads.
 //!
-//! Run: `cargo bench -p nbh-interp --bench interp_tick`. Prints medians measured in this run.
+//! Run: `cargo bench -p nbh-interp --bench interp_tick`. Prints medians measured in this run. Tick
+//! batches are timed by the thread's CPU time, so that other processes on a busy machine do not
+//! count (their cache traffic still does).
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -19,10 +21,18 @@ use nbh_runtime::program::DynProgram;
 use nbh_runtime::robot::{Inputs, Outputs};
 use nbh_runtime::{Pose2, Vec2};
 
-/// Ticks per measured batch (12 s of robot time).
-const BATCH: usize = 1000;
+/// Ticks per measured batch (2.4 s of robot time).
+const BATCH: usize = 200;
 /// Batches of each, interleaved.
-const ROUNDS: usize = 30;
+const ROUNDS: usize = 200;
+
+/// The CPU time this thread has used.
+fn thread_cpu() -> Duration {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `t` is a valid timespec to write into; the clock id is a constant Linux knows.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    Duration::new(t.tv_sec as u64, t.tv_nsec as u32)
+}
 
 /// A moving scene: a ball circling in front of the robot, a goal ahead, the game playing, servos
 /// warm; the same at every run.
@@ -54,12 +64,12 @@ fn median(mut v: Vec<Duration>) -> Duration {
 }
 
 fn batch(program: &mut dyn DynProgram<Inputs, Outputs>, inputs: &[Inputs], outputs: &mut Outputs) -> Duration {
-    let start = Instant::now();
+    let start = thread_cpu();
     for i in inputs {
         program.step(black_box(i), outputs, None);
     }
     black_box(&outputs);
-    start.elapsed() / inputs.len() as u32
+    (thread_cpu() - start) / inputs.len() as u32
 }
 
 fn main() {
@@ -101,7 +111,8 @@ fn main() {
     let (g, i) = (median(gen_times), median(int_times));
     let (instances, words) = loaded.plan.size();
     println!(
-        "nimbro robot tick ({instances} layer instances, {words} frame words), medians of {ROUNDS} interleaved batches of {BATCH} ticks:"
+        "nimbro robot tick ({instances} layer instances, {words} frame words), thread CPU time, medians of \
+         {ROUNDS} interleaved batches of {BATCH} ticks:"
     );
     println!("  generated:   {:>8.2} µs", g.as_secs_f64() * 1e6);
     println!("  interpreted: {:>8.2} µs", i.as_secs_f64() * 1e6);

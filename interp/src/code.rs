@@ -40,6 +40,11 @@ pub enum Op {
         src: Slot,
         n: u32,
     },
+    /// One word.
+    Copy1 {
+        dst: Slot,
+        src: Slot,
+    },
 
     AddR {
         dst: Slot,
@@ -385,6 +390,10 @@ impl Op {
             Copy { dst, src, n } => {
                 f(dst, *n);
                 f(src, *n);
+            }
+            Copy1 { dst, src } => {
+                f(dst, 1);
+                f(src, 1);
             }
             AddR { dst, a, b }
             | SubR { dst, a, b }

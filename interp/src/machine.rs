@@ -175,6 +175,22 @@ fn marshal_out(m: &Marshal, canon: &[Word], words: &mut [Word]) {
     }
 }
 
+/// Copies `n` words of `w` from `from` to `to`: a few words by hand (a `memmove` call costs more
+/// than the copy), ranges that overlap or longer ones with `copy_within`.
+#[inline]
+pub(crate) fn move_words(w: &mut [Word], from: usize, to: usize, n: usize) {
+    if from == to {
+        return;
+    }
+    if n <= 8 && (to + n <= from || from + n <= to) {
+        for k in 0..n {
+            w[to + k] = w[from + k];
+        }
+    } else {
+        w.copy_within(from..from + n, to);
+    }
+}
+
 /// Runs `ops` (one block of `code`) on the frame of `ctx`.
 pub fn run(code: &LayerCode, ops: &[Op], dt: f64, ctx: &mut Ctx<'_>) {
     let w = &mut *ctx.words;
@@ -235,10 +251,8 @@ pub fn run(code: &LayerCode, ops: &[Op], dt: f64, ctx: &mut Ctx<'_>) {
     while let Some(op) = ops.get(pc) {
         pc += 1;
         match *op {
-            Op::Copy { dst, src, n } => {
-                let (d, s, n) = (dst as usize, src as usize, n as usize);
-                w.copy_within(s..s + n, d);
-            }
+            Op::Copy { dst, src, n } => move_words(w, src as usize, dst as usize, n as usize),
+            Op::Copy1 { dst, src } => w[dst as usize] = w[src as usize],
             Op::AddR { dst, a, b } => set_r!(dst, r!(a) + r!(b)),
             Op::SubR { dst, a, b } => set_r!(dst, r!(a) - r!(b)),
             Op::MulR { dst, a, b } => set_r!(dst, r!(a) * r!(b)),
@@ -357,14 +371,14 @@ pub fn run(code: &LayerCode, ops: &[Op], dt: f64, ctx: &mut Ctx<'_>) {
                 let next = w[ring as usize + width * depth] as usize;
                 // `PrevRing::get`: the slot `k` pushes back.
                 let at = ring as usize + ((next + depth - usize::from(k)) % depth) * width;
-                w.copy_within(at..at + width, dst as usize);
+                move_words(w, at, dst as usize, width);
             }
             Op::Push { ring, src, width, depth } => {
                 let (width, depth) = (usize::from(width), usize::from(depth));
                 let head = ring as usize + width * depth;
                 let next = w[head] as usize % depth;
                 let at = ring as usize + next * width;
-                w.copy_within(src as usize..src as usize + width, at);
+                move_words(w, src as usize, at, width);
                 w[head] = ((next + 1) % depth) as u64;
             }
             Op::ActiveTime { dst, timer } => set_r!(dst, ctx.timers[timer as usize].seconds(dt)),
@@ -425,11 +439,11 @@ pub fn run(code: &LayerCode, ops: &[Op], dt: f64, ctx: &mut Ctx<'_>) {
             Op::Offer { arbiter, alpha, value, .. } => ctx.arbiters[arbiter as usize].offer(r!(alpha), value),
             Op::ResolveDefault { arbiter, dst, default, n } => {
                 let from = ctx.arbiters[arbiter as usize].resolve_default(default);
-                w.copy_within(from as usize..from as usize + n as usize, dst as usize);
+                move_words(w, from as usize, dst as usize, n as usize);
             }
             Op::ResolveHold { arbiter, dst, n } => {
                 let from = ctx.arbiters[arbiter as usize].resolve_hold(dst);
-                w.copy_within(from as usize..from as usize + n as usize, dst as usize);
+                move_words(w, from as usize, dst as usize, n as usize);
             }
         }
     }

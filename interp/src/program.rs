@@ -430,6 +430,18 @@ pub struct Machine {
     tick: u64,
 }
 
+/// `to.copy_from_slice(from)`, by hand for the few words of most copies.
+#[inline]
+fn copy_words(from: &[Word], to: &mut [Word]) {
+    if from.len() <= 8 {
+        for (t, f) in to.iter_mut().zip(from) {
+            *t = *f;
+        }
+    } else {
+        to.copy_from_slice(from);
+    }
+}
+
 /// Runs `sense` (or `act`) of layer instance `index`.
 #[inline]
 fn run_layer(plan: &Plan, index: usize, mem: &mut [Word], st: &mut State, sense: bool) {
@@ -521,7 +533,7 @@ impl Machine {
                 continue;
             }
             for t in &step.inputs {
-                mem[t.to..t.to + t.n].copy_from_slice(&self.inputs[t.from..t.from + t.n]);
+                copy_words(&self.inputs[t.from..t.from + t.n], &mut mem[t.to..t.to + t.n]);
             }
             run_layer(plan, step.layer, mem, st, true);
             for &(src, acc, width) in &step.pushes {
@@ -534,13 +546,13 @@ impl Machine {
                 continue;
             }
             for t in &step.copies {
-                mem.copy_within(t.from..t.from + t.n, t.to);
+                crate::machine::move_words(mem, t.from, t.to, t.n);
             }
             run_layer(plan, step.layer, mem, st, false);
         }
         // Physical actuators.
         for t in &plan.outputs {
-            self.outputs[t.to..t.to + t.n].copy_from_slice(&mem[t.from..t.from + t.n]);
+            copy_words(&mem[t.from..t.from + t.n], &mut self.outputs[t.to..t.to + t.n]);
         }
         if let Some(trace) = trace {
             for (i, inst) in plan.instances.iter().enumerate() {

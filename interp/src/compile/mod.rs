@@ -321,7 +321,7 @@ impl Compiler<'_> {
 
     fn copy(&mut self, dst: Slot, src: Slot, n: u32) {
         if dst != src && n > 0 {
-            self.emit(Op::Copy { dst, src, n });
+            self.emit(if n == 1 { Op::Copy1 { dst, src } } else { Op::Copy { dst, src, n } });
         }
     }
 
@@ -500,7 +500,8 @@ impl Compiler<'_> {
         let layer = self.layer;
         self.derived(Phase::Acted)?;
         let n = layer.behaviors.len();
-        let desired: Vec<Slot> = (0..n).map(|_| self.zeros(1)).collect();
+        // The desired activations go straight to their fields: nothing reads them during the step.
+        let desired: Vec<Slot> = self.desired.clone();
         let mut early: Vec<BTreeSet<u32>> = Vec::new();
         for b in &layer.behaviors {
             let mut need = BTreeSet::new();
@@ -642,7 +643,6 @@ impl Compiler<'_> {
         }
         for j in 0..n {
             self.copy(self.alpha[j], alpha[j], 1);
-            self.copy(self.desired[j], desired[j], 1);
         }
         for (i, s) in layer.sensors.iter().enumerate() {
             if let Some(r) = self.sensor_rings[i].filter(|_| s.prev_depth > 0) {
