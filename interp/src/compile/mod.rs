@@ -641,8 +641,8 @@ impl Compiler<'_> {
                 }
             }
         }
-        for j in 0..n {
-            self.copy(self.alpha[j], alpha[j], 1);
+        for (field, a) in self.alpha.clone().into_iter().zip(alpha) {
+            self.copy(field, a, 1);
         }
         for (i, s) in layer.sensors.iter().enumerate() {
             if let Some(r) = self.sensor_rings[i].filter(|_| s.prev_depth > 0) {
