@@ -21,6 +21,10 @@ pub fn diagnostic_color() -> nbh_compiler::diagnostics::Color {
 /// program with errors) and gives the exit status: 1 for a program that does not check or cannot
 /// play, 2 for an unreadable path or an unknown team.
 pub fn team(arg: &str, side: &str) -> Result<TeamName, ExitCode> {
+    // A compiled team's name wins over a directory of that name (`./nimbro` names the directory).
+    if let Ok(team) = TeamName::parse(arg) {
+        return Ok(team);
+    }
     if !nbh_interp::Source::looks_like_path(arg) {
         return TeamName::parse(arg).map_err(|e| {
             eprintln!("error: {e}, or a path to a team's `.nbh` files (a directory, or `PATH:Program`)");

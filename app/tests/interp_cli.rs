@@ -117,6 +117,14 @@ fn a_broken_team_is_refused_with_the_compilers_diagnostics_before_the_match() {
     let out = nbh(&["match", "--home", "/nonexistent/team"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out).1.contains("cannot read `/nonexistent/team`"), "{}", text(&out).1);
+    // A team's name is the compiled team, also next to a directory of that name.
+    let out = Command::new(env!("CARGO_BIN_EXE_nbh"))
+        .args(["penalty", "--home", "nimbro", "--kicks", "1"])
+        .current_dir(repo("behaviors/programs"))
+        .output()
+        .expect("nbh runs");
+    assert_eq!(out.status.code(), Some(0));
+    assert!(!text(&out).0.contains("interpreted"), "{}", text(&out).0);
     let out = nbh(&["match", "--home", "nosuchteam"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out).1.contains("unknown team `nosuchteam`"), "{}", text(&out).1);

@@ -70,16 +70,6 @@ impl TeamName {
         })
     }
 
-    /// A team from a command-line argument: a compiled team's name, or a path whose `.nbh` files
-    /// are checked and built for the interpreter (see [`TeamName::load`]).
-    pub fn resolve(arg: &str) -> Result<TeamName, nbh_interp::LoadFailure> {
-        if nbh_interp::Source::looks_like_path(arg) {
-            Self::load(&nbh_interp::Source::parse(arg), nbh_compiler::diagnostics::Color::Never).map(|(t, _)| t)
-        } else {
-            Self::parse(arg).map_err(nbh_interp::LoadFailure::Unreadable)
-        }
-    }
-
     /// A team from `.nbh` files: checked (errors are the compiler's diagnostics), its program
     /// chosen, built for the interpreter, and written against the robot interface. Also returns
     /// the load (program, files, warnings) for messages.
