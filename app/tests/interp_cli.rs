@@ -59,6 +59,22 @@ fn a_team_from_a_temporary_directory_plays_a_match() {
     let (stdout, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
     assert!(stdout.contains("penalties: "), "{stdout}");
+    let out = nbh(&[
+        "tournament",
+        "--home",
+        &home,
+        "--away",
+        "osaka",
+        "--games",
+        "2",
+        "--players",
+        "1",
+        "--half-minutes",
+        "0.05",
+    ]);
+    let (stdout, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(0), "{stdout}\n{stderr}");
+    assert!(stdout.contains(&format!("home: team `{team}` = program `Mine`")), "{stdout}");
     std::fs::remove_dir_all(&dir).expect("cleanup");
 }
 
@@ -100,6 +116,14 @@ fn a_broken_team_is_refused_with_the_compilers_diagnostics_before_the_match() {
     let out = nbh(&["match", "--home", "/nonexistent/team"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out).1.contains("cannot read `/nonexistent/team`"), "{}", text(&out).1);
+    // A team's name is the compiled team, also next to a directory of that name.
+    let out = Command::new(env!("CARGO_BIN_EXE_nbh"))
+        .args(["penalty", "--home", "nimbro", "--kicks", "1"])
+        .current_dir(repo("behaviors/programs"))
+        .output()
+        .expect("nbh runs");
+    assert_eq!(out.status.code(), Some(0));
+    assert!(!text(&out).0.contains("interpreted"), "{}", text(&out).0);
     let out = nbh(&["match", "--home", "nosuchteam"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out).1.contains("unknown team `nosuchteam`"), "{}", text(&out).1);
