@@ -1,7 +1,7 @@
 //! The lowered form of a `test` block: what a runner does, tick by tick, to test a program.
 //!
 //! Guarantees (for a test the check accepted without error): ticks are base ticks of the test's
-//! program, at most [`MAX_TEST_TICKS`]; `writes` are sorted by tick (source order within a
+//! program, fewer than [`MAX_TEST_TICKS`]; `writes` are sorted by tick (source order within a
 //! tick) and write `in` ports, with indices in range and field paths that exist in the port's
 //! type, and constant values of the written place's type; every expectation is a `bool`
 //! [`TExpr`] whose only reads are [`TExprKind::Param`]`(i)` = the value of `operands[i]` after
@@ -20,8 +20,9 @@ use crate::span::Span;
 
 /// Longest test: one hour of logical time (300,000 ticks of 12 ms).
 pub const MAX_TEST_MICROS: u64 = 3_600_000_000;
-/// The most ticks a test can run (at the smallest base period, 1 µs, it is the time limit).
-pub const MAX_TEST_TICKS: u64 = MAX_TEST_MICROS;
+/// The most ticks a test can run, whatever the base period: a test of a program with a short
+/// base period stays a few seconds of running time too.
+pub const MAX_TEST_TICKS: u64 = 1_000_000;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct TestPlan {

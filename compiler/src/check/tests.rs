@@ -401,6 +401,24 @@ impl<'a, 'e> TestCx<'a, 'e> {
             ast::TestTime::During(..) => end / base,
             _ => first,
         };
+        if last.max(first) >= testplan::MAX_TEST_TICKS {
+            self.diags.push(
+                Diagnostic::error(
+                    Code::TestTime,
+                    format!(
+                        "this step is at tick {} of program `{}` (base period {}), beyond the limit of {} ticks",
+                        last.max(first),
+                        self.program.name,
+                        micros_text(base),
+                        testplan::MAX_TEST_TICKS
+                    ),
+                    span,
+                    "too many ticks",
+                )
+                .with_help("a test runs at most a million base ticks; shorten the times"),
+            );
+            return None;
+        }
         if last < first {
             self.diags.push(
                 Diagnostic::error(
