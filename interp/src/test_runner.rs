@@ -131,7 +131,10 @@ fn run_one(hir: &Hir, layout: &Layout<'_>, built: &Built, test: &TestPlan) -> Re
         while let Some((at, to, words)) = writes.get(next_write)
             && *at == tick
         {
-            machine.inputs_mut()[*to..*to + words.len()].copy_from_slice(words);
+            // In range by the plan's guarantees; a broken one writes nothing rather than panic.
+            if let Some(place) = machine.inputs_mut().get_mut(*to..*to + words.len()) {
+                place.copy_from_slice(words);
+            }
             next_write += 1;
         }
         machine.step(None);
