@@ -130,7 +130,7 @@ impl Monitor {
         format!("http://{}/", self.addr)
     }
 
-    /// Requests answered so far.
+    /// Requests taken so far (each is answered, with an error status if it is malformed).
     pub fn served(&self) -> u64 {
         self.served.load(Ordering::Relaxed)
     }
@@ -196,9 +196,10 @@ fn serve(listener: &TcpListener, live: &Mutex<Live>, stop: &AtomicBool, served: 
     while !stop.load(Ordering::Relaxed) {
         match listener.accept() {
             Ok((stream, _)) => {
+                // Counted before the answer: a client that has its answer sees itself counted.
+                served.fetch_add(1, Ordering::Relaxed);
                 // A client that misbehaves only loses its own answer.
                 let _ = answer(stream, live);
-                served.fetch_add(1, Ordering::Relaxed);
             }
             Err(e) if e.kind() == io::ErrorKind::WouldBlock => std::thread::sleep(POLL),
             Err(_) => std::thread::sleep(POLL),
