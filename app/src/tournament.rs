@@ -15,7 +15,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clap::{Args, Subcommand};
-use nbh_app::game::{BusMode, MatchOptions, MatchOutcome, VisionMode, play};
+use nbh_app::game::{BusMode, MatchOptions, VisionMode, play};
 use nbh_runtime::output::AtomicFile;
 use nbh_sim::SimConfig;
 use serde::{Deserialize, Serialize};

@@ -96,15 +96,12 @@ fn a_broken_team_is_refused_with_the_compilers_diagnostics_before_the_match() {
     }
     // Two programs: the error says how to choose one.
     let two = temp_dir("two");
-    copy_nimbro(
-        &two,
-        |name, t| match name {
-            "robot.nbh" => t + "\nprogram Other { period 12 ms; root team: Team; }\n",
-            // The team's tests name no program: with two they would be the first error.
-            "tests.nbh" => "// no tests: this directory has two programs\n".to_string(),
-            _ => t,
-        },
-    );
+    copy_nimbro(&two, |name, t| match name {
+        "robot.nbh" => t + "\nprogram Other { period 12 ms; root team: Team; }\n",
+        // The team's tests name no program: with two they would be the first error.
+        "tests.nbh" => "// no tests: this directory has two programs\n".to_string(),
+        _ => t,
+    });
     let out = nbh(&["match", "--home", &two.display().to_string()]);
     let (_, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
