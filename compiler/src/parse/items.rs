@@ -13,10 +13,11 @@ use crate::span::Span;
 impl Cx<'_> {
     pub(super) fn file(&self, pair: Pair<'_, Rule>) -> File {
         let mut items = Vec::new();
+        let mut broken = Vec::new();
         for p in pair.into_inner() {
             match p.as_rule() {
                 Rule::EOI => {}
-                Rule::recover => self.recovered(p, Rule::item_strict),
+                Rule::recover => broken.extend(self.recovered(p, Rule::item_strict)),
                 Rule::stray_close => self.report(
                     Diagnostic::error(
                         Code::UnclosedDelimiter,
@@ -33,7 +34,7 @@ impl Cx<'_> {
                 }
             }
         }
-        File { items }
+        File { items, broken }
     }
 
     fn item(&self, p: Pair<'_, Rule>) -> Option<Item> {
@@ -107,7 +108,9 @@ impl Cx<'_> {
                             let ret = self.return_type(it.next()?)?;
                             methods.push(Method { name, params, ret });
                         }
-                        Rule::recover => self.recovered(c, Rule::component_method_strict),
+                        Rule::recover => {
+                            self.recovered(c, Rule::component_method_strict);
+                        }
                         _ => {}
                     }
                 }
@@ -118,6 +121,7 @@ impl Cx<'_> {
                 let mut ports = Vec::new();
                 let mut is_extern = false;
                 let mut rust_types = Vec::new();
+                let mut broken = Vec::new();
                 let mut head = span;
                 for c in p.into_inner() {
                     match c.as_rule() {
@@ -133,11 +137,11 @@ impl Cx<'_> {
                                 c.into_inner().map(|s| RustPath { path: unquote(s.as_str()), span: self.span(&s) });
                             rust_types = paths.collect();
                         }
-                        Rule::recover => self.recovered(c, Rule::hardware_port_strict),
+                        Rule::recover => broken.extend(self.recovered(c, Rule::hardware_port_strict)),
                         _ => {}
                     }
                 }
-                Item::Hardware(Hardware { ports, rust_types, is_extern, head, span })
+                Item::Hardware(Hardware { ports, rust_types, is_extern, head, broken, span })
             }
             Rule::agent => Item::Agent(self.agent(p)?),
             Rule::program => {
@@ -145,17 +149,25 @@ impl Cx<'_> {
                 let mut name = None;
                 let mut period = None;
                 let mut root = None;
+                let mut broken = Vec::new();
                 for c in p.into_inner() {
                     match c.as_rule() {
                         Rule::ident => name = Some(self.ident(c)),
-                        Rule::program_period => period = c.into_inner().next().and_then(|d| self.duration(d)),
+                        Rule::program_period => {
+                            let keyword = Broken { keyword: "period", name: None, span: self.span(&c) };
+                            period = c.into_inner().next().and_then(|d| self.duration(d));
+                            if period.is_none() {
+                                broken.push(keyword);
+                            }
+                        }
                         Rule::program_root => root = self.part(c),
-                        Rule::recover => self.recovered(c, Rule::program_member_strict),
+                        Rule::recover => broken.extend(self.recovered(c, Rule::program_member_strict)),
                         _ => {}
                     }
                 }
-                Item::Program(Program { name: name?, period, root, span })
+                Item::Program(Program { name: name?, period, root, broken, span })
             }
+            Rule::test_item => Item::Test(self.test(p)?),
             _ => return None,
         })
     }
@@ -205,6 +217,11 @@ impl Cx<'_> {
     }
 
     pub(super) fn duration(&self, p: Pair<'_, Rule>) -> Option<Duration> {
+        self.duration_from(p, 1)
+    }
+
+    /// A duration of at least `min_micros` (1 for periods, 0 for the times of a test).
+    fn duration_from(&self, p: Pair<'_, Rule>, min_micros: u64) -> Option<Duration> {
         let span = self.span(&p);
         let text = p.as_str().to_string();
         let mut it = p.into_inner();
@@ -217,19 +234,97 @@ impl Cx<'_> {
         };
         let value: f64 = number.as_str().replace('_', "").parse().ok()?;
         let micros = value * scale;
-        if !(micros.is_finite() && (1.0..=1e12).contains(&micros) && (micros - micros.round()).abs() < 1e-6) {
+        let min = min_micros as f64;
+        if !(micros.is_finite() && (min..=1e12).contains(&micros) && (micros - micros.round()).abs() < 1e-6) {
+            let help = if min_micros == 0 {
+                "times in a test are exact: write e.g. `0 s`, `1.5 s` or `250 ms`"
+            } else {
+                "periods are exact: write e.g. `12 ms`, `24 ms` or `500 us`"
+            };
             self.report(
                 Diagnostic::error(
                     Code::BadDuration,
-                    format!("`{text}` is not a whole number of microseconds ≥ 1 µs"),
+                    format!("`{text}` is not a whole number of microseconds ≥ {min_micros} µs"),
                     span,
                     "invalid duration",
                 )
-                .with_help("periods are exact: write e.g. `12 ms`, `24 ms` or `500 us`"),
+                .with_help(help),
             );
             return None;
         }
         Some(Duration { micros: micros.round() as u64, span })
+    }
+
+    fn test(&self, p: Pair<'_, Rule>) -> Option<Test> {
+        let span = self.span(&p);
+        let mut name = None;
+        let mut programs = Vec::new();
+        let mut steps = Vec::new();
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::string => name = Some((unquote(c.as_str()), self.span(&c))),
+                Rule::test_program => programs.extend(c.into_inner().next().map(|i| self.ident(i))),
+                Rule::test_step => steps.extend(self.test_step(c)),
+                Rule::recover => {
+                    // A test declares no names: nothing to keep from a broken member.
+                    self.recovered(c, Rule::test_member_strict);
+                }
+                _ => {}
+            }
+        }
+        let (name, name_span) = name?;
+        Some(Test { name, name_span, programs, steps, span })
+    }
+
+    fn test_step(&self, p: Pair<'_, Rule>) -> Option<TestStep> {
+        let span = self.span(&p);
+        let mut it = p.into_inner();
+        let when = it.next()?;
+        let rule = when.as_rule();
+        // Each time rule is its word, then one or two durations; a bad duration was reported.
+        let mut times = when.into_inner().skip(1).map(|d| self.duration_from(d, 0));
+        let time = match rule {
+            Rule::test_at => TestTime::At(times.next()??),
+            Rule::test_after => TestTime::After(times.next()??),
+            _ => TestTime::During(times.next()??, times.next()??),
+        };
+        let mut actions = Vec::new();
+        for a in it {
+            match a.as_rule() {
+                Rule::test_expect => actions.extend(a.into_inner().nth(1).map(|e| TestAction::Expect(self.expr(e)))),
+                Rule::test_write => actions.extend(self.test_write(a).map(TestAction::Write)),
+                _ => {}
+            }
+        }
+        Some(TestStep { time, actions, span })
+    }
+
+    fn test_write(&self, p: Pair<'_, Rule>) -> Option<TestWrite> {
+        let span = self.span(&p);
+        let mut port = None;
+        let mut index = None;
+        let mut fields = Vec::new();
+        let mut value = None;
+        let mut place = span;
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::ident => {
+                    place = self.span(&c);
+                    port = Some(self.ident(c));
+                }
+                Rule::test_field => {
+                    place = place.to(self.span(&c));
+                    fields.extend(c.into_inner().next().map(|i| self.ident(i)));
+                }
+                Rule::test_index => {
+                    place = place.to(self.span(&c));
+                    index = c.into_inner().next().map(|e| self.expr(e));
+                }
+                Rule::expr => value = Some(self.expr(c)),
+                _ => {}
+            }
+        }
+        Some(TestWrite { port: port?, index, fields, value: value?, place, span })
     }
 
     fn agent(&self, p: Pair<'_, Rule>) -> Option<Agent> {
@@ -239,6 +334,7 @@ impl Cx<'_> {
         let mut parts = Vec::new();
         let mut layers = Vec::new();
         let mut incomplete = false;
+        let mut broken = Vec::new();
         for c in p.into_inner() {
             match c.as_rule() {
                 Rule::ident => name = Some(self.ident(c)),
@@ -246,13 +342,13 @@ impl Cx<'_> {
                 Rule::part => parts.extend(self.part(c)),
                 Rule::layer => layers.extend(self.layer(c)),
                 Rule::recover => {
-                    self.recovered(c, Rule::agent_member_strict);
+                    broken.extend(self.recovered(c, Rule::agent_member_strict));
                     incomplete = true;
                 }
                 _ => {}
             }
         }
-        Some(Agent { name: name?, params, parts, layers, incomplete, span })
+        Some(Agent { name: name?, params, parts, layers, incomplete, broken, span })
     }
 
     fn part(&self, p: Pair<'_, Rule>) -> Option<Part> {
@@ -267,10 +363,11 @@ impl Cx<'_> {
     fn named_args(&self, p: Pair<'_, Rule>) -> Vec<NamedArg> {
         p.into_inner()
             .filter_map(|a| {
-                let mut it = a.into_inner();
+                let mut it = a.into_inner().peekable();
+                let mirror = it.next_if(|p| p.as_rule() == Rule::mirror_kw).map(|p| self.span(&p));
                 let name = self.ident(it.next()?);
                 let value = self.expr(it.next()?);
-                Some(NamedArg { name, value })
+                Some(NamedArg { mirror, name, value })
             })
             .collect()
     }
@@ -281,14 +378,15 @@ impl Cx<'_> {
         let name = self.ident(it.next()?);
         let period = self.duration(it.next()?).unwrap_or(Duration { micros: 0, span });
         let mut decls = Vec::new();
+        let mut broken = Vec::new();
         for c in it {
             if c.as_rule() == Rule::recover {
-                self.recovered(c, Rule::layer_decl_strict);
+                broken.extend(self.recovered(c, Rule::layer_decl_strict));
             } else if let Some(d) = self.decl(c) {
                 decls.push(d);
             }
         }
-        Some(Layer { name, period, decls, span })
+        Some(Layer { name, period, decls, broken, span })
     }
 
     fn port_ref(&self, p: Pair<'_, Rule>) -> Option<PortRef> {
@@ -394,6 +492,7 @@ impl Cx<'_> {
         let mut name = None;
         let mut follows = None;
         let mut body = Vec::new();
+        let mut broken = Vec::new();
         for c in p.into_inner() {
             match c.as_rule() {
                 Rule::ident => name = Some(self.ident(c)),
@@ -419,11 +518,11 @@ impl Cx<'_> {
                         span: s,
                     }));
                 }
-                Rule::recover => self.recovered(c, Rule::behavior_stmt_strict),
+                Rule::recover => broken.extend(self.recovered(c, Rule::behavior_stmt_strict)),
                 _ => {}
             }
         }
-        Some(Behavior { name: name?, follows, body, span })
+        Some(Behavior { name: name?, follows, body, broken, span })
     }
 
     pub(super) fn let_stmt(&self, p: Pair<'_, Rule>) -> Option<Let> {
