@@ -1,13 +1,14 @@
 //! The cost of `nbh match --mcap` on the default match (nimbro vs chaser, 2 v 2, seed 1, two
-//! 10-minute halves): runs the built `nbh` binary as a child process three times without and
-//! three times with `--mcap`, interleaved, and prints the medians of the MCAP's size (target
-//! ≤ 100 MB), the peak memory of the process that writes it (max RSS from `wait4`, target
-//! ≤ 200 MB) and the wall-time ratio with / without the trace (target ≤ 1.5x), with the user
-//! CPU time of each (the trace's writer thread runs beside the simulation on another core).
+//! 10-minute halves): runs the built `nbh` binary as a child process five times without and
+//! five times with `--mcap`, interleaved (so the machine's load hits both alike), and prints the
+//! medians of the MCAP's size (target ≤ 100 MB), the peak memory of the process that writes it
+//! (max RSS from `wait4`, target ≤ 200 MB) and the wall-time ratio with / without the trace
+//! (target ≤ 1.5x), with the CPU time of each (the trace's writer thread runs beside the
+//! simulation, on the other core when one is free) and the load average before and after.
 //!
-//! Run: `cargo bench -p nbh --bench trace_match` (add `-- --quick` for one run of each). Wall
-//! times depend on the machine's load; the CPU times and the sizes do not (the MCAP is the same
-//! bytes every run).
+//! Run: `cargo bench -p nbh --bench trace_match` (add `-- --quick` for one run of each, or
+//! `-- --runs N`). Wall times depend on the machine's load; the CPU times hardly, and the sizes
+//! not at all (the MCAP is the same bytes every run).
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -63,7 +64,13 @@ fn main() {
     if !std::env::args().any(|a| a == "--bench") {
         return;
     }
-    let runs = if std::env::args().any(|a| a == "--quick") { 1 } else { 3 };
+    let args: Vec<String> = std::env::args().collect();
+    let runs = match args.iter().position(|a| a == "--runs") {
+        Some(i) => args.get(i + 1).and_then(|n| n.parse().ok()).expect("--runs N"),
+        None if args.iter().any(|a| a == "--quick") => 1,
+        None => 5,
+    };
+    let load_before = load_average();
     let dir = std::env::temp_dir().join(format!("nbh-trace-match-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let mcap = dir.join("match.mcap");
@@ -95,7 +102,8 @@ fn main() {
     let (cpu_plain, cpu_traced) = (field(&plain, |r| r.user + r.system), field(&traced, |r| r.user + r.system));
     let rss = field(&traced, |r| r.max_rss as f64);
     let size = median(sizes);
-    println!("\n== default match with --mcap (medians of {runs} runs) ==");
+    println!("\n== default match with --mcap (medians of {runs} interleaved runs) ==");
+    println!("load average:     {load_before} before, {} after (1, 5, 15 min)", load_average());
     println!("MCAP size:        {:8.1} MB   (target ≤ 100 MB)", size / 1e6);
     println!(
         "peak memory:      {:8.1} MB   (max RSS with the trace, target ≤ 200 MB; {:.1} MB without)",
@@ -111,6 +119,12 @@ fn main() {
         cpu_traced / cpu_plain
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The first three fields of `/proc/loadavg`.
+fn load_average() -> String {
+    let text = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    text.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
 }
 
 /// The file is a complete trace: it reads back with the world and both teams' layers.

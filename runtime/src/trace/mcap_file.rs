@@ -4,9 +4,10 @@
 //! indexes, summary offsets), the footer and the magic.
 //!
 //! Why not the `mcap` crate's writer: it streams every message through two CRC writers and a
-//! zstd stream, copying it three times; here a chunk's records are appended to one reused buffer
-//! (the caller encodes each message in place, [`McapFile::message`]), then checksummed and
-//! compressed at once, as one zstd frame, into a second reused buffer.
+//! zstd stream, copying it three times, and leaves zstd to find the repeats; here a chunk's
+//! records are appended to one reused buffer (the caller encodes each message in place,
+//! [`McapFile::message`]) while their repeats are noted ([`ChunkCompressor`]), then the chunk is
+//! checksummed and compressed at once, as one zstd frame, into a second reused buffer.
 //!
 //! Guarantees: the records are the ones the `mcap` crate writes, field for field and in the same
 //! order (schema and channel records inside the next chunk, ids from 1, schemas with the same
@@ -18,6 +19,8 @@
 //! The bytes depend only on the calls: compression runs on this thread, one frame per chunk.
 
 use std::io::{self, Write};
+
+use super::zstd_chunk::ChunkCompressor;
 
 /// The first and last bytes of every MCAP file.
 pub(super) const MAGIC: &[u8] = b"\x89MCAP0\r\n";
@@ -42,7 +45,8 @@ const MESSAGE_HEAD: usize = 1 + 8 + 2 + 4 + 8 + 8;
 pub(super) enum Chunks {
     /// Records as they are (compression `""`).
     Stored,
-    /// One zstd frame per chunk at this level (negative levels are zstd's fast modes).
+    /// One zstd frame per chunk, entropy-coded at this level (negative levels leave the literal
+    /// bytes uncompressed).
     Zstd(i32),
 }
 
@@ -53,7 +57,7 @@ pub(super) struct McapFile<W: Write> {
     written: u64,
     /// CRC of every byte written so far while in the data section.
     data_crc: crc32fast::Hasher,
-    zstd: Option<zstd::bulk::Compressor<'static>>,
+    zstd: Option<ChunkCompressor>,
     /// The open chunk's records, uncompressed.
     chunk: Vec<u8>,
     /// The open chunk compressed (reused).
@@ -63,6 +67,8 @@ pub(super) struct McapFile<W: Write> {
     /// Message index entries of the open chunk per channel (index = channel id - 1): log time and
     /// offset of the record in the chunk.
     chunk_messages: Vec<Vec<(u64, u64)>>,
+    /// The last message record of each channel in the open chunk: its start and length.
+    chunk_last: Vec<Option<(usize, usize)>>,
     /// Summary records, serialized as they will be written: schemas, channels, chunk indexes.
     schema_records: Vec<u8>,
     channel_records: Vec<u8>,
@@ -115,7 +121,7 @@ impl<W: Write> McapFile<W> {
         let zstd = match chunks {
             Chunks::Stored => None,
             // One thread: the bytes must not depend on how many there are.
-            Chunks::Zstd(level) => Some(zstd::bulk::Compressor::new(level)?),
+            Chunks::Zstd(level) => Some(ChunkCompressor::new(level)?),
         };
         let mut file = Self {
             out,
@@ -126,6 +132,7 @@ impl<W: Write> McapFile<W> {
             packed: Vec::new(),
             chunk_times: None,
             chunk_messages: Vec::new(),
+            chunk_last: Vec::new(),
             schema_records: Vec::new(),
             channel_records: Vec::new(),
             chunk_index_records: Vec::new(),
@@ -177,6 +184,7 @@ impl<W: Write> McapFile<W> {
     pub(super) fn add_channel(&mut self, schema: u16, topic: &str, encoding: &str, metadata: &[(&str, &str)]) -> u16 {
         self.channel_message_counts.push(0);
         self.chunk_messages.push(Vec::new());
+        self.chunk_last.push(None);
         let id = self.channel_message_counts.len() as u16;
         let at = self.chunk.len();
         let start = open_record(&mut self.chunk, OP_CHANNEL);
@@ -220,6 +228,13 @@ impl<W: Write> McapFile<W> {
         if let Some(entries) = self.chunk_messages.get_mut(slot) {
             entries.push((log_time, at as u64));
             self.channel_message_counts[slot] += 1;
+            if let Some(zstd) = &mut self.zstd {
+                let len = self.chunk.len() - at;
+                let previous = self.chunk_last[slot].filter(|&(_, l)| l == len).map(|(start, _)| start);
+                // CDR payloads: 8-byte fields after the 4-byte encapsulation header.
+                zstd.add_record(&self.chunk, at, previous, MESSAGE_HEAD + 4);
+                self.chunk_last[slot] = Some((at, len));
+            }
         }
         self.chunk_times = widen(self.chunk_times, log_time);
         self.message_times = widen(self.message_times, log_time);
@@ -234,9 +249,8 @@ impl<W: Write> McapFile<W> {
         let crc = crc32fast::hash(&self.chunk);
         let compression = match &mut self.zstd {
             Some(zstd) => {
-                self.packed.clear();
-                self.packed.reserve(zstd::compress_bound(self.chunk.len()));
-                zstd.compress_to_buffer(&self.chunk[..], &mut self.packed)?;
+                zstd.compress(&self.chunk, &mut self.packed)?;
+                zstd.clear();
                 "zstd"
             }
             None => "",
@@ -299,6 +313,7 @@ impl<W: Write> McapFile<W> {
 
         self.chunk_count += 1;
         self.chunk.clear();
+        self.chunk_last.fill(None);
         self.chunk_times = None;
         Ok(())
     }

@@ -22,6 +22,7 @@ mod sink;
 mod slab;
 mod stream;
 mod table;
+mod zstd_chunk;
 
 pub use csv::{CsvSink, read_csv, write_csv};
 pub use error::TraceError;
@@ -86,23 +87,24 @@ fn merged_ticks<T: TraceTable + ?Sized, E>(
 /// [`merged_ticks`] over rows `from[l]..to[l]` of each layer `l`.
 fn merged_rows<T: TraceTable + ?Sized, E>(
     table: &T,
-    mut cursor: Vec<usize>,
+    from: Vec<usize>,
     to: &[usize],
     mut f: impl FnMut(u64, &[RowRef<'_>]) -> Result<(), E>,
 ) -> Result<(), E> {
-    let layers = cursor.len();
+    let layers = from.len();
+    // Each layer's next row (its index, tick and values), read once: one `row_at` per row.
+    let next_row = |l: usize, at: usize| (at < to[l]).then(|| (at, table.row_at(l, at)));
+    let mut next: Vec<Option<(usize, (u64, &[f64]))>> = (0..layers).map(|l| next_row(l, from[l])).collect();
     let mut rows: Vec<RowRef<'_>> = vec![None; layers];
     loop {
-        let next = (0..layers).filter(|&l| cursor[l] < to[l]).map(|l| table.row_at(l, cursor[l]).0).min();
-        let Some(tick) = next else { return Ok(()) };
+        let Some(tick) = next.iter().flatten().map(|(_, (t, _))| *t).min() else { return Ok(()) };
         for l in 0..layers {
             rows[l] = None;
-            if cursor[l] < to[l] {
-                let (t, values) = table.row_at(l, cursor[l]);
-                if t == tick {
-                    rows[l] = Some((cursor[l], values));
-                    cursor[l] += 1;
-                }
+            if let Some((at, (t, values))) = next[l]
+                && t == tick
+            {
+                rows[l] = Some((at, values));
+                next[l] = next_row(l, at + 1);
             }
         }
         f(tick, &rows)?;
