@@ -219,20 +219,30 @@ pub(super) fn table_codec(program: &str, layers: &[(&str, Vec<(&str, &str)>)], t
 
 /// A table's current message, kept from tick to tick: each tick sets the tick, clears the
 /// `stepped` mask and overwrites the rows of the layers that stepped; the other layers keep their
-/// previous values (NaN before their first row).
+/// previous values (NaN before their first row). It notes which 8-byte fields (after the
+/// encapsulation header) differ from the previous message, so the MCAP writer need not compare.
 pub(super) struct TickMessage {
     bytes: Vec<u8>,
     /// Byte offset of each layer's first value.
     offsets: Vec<usize>,
     /// Columns of each layer.
     widths: Vec<usize>,
+    /// The previous message's tick and mask.
+    previous_head: Vec<u8>,
+    /// Fields of the values that changed since the previous message, ascending.
+    changed_values: Vec<u32>,
+    /// All changed fields, once [`TickMessage::changed`] has put them together.
+    changed: Vec<u32>,
 }
+
+/// Bytes before the first 8-byte field.
+const HEAD: usize = ENCAPSULATION.len();
 
 impl TickMessage {
     /// The message of a table with `mask_words` mask words and layers of `widths` columns.
     pub(super) fn new(mask_words: usize, widths: &[usize]) -> Self {
         let mut bytes = ENCAPSULATION.to_vec();
-        bytes.resize(ENCAPSULATION.len() + 8 * (1 + mask_words), 0);
+        bytes.resize(HEAD + 8 * (1 + mask_words), 0);
         let mut offsets = Vec::with_capacity(widths.len());
         for &w in widths {
             offsets.push(bytes.len());
@@ -240,15 +250,29 @@ impl TickMessage {
                 bytes.extend_from_slice(&f64::NAN.to_le_bytes());
             }
         }
-        Self { bytes, offsets, widths: widths.to_vec() }
+        let values_start = HEAD + 8 * (1 + mask_words);
+        Self {
+            previous_head: bytes[HEAD..values_start].to_vec(),
+            bytes,
+            offsets,
+            widths: widths.to_vec(),
+            changed_values: Vec::new(),
+            changed: Vec::new(),
+        }
+    }
+
+    fn values_start(&self) -> usize {
+        HEAD + self.previous_head.len()
     }
 
     /// Starts the message of `tick`: no layer stepped yet.
     #[inline]
     pub(super) fn start(&mut self, tick: u64) {
-        let mask_end = self.offsets.first().copied().unwrap_or(self.bytes.len());
-        self.bytes[4..12].copy_from_slice(&tick.to_le_bytes());
-        self.bytes[12..mask_end].fill(0);
+        let values_start = self.values_start();
+        self.previous_head.copy_from_slice(&self.bytes[HEAD..values_start]);
+        self.bytes[HEAD..HEAD + 8].copy_from_slice(&tick.to_le_bytes());
+        self.bytes[HEAD + 8..values_start].fill(0);
+        self.changed_values.clear();
     }
 
     /// Puts layer `layer`'s row (as many values as it has columns) into the message and marks
@@ -259,18 +283,37 @@ impl TickMessage {
             return false;
         }
         let at = self.offsets[layer];
-        // Little-endian f64s, every bit kept; the loop compiles to a plain copy.
-        for (out, v) in self.bytes[at..at + 8 * values.len()].chunks_exact_mut(8).zip(values) {
-            out.copy_from_slice(&v.to_le_bytes());
+        let first_field = ((at - HEAD) / 8) as u32;
+        // Little-endian f64s, every bit kept, compared as bits (NaN too) with what they replace.
+        for (i, (out, v)) in self.bytes[at..at + 8 * values.len()].chunks_exact_mut(8).zip(values).enumerate() {
+            let new = v.to_le_bytes();
+            if *out != new {
+                out.copy_from_slice(&new);
+                self.changed_values.push(first_field + i as u32);
+            }
         }
         // Bit l % 64 of little-endian word l / 64 is bit l % 8 of byte l / 8 within the word.
-        self.bytes[12 + 8 * (layer / 64) + (layer % 64) / 8] |= 1 << (layer % 8);
+        self.bytes[HEAD + 8 + 8 * (layer / 64) + (layer % 64) / 8] |= 1 << (layer % 8);
         true
     }
 
     /// The encoded message.
     pub(super) fn bytes(&self) -> &[u8] {
         &self.bytes
+    }
+
+    /// Completes the message once its rows are set: see [`TickMessage::changed`].
+    pub(super) fn finish(&mut self) {
+        self.changed.clear();
+        let head = self.bytes[HEAD..self.values_start()].chunks_exact(8).zip(self.previous_head.chunks_exact(8));
+        self.changed.extend(head.enumerate().filter(|(_, (a, b))| a != b).map(|(i, _)| i as u32));
+        self.changed.extend_from_slice(&self.changed_values);
+    }
+
+    /// The 8-byte fields (0 = the tick) that differ from the previous message, as of
+    /// [`TickMessage::finish`]; ascending when the rows were set in layer order.
+    pub(super) fn changed(&self) -> &[u32] {
+        &self.changed
     }
 }
 
@@ -396,6 +439,9 @@ mod tests {
         message.start(42);
         assert!(!message.set_row(0, &values[..1]), "a row of the wrong width is refused");
         assert!(message.set_row(0, &values[..2]) && message.set_row(2, &values[3..]));
+        // Fields: 0 the tick, 1 the mask, 2..=6 the values; layer 0's NaN stays NaN (same bits).
+        message.finish();
+        assert_eq!(message.changed(), [0, 1, 3, 5, 6]);
         let mut out = message.bytes().to_vec();
         assert_eq!(out.len(), 4 + 8 * 7);
         let values = [values[0], values[1], 7.0, values[3], values[4]];

@@ -133,8 +133,9 @@ impl<W: Write> McapSink<W> {
                 }
             }
             let nanos = Tick::new(tick, period).nanos();
-            let message = t.message.bytes();
-            file.message(t.channel, t.sequence, nanos, nanos, |out| out.extend_from_slice(message));
+            // The rows were set in layer order, so the changed fields come out ascending.
+            t.message.finish();
+            file.message(t.channel, t.sequence, nanos, nanos, t.message.bytes(), Some(t.message.changed()));
             // MCAP sequences are u32; they wrap after 4e9 messages, which only labels them.
             t.sequence = t.sequence.wrapping_add(1);
             Ok(())

@@ -204,7 +204,9 @@ impl<W: Write> McapFile<W> {
     }
 
     /// Appends a message record of `channel` (an id from [`McapFile::add_channel`]) to the open
-    /// chunk; `data` appends the message's bytes to the buffer it is given.
+    /// chunk. `changed`, when the caller knows it, lists (ascending) the payload's 8-byte fields
+    /// after its 4-byte header (CDR's) that differ from the channel's previous message; a
+    /// changed field left out would corrupt the chunk (see [`ChunkCompressor::add_record`]).
     #[inline]
     pub(super) fn message(
         &mut self,
@@ -212,18 +214,19 @@ impl<W: Write> McapFile<W> {
         sequence: u32,
         log_time: u64,
         publish_time: u64,
-        data: impl FnOnce(&mut Vec<u8>),
+        payload: &[u8],
+        changed: Option<&[u32]>,
     ) {
         let at = self.chunk.len();
         let mut head = [0_u8; MESSAGE_HEAD];
         head[0] = OP_MESSAGE;
+        head[1..9].copy_from_slice(&((MESSAGE_HEAD - 9 + payload.len()) as u64).to_le_bytes());
         head[9..11].copy_from_slice(&channel.to_le_bytes());
         head[11..15].copy_from_slice(&sequence.to_le_bytes());
         head[15..23].copy_from_slice(&log_time.to_le_bytes());
         head[23..31].copy_from_slice(&publish_time.to_le_bytes());
         self.chunk.extend_from_slice(&head);
-        data(&mut self.chunk);
-        close_record(&mut self.chunk, at + 9);
+        self.chunk.extend_from_slice(payload);
         let slot = usize::from(channel).wrapping_sub(1);
         if let Some(entries) = self.chunk_messages.get_mut(slot) {
             entries.push((log_time, at as u64));
@@ -231,8 +234,7 @@ impl<W: Write> McapFile<W> {
             if let Some(zstd) = &mut self.zstd {
                 let len = self.chunk.len() - at;
                 let previous = self.chunk_last[slot].filter(|&(_, l)| l == len).map(|(start, _)| start);
-                // CDR payloads: 8-byte fields after the 4-byte encapsulation header.
-                zstd.add_record(&self.chunk, at, previous, MESSAGE_HEAD + 4);
+                zstd.add_record(&self.chunk, at, previous, MESSAGE_HEAD + 4, changed);
                 self.chunk_last[slot] = Some((at, len));
             }
         }

@@ -159,7 +159,7 @@ struct StreamRows {
 }
 
 impl StreamRows {
-    #[inline]
+    #[inline(always)]
     fn row(&mut self, layer: usize, tick: u64) -> &mut [f64] {
         let width = self.widths[layer];
         if tick >= self.slab_end || !self.slab.has_room(width) {
@@ -241,7 +241,9 @@ impl TraceRecorder {
     ///
     /// # Panics
     /// If `layer` is out of range: codegen passes only constant, valid indices.
-    #[inline]
+    // Always inlined: generated code calls it once per layer step, and as a call (saving and
+    // restoring registers) it cost as much again as the row itself (measured on the tick bench).
+    #[inline(always)]
     pub fn row(&mut self, layer: usize, tick: u64) -> &mut [f64] {
         match &mut self.store {
             Store::Ring(rings) => ring_row(&mut rings[layer], tick),
@@ -298,7 +300,7 @@ impl TraceRecorder {
 }
 
 /// Starts a row of a ring (ring mode of [`TraceRecorder::row`]).
-#[inline]
+#[inline(always)]
 fn ring_row(ring: &mut LayerRing, tick: u64) -> &mut [f64] {
     let slot = ring.next;
     // A compare instead of `%`: a division would cost more than the rest of the row.

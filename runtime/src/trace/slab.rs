@@ -49,7 +49,7 @@ impl Slab {
     }
 
     /// Whether a row of `width` values fits.
-    #[inline]
+    #[inline(always)]
     pub(super) fn has_room(&self, width: usize) -> bool {
         self.rows < self.heads.len() && width <= self.values.len() - self.used
     }
@@ -57,7 +57,7 @@ impl Slab {
     /// Appends a row of layer `layer` (with `width` columns) at `tick` and returns its values,
     /// which hold whatever an earlier use of the slab left there. The caller checked
     /// [`Slab::has_room`].
-    #[inline]
+    #[inline(always)]
     pub(super) fn push(&mut self, layer: usize, tick: u64, width: usize) -> &mut [f64] {
         self.heads[self.rows] = RowHead { tick, layer };
         self.rows += 1;

@@ -142,13 +142,24 @@ impl ChunkCompressor {
     /// Finds the sequences of the record `chunk[start..]`, just appended. `previous` is where the
     /// same channel's previous record of this chunk starts, if it has the same length; bytes from
     /// `start + words_from` on are compared as 8-byte words (CDR fields, aligned after the
-    /// encapsulation header).
-    pub(super) fn add_record(&mut self, chunk: &[u8], start: usize, previous: Option<usize>, words_from: usize) {
+    /// encapsulation header). `changed`, when the caller knows it, lists (ascending) the words
+    /// that differ from the previous record, so the others are not even read; a word listed that
+    /// did not change costs nothing, a changed word left out would corrupt the chunk (debug
+    /// builds check).
+    pub(super) fn add_record(
+        &mut self,
+        chunk: &[u8],
+        start: usize,
+        previous: Option<usize>,
+        words_from: usize,
+        changed: Option<&[u32]>,
+    ) {
         let end = chunk.len();
         let distance = previous.map_or(0, |p| start - p);
         let repeats = |i: usize| distance != 0 && chunk[i] == chunk[i - distance];
         self.record = self.record.wrapping_add(1);
         let words_start = (start + words_from).min(end);
+        let words_end = words_start + (end - words_start) / 8 * 8;
         // The run of bytes repeating the previous record since `run`.
         let mut run = start;
         for i in start..words_start {
@@ -157,14 +168,32 @@ impl ChunkCompressor {
                 run = i + 1;
             }
         }
+        let listed = changed.filter(|_| distance != 0);
+        let mut next_listed = 0;
         let mut at = words_start;
-        while at + 8 <= end {
-            // Most of a record repeats the previous one: skip it 32 bytes at a time.
-            while distance != 0 && at + 32 <= end && same_32(chunk, at, at - distance) {
-                at += 32;
-            }
-            if at + 8 > end {
-                break;
+        while at < words_end {
+            // The next word that may differ from the previous record.
+            match listed {
+                Some(list) => {
+                    // Words a copy already covered are passed over.
+                    let rest = list.get(next_listed..).unwrap_or_default();
+                    let Some(i) = rest.iter().position(|&w| words_start + 8 * w as usize >= at) else { break };
+                    next_listed += i + 1;
+                    at = words_start + 8 * rest[i] as usize;
+                    if at >= words_end {
+                        break;
+                    }
+                }
+                None if distance != 0 => {
+                    // Most of a record repeats the previous one: skip it 32 bytes at a time.
+                    while at + 32 <= words_end && same_32(chunk, at, at - distance) {
+                        at += 32;
+                    }
+                    if at >= words_end {
+                        break;
+                    }
+                }
+                None => {}
             }
             let w = word(chunk, at);
             let changed = if distance == 0 { u64::MAX } else { w ^ word(chunk, at - distance) };
@@ -177,7 +206,7 @@ impl ChunkCompressor {
                 let copy = at - pos;
                 let mut to = at + 8;
                 // Longer while the words go on repeating that copy and not the previous record.
-                while to + 8 <= end
+                while to < words_end
                     && word(chunk, to) == word(chunk, to - copy)
                     && (distance == 0 || word(chunk, to) != word(chunk, to - distance))
                 {
@@ -195,7 +224,15 @@ impl ChunkCompressor {
             run = last + 1;
             at += 8;
         }
-        for i in at..end {
+        if let Some(list) = listed
+            && cfg!(debug_assertions)
+        {
+            for w in (0..(words_end - words_start) / 8).filter(|w| list.binary_search(&(*w as u32)).is_err()) {
+                let at = words_start + 8 * w;
+                debug_assert_eq!(word(chunk, at), word(chunk, at - distance), "word {w} changed but is not listed");
+            }
+        }
+        for i in words_end..end {
             if !repeats(i) {
                 self.repeat_run(run, i, distance);
                 run = i + 1;
@@ -291,7 +328,7 @@ mod tests {
         let (chunk, starts) = records(300, 800);
         let mut z = ChunkCompressor::new(1).unwrap();
         for (i, &s) in starts.iter().enumerate() {
-            z.add_record(&chunk[..s + 3 + 800], s, i.checked_sub(1).map(|p| starts[p]), 3);
+            z.add_record(&chunk[..s + 3 + 800], s, i.checked_sub(1).map(|p| starts[p]), 3, None);
         }
         assert!(z.sequences_are_valid(chunk.len()));
         // Literal bytes left: the first record, and per later record about its head's first two
@@ -306,9 +343,32 @@ mod tests {
         assert!(out.len() < chunk.len() / 10, "{} bytes", out.len());
         // A second chunk reuses the compressor.
         z.clear();
-        z.add_record(&chunk[..803], 0, None, 3);
+        z.add_record(&chunk[..803], 0, None, 3, None);
         z.compress(&chunk[..803], &mut out).unwrap();
         assert_eq!(zstd::bulk::decompress(&out, 803).unwrap(), &chunk[..803]);
+    }
+
+    #[test]
+    fn listing_the_changed_words_finds_what_scanning_finds() {
+        let (chunk, starts) = records(50, 80);
+        let (mut scan, mut listed) = (ChunkCompressor::new(1).unwrap(), ChunkCompressor::new(1).unwrap());
+        for (i, &s) in starts.iter().enumerate() {
+            let record = &chunk[..s + 83];
+            let previous = i.checked_sub(1).map(|p| starts[p]);
+            scan.add_record(record, s, previous, 3, None);
+            // The words that differ, plus one that does not (listing too much is harmless).
+            let mut changed: Vec<u32> =
+                (0..10).filter(|&w| previous.is_none_or(|p| record[s + 3 + 8 * w..][..8] != chunk[p + 3 + 8 * w..][..8])).map(|w| w as u32).collect();
+            if !changed.contains(&9) {
+                changed.push(9);
+            }
+            listed.add_record(record, s, previous, 3, Some(&changed));
+        }
+        let triples = |z: &ChunkCompressor| -> Vec<(u32, u32, u32)> {
+            z.sequences.iter().map(|s| (s.offset, s.litLength, s.matchLength)).collect()
+        };
+        assert_eq!(triples(&scan), triples(&listed));
+        assert!(scan.sequences.len() > 50);
     }
 
     #[test]
