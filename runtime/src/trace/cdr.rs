@@ -229,10 +229,14 @@ pub(super) struct TickMessage {
     widths: Vec<usize>,
     /// The previous message's tick and mask.
     previous_head: Vec<u8>,
-    /// Fields of the values that changed since the previous message, ascending.
-    changed_values: Vec<u32>,
-    /// All changed fields, once [`TickMessage::changed`] has put them together.
+    /// Fields of the values that changed since the previous message, in the order they were set:
+    /// the first `changed_values` entries (room for every value, so it is written without a
+    /// branch).
+    changed_value_fields: Box<[u32]>,
+    changed_values: usize,
+    /// All changed fields, once [`TickMessage::finish`] has put them together.
     changed: Vec<u32>,
+    changed_known: bool,
 }
 
 /// Bytes before the first 8-byte field.
@@ -251,13 +255,16 @@ impl TickMessage {
             }
         }
         let values_start = HEAD + 8 * (1 + mask_words);
+        let values = widths.iter().sum::<usize>();
         Self {
             previous_head: bytes[HEAD..values_start].to_vec(),
             bytes,
             offsets,
             widths: widths.to_vec(),
-            changed_values: Vec::new(),
-            changed: Vec::new(),
+            changed_value_fields: vec![0; values].into_boxed_slice(),
+            changed_values: 0,
+            changed: Vec::with_capacity(1 + mask_words + values),
+            changed_known: false,
         }
     }
 
@@ -272,7 +279,7 @@ impl TickMessage {
         self.previous_head.copy_from_slice(&self.bytes[HEAD..values_start]);
         self.bytes[HEAD..HEAD + 8].copy_from_slice(&tick.to_le_bytes());
         self.bytes[HEAD + 8..values_start].fill(0);
-        self.changed_values.clear();
+        self.changed_values = 0;
     }
 
     /// Puts layer `layer`'s row (as many values as it has columns) into the message and marks
@@ -285,13 +292,19 @@ impl TickMessage {
         let at = self.offsets[layer];
         let first_field = ((at - HEAD) / 8) as u32;
         // Little-endian f64s, every bit kept, compared as bits (NaN too) with what they replace.
+        // No branch per value: most stay the same, and the few that change would be mispredicted.
+        let mut changed = self.changed_values;
         for (i, (out, v)) in self.bytes[at..at + 8 * values.len()].chunks_exact_mut(8).zip(values).enumerate() {
-            let new = v.to_le_bytes();
-            if *out != new {
-                out.copy_from_slice(&new);
-                self.changed_values.push(first_field + i as u32);
+            let old = u64::from_le_bytes([out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7]]);
+            let new = v.to_bits();
+            out.copy_from_slice(&new.to_le_bytes());
+            // A row of a layer is set once per message, so there is room for each of its values.
+            if let Some(slot) = self.changed_value_fields.get_mut(changed) {
+                *slot = first_field + i as u32;
             }
+            changed += usize::from(old != new);
         }
+        self.changed_values = changed;
         // Bit l % 64 of little-endian word l / 64 is bit l % 8 of byte l / 8 within the word.
         self.bytes[HEAD + 8 + 8 * (layer / 64) + (layer % 64) / 8] |= 1 << (layer % 8);
         true
@@ -307,13 +320,17 @@ impl TickMessage {
         self.changed.clear();
         let head = self.bytes[HEAD..self.values_start()].chunks_exact(8).zip(self.previous_head.chunks_exact(8));
         self.changed.extend(head.enumerate().filter(|(_, (a, b))| a != b).map(|(i, _)| i as u32));
-        self.changed.extend_from_slice(&self.changed_values);
+        let values = self.changed_value_fields.get(..self.changed_values);
+        // More changes than values: a layer was set twice; the fields are then not known.
+        self.changed_known = values.is_some();
+        self.changed.extend_from_slice(values.unwrap_or_default());
     }
 
     /// The 8-byte fields (0 = the tick) that differ from the previous message, as of
-    /// [`TickMessage::finish`]; ascending when the rows were set in layer order.
-    pub(super) fn changed(&self) -> &[u32] {
-        &self.changed
+    /// [`TickMessage::finish`]; ascending when the rows were set in layer order, each once. `None`
+    /// if a layer's row was set twice in the message.
+    pub(super) fn changed(&self) -> Option<&[u32]> {
+        self.changed_known.then_some(&self.changed[..])
     }
 }
 
@@ -441,7 +458,15 @@ mod tests {
         assert!(message.set_row(0, &values[..2]) && message.set_row(2, &values[3..]));
         // Fields: 0 the tick, 1 the mask, 2..=6 the values; layer 0's NaN stays NaN (same bits).
         message.finish();
-        assert_eq!(message.changed(), [0, 1, 3, 5, 6]);
+        assert_eq!(message.changed(), Some(&[0, 1, 3, 5, 6][..]));
+        // A layer set again and again within one message: its changes are no longer known.
+        let mut twice = TickMessage::new(1, &[2, 1, 2]);
+        twice.start(1);
+        for v in [1.0, 2.0, 3.0] {
+            assert!(twice.set_row(0, &[v, v]));
+        }
+        twice.finish();
+        assert_eq!(twice.changed(), None);
         let mut out = message.bytes().to_vec();
         assert_eq!(out.len(), 4 + 8 * 7);
         let values = [values[0], values[1], 7.0, values[3], values[4]];

@@ -79,9 +79,9 @@ pub(super) struct ChunkCompressor {
     sequences: Vec<sys::ZSTD_Sequence>,
     /// Where the literal bytes not yet covered by a sequence start.
     literals_from: usize,
-    /// The current record's changed words: (word, position), tagged with the record's number.
-    words: Box<[(u64, usize, u32)]>,
-    record: u32,
+    /// Where changed words of the current record were seen, by a hash of the word (positions
+    /// in the chunk; stale slots are harmless, the bytes are checked).
+    words: Box<[u32]>,
 }
 
 impl ChunkCompressor {
@@ -93,8 +93,7 @@ impl ChunkCompressor {
             context: Context::new()?,
             sequences: Vec::new(),
             literals_from: 0,
-            words: vec![(0, 0, 0); WORD_SLOTS].into_boxed_slice(),
-            record: 0,
+            words: vec![0; WORD_SLOTS].into_boxed_slice(),
         })
     }
 
@@ -132,11 +131,11 @@ impl ChunkCompressor {
             return Some(at - 8);
         }
         let slot = (w.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - WORD_SLOTS.trailing_zeros())) as usize;
-        let (seen, pos, record) = self.words[slot];
-        self.words[slot] = (w, at, self.record);
+        let pos = self.words[slot] as usize;
+        // Chunks stay far below 4 GiB (`mcap_read::MAX_CHUNK_BYTES`).
+        self.words[slot] = at as u32;
         // The bytes are checked, not the table: a stale slot can only miss a copy.
-        (record == self.record && seen == w && pos >= words_start && pos + 8 <= at && word(chunk, pos) == w)
-            .then_some(pos)
+        (pos >= words_start && pos + 8 <= at && word(chunk, pos) == w).then_some(pos)
     }
 
     /// Finds the sequences of the record `chunk[start..]`, just appended. `previous` is where the
@@ -157,7 +156,6 @@ impl ChunkCompressor {
         let end = chunk.len();
         let distance = previous.map_or(0, |p| start - p);
         let repeats = |i: usize| distance != 0 && chunk[i] == chunk[i - distance];
-        self.record = self.record.wrapping_add(1);
         let words_start = (start + words_from).min(end);
         let words_end = words_start + (end - words_start) / 8 * 8;
         // The run of bytes repeating the previous record since `run`.
