@@ -217,18 +217,20 @@ pub(super) fn table_codec(program: &str, layers: &[(&str, Vec<(&str, &str)>)], t
     }
 }
 
-/// A table's current message, kept from tick to tick: each tick sets the tick, clears the
-/// `stepped` mask and overwrites the rows of the layers that stepped; the other layers keep their
-/// previous values (NaN before their first row). It notes which 8-byte fields (after the
-/// encapsulation header) differ from the previous message, so the MCAP writer need not compare.
+/// A table's current message, kept from tick to tick as its 8-byte CDR fields (after the
+/// encapsulation header): each tick sets the tick, clears the `stepped` mask and overwrites the
+/// rows of the layers that stepped; the other layers keep their previous values (NaN before their
+/// first row). It notes which fields differ from the previous message, so the MCAP writer need
+/// not compare.
 pub(super) struct TickMessage {
-    bytes: Vec<u8>,
-    /// Byte offset of each layer's first value.
+    /// The tick, the mask words, then every layer's values (as f64 bits).
+    fields: Vec<u64>,
+    /// First field of each layer's values.
     offsets: Vec<usize>,
     /// Columns of each layer.
     widths: Vec<usize>,
     /// The previous message's tick and mask.
-    previous_head: Vec<u8>,
+    previous_head: Vec<u64>,
     /// Fields of the values that changed since the previous message, in the order they were set:
     /// the first `changed_values` entries (room for every value, so it is written without a
     /// branch).
@@ -239,46 +241,36 @@ pub(super) struct TickMessage {
     changed_known: bool,
 }
 
-/// Bytes before the first 8-byte field.
-const HEAD: usize = ENCAPSULATION.len();
-
 impl TickMessage {
     /// The message of a table with `mask_words` mask words and layers of `widths` columns.
     pub(super) fn new(mask_words: usize, widths: &[usize]) -> Self {
-        let mut bytes = ENCAPSULATION.to_vec();
-        bytes.resize(HEAD + 8 * (1 + mask_words), 0);
+        let head = 1 + mask_words;
+        let mut fields = vec![0; head];
         let mut offsets = Vec::with_capacity(widths.len());
         for &w in widths {
-            offsets.push(bytes.len());
-            for _ in 0..w {
-                bytes.extend_from_slice(&f64::NAN.to_le_bytes());
-            }
+            offsets.push(fields.len());
+            fields.resize(fields.len() + w, f64::NAN.to_bits());
         }
-        let values_start = HEAD + 8 * (1 + mask_words);
-        let values = widths.iter().sum::<usize>();
+        let values = fields.len() - head;
         Self {
-            previous_head: bytes[HEAD..values_start].to_vec(),
-            bytes,
+            previous_head: fields[..head].to_vec(),
+            fields,
             offsets,
             widths: widths.to_vec(),
             changed_value_fields: vec![0; values].into_boxed_slice(),
             changed_values: 0,
-            changed: Vec::with_capacity(1 + mask_words + values),
+            changed: Vec::with_capacity(head + values),
             changed_known: false,
         }
-    }
-
-    fn values_start(&self) -> usize {
-        HEAD + self.previous_head.len()
     }
 
     /// Starts the message of `tick`: no layer stepped yet.
     #[inline]
     pub(super) fn start(&mut self, tick: u64) {
-        let values_start = self.values_start();
-        self.previous_head.copy_from_slice(&self.bytes[HEAD..values_start]);
-        self.bytes[HEAD..HEAD + 8].copy_from_slice(&tick.to_le_bytes());
-        self.bytes[HEAD + 8..values_start].fill(0);
+        let head = self.previous_head.len();
+        self.previous_head.copy_from_slice(&self.fields[..head]);
+        self.fields[0] = tick;
+        self.fields[1..head].fill(0);
         self.changed_values = 0;
     }
 
@@ -289,44 +281,41 @@ impl TickMessage {
         if values.len() != self.widths[layer] {
             return false;
         }
-        let at = self.offsets[layer];
-        let first_field = ((at - HEAD) / 8) as u32;
-        // Little-endian f64s, every bit kept, compared as bits (NaN too) with what they replace.
-        // No branch per value: most stay the same, and the few that change would be mispredicted.
+        let first = self.offsets[layer];
+        // Every bit kept, compared as bits (NaN too) with what they replace. No branch per value:
+        // most stay the same, and the few that change would be mispredicted.
         let mut changed = self.changed_values;
-        for (i, (out, v)) in self.bytes[at..at + 8 * values.len()].chunks_exact_mut(8).zip(values).enumerate() {
-            let old = u64::from_le_bytes([out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7]]);
+        for (i, (field, v)) in self.fields[first..first + values.len()].iter_mut().zip(values).enumerate() {
             let new = v.to_bits();
-            out.copy_from_slice(&new.to_le_bytes());
             // A row of a layer is set once per message, so there is room for each of its values.
             if let Some(slot) = self.changed_value_fields.get_mut(changed) {
-                *slot = first_field + i as u32;
+                *slot = (first + i) as u32;
             }
-            changed += usize::from(old != new);
+            changed += usize::from(*field != new);
+            *field = new;
         }
         self.changed_values = changed;
-        // Bit l % 64 of little-endian word l / 64 is bit l % 8 of byte l / 8 within the word.
-        self.bytes[HEAD + 8 + 8 * (layer / 64) + (layer % 64) / 8] |= 1 << (layer % 8);
+        self.fields[1 + layer / 64] |= 1 << (layer % 64);
         true
-    }
-
-    /// The encoded message.
-    pub(super) fn bytes(&self) -> &[u8] {
-        &self.bytes
     }
 
     /// Completes the message once its rows are set: see [`TickMessage::changed`].
     pub(super) fn finish(&mut self) {
         self.changed.clear();
-        let head = self.bytes[HEAD..self.values_start()].chunks_exact(8).zip(self.previous_head.chunks_exact(8));
-        self.changed.extend(head.enumerate().filter(|(_, (a, b))| a != b).map(|(i, _)| i as u32));
+        let head = self.fields.iter().zip(&self.previous_head).enumerate();
+        self.changed.extend(head.filter(|(_, (a, b))| a != b).map(|(i, _)| i as u32));
         let values = self.changed_value_fields.get(..self.changed_values);
         // More changes than values: a layer was set twice; the fields are then not known.
         self.changed_known = values.is_some();
         self.changed.extend_from_slice(values.unwrap_or_default());
     }
 
-    /// The 8-byte fields (0 = the tick) that differ from the previous message, as of
+    /// The message's 8-byte fields (the encapsulation header [`ENCAPSULATION`] goes before them).
+    pub(super) fn fields(&self) -> &[u64] {
+        &self.fields
+    }
+
+    /// The fields (0 = the tick) that differ from the previous message, as of
     /// [`TickMessage::finish`]; ascending when the rows were set in layer order, each once. `None`
     /// if a layer's row was set twice in the message.
     pub(super) fn changed(&self) -> Option<&[u32]> {
@@ -467,7 +456,12 @@ mod tests {
         }
         twice.finish();
         assert_eq!(twice.changed(), None);
-        let mut out = message.bytes().to_vec();
+        let bytes = |m: &TickMessage| {
+            let mut out = ENCAPSULATION.to_vec();
+            m.fields().iter().for_each(|f| out.extend_from_slice(&f.to_le_bytes()));
+            out
+        };
+        let mut out = bytes(&message);
         assert_eq!(out.len(), 4 + 8 * 7);
         let values = [values[0], values[1], 7.0, values[3], values[4]];
         assert_eq!(&out[..20], &[0, 1, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 5, 0, 0, 0, 0, 0, 0, 0]);
@@ -482,7 +476,8 @@ mod tests {
         let mut wide = TickMessage::new(2, &[0; 70]);
         wide.start(0);
         assert!(wide.set_row(9, &[]) && wide.set_row(69, &[]));
-        let d = decode(wide.bytes(), 2, 0).unwrap();
+        let wide = bytes(&wide);
+        let d = decode(&wide, 2, 0).unwrap();
         assert_eq!(d.stepped, [1 << 9, 1 << 5]);
     }
 }

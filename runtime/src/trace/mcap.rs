@@ -135,7 +135,8 @@ impl<W: Write> McapSink<W> {
             let nanos = Tick::new(tick, period).nanos();
             // The rows were set in layer order, so the changed fields come out ascending.
             t.message.finish();
-            file.message(t.channel, t.sequence, nanos, nanos, t.message.bytes(), t.message.changed());
+            let (fields, changed) = (t.message.fields(), t.message.changed());
+            file.message(t.channel, t.sequence, nanos, nanos, &cdr::ENCAPSULATION, fields, changed);
             // MCAP sequences are u32; they wrap after 4e9 messages, which only labels them.
             t.sequence = t.sequence.wrapping_add(1);
             Ok(())

@@ -204,29 +204,38 @@ impl<W: Write> McapFile<W> {
     }
 
     /// Appends a message record of `channel` (an id from [`McapFile::add_channel`]) to the open
-    /// chunk. `changed`, when the caller knows it, lists (ascending) the payload's 8-byte fields
-    /// after its 4-byte header (CDR's) that differ from the channel's previous message; a
+    /// chunk: its payload is `head` and then `fields` as little-endian 8-byte words (CDR: the
+    /// encapsulation header, then fields that all are 8 bytes wide). `changed`, when the caller
+    /// knows it, lists (ascending) the fields that differ from the channel's previous message; a
     /// changed field left out would corrupt the chunk (see [`ChunkCompressor::add_record`]).
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn message(
         &mut self,
         channel: u16,
         sequence: u32,
         log_time: u64,
         publish_time: u64,
-        payload: &[u8],
+        head: &[u8],
+        fields: &[u64],
         changed: Option<&[u32]>,
     ) {
         let at = self.chunk.len();
-        let mut head = [0_u8; MESSAGE_HEAD];
-        head[0] = OP_MESSAGE;
-        head[1..9].copy_from_slice(&((MESSAGE_HEAD - 9 + payload.len()) as u64).to_le_bytes());
-        head[9..11].copy_from_slice(&channel.to_le_bytes());
-        head[11..15].copy_from_slice(&sequence.to_le_bytes());
-        head[15..23].copy_from_slice(&log_time.to_le_bytes());
-        head[23..31].copy_from_slice(&publish_time.to_le_bytes());
-        self.chunk.extend_from_slice(&head);
-        self.chunk.extend_from_slice(payload);
+        let payload = head.len() + 8 * fields.len();
+        let mut record = [0_u8; MESSAGE_HEAD];
+        record[0] = OP_MESSAGE;
+        record[1..9].copy_from_slice(&((MESSAGE_HEAD - 9 + payload) as u64).to_le_bytes());
+        record[9..11].copy_from_slice(&channel.to_le_bytes());
+        record[11..15].copy_from_slice(&sequence.to_le_bytes());
+        record[15..23].copy_from_slice(&log_time.to_le_bytes());
+        record[23..31].copy_from_slice(&publish_time.to_le_bytes());
+        self.chunk.extend_from_slice(&record);
+        self.chunk.extend_from_slice(head);
+        let words = self.chunk.len();
+        self.chunk.resize(words + 8 * fields.len(), 0);
+        for (out, field) in self.chunk[words..].chunks_exact_mut(8).zip(fields) {
+            out.copy_from_slice(&field.to_le_bytes());
+        }
         let slot = usize::from(channel).wrapping_sub(1);
         if let Some(entries) = self.chunk_messages.get_mut(slot) {
             entries.push((log_time, at as u64));
@@ -234,7 +243,7 @@ impl<W: Write> McapFile<W> {
             if let Some(zstd) = &mut self.zstd {
                 let len = self.chunk.len() - at;
                 let previous = self.chunk_last[slot].filter(|&(_, l)| l == len).map(|(start, _)| start);
-                zstd.add_record(&self.chunk, at, previous, MESSAGE_HEAD + 4, changed);
+                zstd.add_record(&self.chunk, at, previous, MESSAGE_HEAD + head.len(), changed);
                 self.chunk_last[slot] = Some((at, len));
             }
         }
