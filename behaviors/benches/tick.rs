@@ -218,15 +218,17 @@ fn ratios() {
     let inputs: Vec<Inputs> = (0..1024).map(inputs).collect();
     let mut out = Outputs::default();
     let mut robot = Robot::new();
-    // A ring of 1,024 ticks (12 s) stays in the caches; a stream recorder holds one 256-tick slab
-    // and hands it to the writer thread (MCAP, zstd) as a match records it.
+    // A ring of 1,024 ticks (12 s, a ring per layer, larger than the core's L2 cache); a ring of
+    // 256 ticks (about one slab's memory, never leaves this core); a stream recorder holds one
+    // 256-tick slab and hands it to the writer thread (MCAP, zstd) as a match records it.
     let mut recorder = TraceRecorder::new(&SCHEMA, 1024).expect("valid schema");
+    let mut small = TraceRecorder::new(&SCHEMA, 256).expect("valid schema");
     let stream = TraceStream::new(McapSink::new(Discard::default(), "kid_size", McapOptions::default()).expect("sink"))
         .expect("writer thread");
     let mut big = stream.recorder(TraceLayout::from_schema(&SCHEMA)).expect("valid schema");
     let (mut off, mut on, mut on_big, mut gen_t, mut hand_t) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut cpu_off, mut cpu_on, mut cpu_stream) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut cpu_off, mut cpu_on, mut cpu_small, mut cpu_stream) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut stream_process_cpu = 0.0;
     let mut generated = JointServoLayer::new(3);
     let mut hand = HandJoint {
@@ -251,6 +253,9 @@ fn ratios() {
         cpu_on.push(cpu_per_call(20_000, |i| {
             robot.step(black_box(&inputs[i as usize & 1023]), &mut out, Some(&mut recorder))
         }));
+        cpu_small.push(cpu_per_call(20_000, |i| {
+            robot.step(black_box(&inputs[i as usize & 1023]), &mut out, Some(&mut small))
+        }));
         let process_start = process_cpu_s();
         cpu_stream.push(cpu_per_call(20_000, |i| {
             robot.step(black_box(&inputs[i as usize & 1023]), &mut out, Some(&mut big))
@@ -273,7 +278,8 @@ fn ratios() {
         v[v.len() / 2]
     };
     let (off, on, on_big, g, h) = (med(&mut off), med(&mut on), med(&mut on_big), med(&mut gen_t), med(&mut hand_t));
-    let (c_off, c_on, c_stream) = (med(&mut cpu_off), med(&mut cpu_on), med(&mut cpu_stream));
+    let (c_off, c_on, c_small, c_stream) =
+        (med(&mut cpu_off), med(&mut cpu_on), med(&mut cpu_small), med(&mut cpu_stream));
     println!("\n== figures (interleaved medians of 15 batches) ==");
     println!("kid_size tick:              {:8.3} µs  (target < 5 µs)", off * 1e6);
     println!(
@@ -294,6 +300,11 @@ fn ratios() {
         (c_on / c_off - 1.0) * 100.0
     );
     println!(
+        "kid_size tick, trace on:    {:8.3} µs  ({:+.1} %; 256-tick buffer)",
+        c_small * 1e6,
+        (c_small / c_off - 1.0) * 100.0
+    );
+    println!(
         "kid_size tick, trace on:    {:8.3} µs  ({:+.1} %; streamed to MCAP: row writes and slab hand-offs)",
         c_stream * 1e6,
         (c_stream / c_off - 1.0) * 100.0
@@ -309,7 +320,7 @@ fn ratios() {
         h * 1e9,
         g / h
     );
-    black_box((&robot, &generated, hand.position, hand.faults, &recorder));
+    black_box((&robot, &generated, hand.position, hand.faults, &recorder, &small));
     let written = stream.finish([big]).expect("the stream finishes").into_inner().len;
     println!("(the stream wrote {:.1} MB of MCAP)", written as f64 / 1e6);
 }
