@@ -9,11 +9,14 @@
 //! keeps the program, periods, original column names and kinds and dropped counts, so the file
 //! reads back completely. Chunks are compressed with zstd ([`McapOptions`]), one chunk per slab of
 //! [`DEFAULT_SLAB_TICKS`](super::DEFAULT_SLAB_TICKS) base ticks of one table; chunk and message
-//! indexes and the summary are written, so readers seek by time.
+//! indexes and the summary are written, so readers seek by time. The records themselves are
+//! written by `mcap_file`; each table's message is kept from tick to tick (`cdr::TickMessage`),
+//! which tells the writer which fields changed, so it need not compare them.
 //!
 //! Guarantees: the same rows give byte-identical files (nothing depends on wall time, hash order
 //! or thread timing: compression runs on one thread), whether they are streamed or exported from
-//! a table; memory is bounded by one chunk's indexes and the compressor's state.
+//! a table; memory is bounded by one chunk (its records, compressed and not, and their indexes)
+//! and the compressor's state.
 
 use std::io::Write;
 
@@ -34,14 +37,15 @@ const HELP_WRITE: &str = "check the disk and the path";
 /// How MCAP chunks are compressed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct McapOptions {
-    /// zstd level (1 to 19); 0 leaves the chunks uncompressed.
+    /// zstd level (1 to 22) of the entropy coding of the repeats the writer finds itself (and of
+    /// zstd's own match finder, should zstd refuse them); 0 leaves the chunks uncompressed.
     pub zstd_level: u32,
 }
 
 impl Default for McapOptions {
-    /// zstd level 1: on a match's trace it compresses 25:1 at about 300 MB/s, level 3 27:1 at
-    /// 180 MB/s and lz4 14:1 at 400 MB/s (docs/runtime.md); the writer thread must keep up with
-    /// the simulator, so the fastest level that meets the size target wins.
+    /// Level 1. The repeats are found the same way at every level, so the level hardly matters:
+    /// on a match's chunks levels 1, 3 and 5 give the same size at the same speed, and -1 (raw
+    /// literal bytes) is 1.6 % larger and no faster (docs/traces.md).
     fn default() -> Self {
         Self { zstd_level: 1 }
     }
