@@ -217,38 +217,61 @@ pub(super) fn table_codec(program: &str, layers: &[(&str, Vec<(&str, &str)>)], t
     }
 }
 
-/// A table's current message, kept from tick to tick: each tick sets the tick, clears the
-/// `stepped` mask and overwrites the rows of the layers that stepped; the other layers keep their
-/// previous values (NaN before their first row).
+/// A table's current message, kept from tick to tick as its 8-byte CDR fields (after the
+/// encapsulation header): each tick sets the tick, clears the `stepped` mask and overwrites the
+/// rows of the layers that stepped; the other layers keep their previous values (NaN before their
+/// first row). It notes which fields differ from the previous message, so the MCAP writer need
+/// not compare.
 pub(super) struct TickMessage {
-    bytes: Vec<u8>,
-    /// Byte offset of each layer's first value.
+    /// The tick, the mask words, then every layer's values (as f64 bits).
+    fields: Vec<u64>,
+    /// First field of each layer's values.
     offsets: Vec<usize>,
     /// Columns of each layer.
     widths: Vec<usize>,
+    /// The previous message's tick and mask.
+    previous_head: Vec<u64>,
+    /// Fields of the values that changed since the previous message, in the order they were set:
+    /// the first `changed_values` entries (room for every value, so it is written without a
+    /// branch).
+    changed_value_fields: Box<[u32]>,
+    changed_values: usize,
+    /// All changed fields, once [`TickMessage::finish`] has put them together.
+    changed: Vec<u32>,
+    changed_known: bool,
 }
 
 impl TickMessage {
     /// The message of a table with `mask_words` mask words and layers of `widths` columns.
     pub(super) fn new(mask_words: usize, widths: &[usize]) -> Self {
-        let mut bytes = ENCAPSULATION.to_vec();
-        bytes.resize(ENCAPSULATION.len() + 8 * (1 + mask_words), 0);
+        let head = 1 + mask_words;
+        let mut fields = vec![0; head];
         let mut offsets = Vec::with_capacity(widths.len());
         for &w in widths {
-            offsets.push(bytes.len());
-            for _ in 0..w {
-                bytes.extend_from_slice(&f64::NAN.to_le_bytes());
-            }
+            offsets.push(fields.len());
+            fields.resize(fields.len() + w, f64::NAN.to_bits());
         }
-        Self { bytes, offsets, widths: widths.to_vec() }
+        let values = fields.len() - head;
+        Self {
+            previous_head: fields[..head].to_vec(),
+            fields,
+            offsets,
+            widths: widths.to_vec(),
+            changed_value_fields: vec![0; values].into_boxed_slice(),
+            changed_values: 0,
+            changed: Vec::with_capacity(head + values),
+            changed_known: false,
+        }
     }
 
     /// Starts the message of `tick`: no layer stepped yet.
     #[inline]
     pub(super) fn start(&mut self, tick: u64) {
-        let mask_end = self.offsets.first().copied().unwrap_or(self.bytes.len());
-        self.bytes[4..12].copy_from_slice(&tick.to_le_bytes());
-        self.bytes[12..mask_end].fill(0);
+        let head = self.previous_head.len();
+        self.previous_head.copy_from_slice(&self.fields[..head]);
+        self.fields[0] = tick;
+        self.fields[1..head].fill(0);
+        self.changed_values = 0;
     }
 
     /// Puts layer `layer`'s row (as many values as it has columns) into the message and marks
@@ -258,19 +281,45 @@ impl TickMessage {
         if values.len() != self.widths[layer] {
             return false;
         }
-        let at = self.offsets[layer];
-        // Little-endian f64s, every bit kept; the loop compiles to a plain copy.
-        for (out, v) in self.bytes[at..at + 8 * values.len()].chunks_exact_mut(8).zip(values) {
-            out.copy_from_slice(&v.to_le_bytes());
+        let first = self.offsets[layer];
+        // Every bit kept, compared as bits (NaN too) with what they replace. No branch per value:
+        // most stay the same, and the few that change would be mispredicted.
+        let mut changed = self.changed_values;
+        for (i, (field, v)) in self.fields[first..first + values.len()].iter_mut().zip(values).enumerate() {
+            let new = v.to_bits();
+            // A row of a layer is set once per message, so there is room for each of its values.
+            if let Some(slot) = self.changed_value_fields.get_mut(changed) {
+                *slot = (first + i) as u32;
+            }
+            changed += usize::from(*field != new);
+            *field = new;
         }
-        // Bit l % 64 of little-endian word l / 64 is bit l % 8 of byte l / 8 within the word.
-        self.bytes[12 + 8 * (layer / 64) + (layer % 64) / 8] |= 1 << (layer % 8);
+        self.changed_values = changed;
+        self.fields[1 + layer / 64] |= 1 << (layer % 64);
         true
     }
 
-    /// The encoded message.
-    pub(super) fn bytes(&self) -> &[u8] {
-        &self.bytes
+    /// Completes the message once its rows are set: see [`TickMessage::changed`].
+    pub(super) fn finish(&mut self) {
+        self.changed.clear();
+        let head = self.fields.iter().zip(&self.previous_head).enumerate();
+        self.changed.extend(head.filter(|(_, (a, b))| a != b).map(|(i, _)| i as u32));
+        let values = self.changed_value_fields.get(..self.changed_values);
+        // More changes than values: a layer was set twice; the fields are then not known.
+        self.changed_known = values.is_some();
+        self.changed.extend_from_slice(values.unwrap_or_default());
+    }
+
+    /// The message's 8-byte fields (the encapsulation header [`ENCAPSULATION`] goes before them).
+    pub(super) fn fields(&self) -> &[u64] {
+        &self.fields
+    }
+
+    /// The fields (0 = the tick) that differ from the previous message, as of
+    /// [`TickMessage::finish`]; ascending when the rows were set in layer order, each once. `None`
+    /// if a layer's row was set twice in the message.
+    pub(super) fn changed(&self) -> Option<&[u32]> {
+        self.changed_known.then_some(&self.changed[..])
     }
 }
 
@@ -396,7 +445,23 @@ mod tests {
         message.start(42);
         assert!(!message.set_row(0, &values[..1]), "a row of the wrong width is refused");
         assert!(message.set_row(0, &values[..2]) && message.set_row(2, &values[3..]));
-        let mut out = message.bytes().to_vec();
+        // Fields: 0 the tick, 1 the mask, 2..=6 the values; layer 0's NaN stays NaN (same bits).
+        message.finish();
+        assert_eq!(message.changed(), Some(&[0, 1, 3, 5, 6][..]));
+        // A layer set again and again within one message: its changes are no longer known.
+        let mut twice = TickMessage::new(1, &[2, 1, 2]);
+        twice.start(1);
+        for v in [1.0, 2.0, 3.0] {
+            assert!(twice.set_row(0, &[v, v]));
+        }
+        twice.finish();
+        assert_eq!(twice.changed(), None);
+        let bytes = |m: &TickMessage| {
+            let mut out = ENCAPSULATION.to_vec();
+            m.fields().iter().for_each(|f| out.extend_from_slice(&f.to_le_bytes()));
+            out
+        };
+        let mut out = bytes(&message);
         assert_eq!(out.len(), 4 + 8 * 7);
         let values = [values[0], values[1], 7.0, values[3], values[4]];
         assert_eq!(&out[..20], &[0, 1, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 5, 0, 0, 0, 0, 0, 0, 0]);
@@ -411,7 +476,8 @@ mod tests {
         let mut wide = TickMessage::new(2, &[0; 70]);
         wide.start(0);
         assert!(wide.set_row(9, &[]) && wide.set_row(69, &[]));
-        let d = decode(wide.bytes(), 2, 0).unwrap();
+        let wide = bytes(&wide);
+        let d = decode(&wide, 2, 0).unwrap();
         assert_eq!(d.stepped, [1 << 9, 1 << 5]);
     }
 }
