@@ -137,6 +137,11 @@ impl Robots {
     pub fn role(&self, robot: usize) -> &'static str {
         self.seats.get(robot).map_or("", |s| s.brain.role())
     }
+
+    /// Robot `robot`'s newest self-localization (team frame), when its program reads it.
+    pub fn localization(&self, robot: usize) -> Option<nbh_runtime::robot::Localization> {
+        self.seats.get(robot)?.brain.localization()
+    }
 }
 
 fn fallen(activity: &Activity) -> bool {

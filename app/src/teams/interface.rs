@@ -4,8 +4,9 @@
 //! In, each port only on the ticks its program's `PORTS` table says a layer reads it (never for
 //! an unused port): the 20 servo states ([`ServoBank`], direct or through the emulated Dynamixel
 //! bus, one bus cycle per servo read, sending the goals of the tick before); the IMU; the camera
-//! percepts (one frame from the [`Vision`](super::Vision) seam when any camera port is due); the
-//! self-localization stand-in ([`LocalizationStandIn`]); the GameController's newest packet and
+//! percepts (one frame from the [`Vision`](super::Vision) seam when any camera port or the
+//! localization is due); the self-localization fed by that frame and the gait's odometry
+//! ([`SelfLocalization`]); the GameController's newest packet and
 //! the player number; the teammates' newest [`TeamMessage`]s (the network is drained every tick,
 //! as a robot's receive thread would, and the port filled when due). Out: the `RobotCommand` (walk,
 //! kick with the program's strength, dive, gaze) every tick, and, for a program that writes any
@@ -23,10 +24,9 @@ use nbh_runtime::robot::{
 };
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_runtime::{Pose2, Vec2};
-use nbh_sim::rng::Rng;
 use nbh_sim::{Kick, Packet, RobotCommand, RobotState};
 
-use super::{Brain, BrainSetup, Hardware, ServoBank, TeamMessage};
+use super::{Brain, BrainSetup, Hardware, SelfLocalization, ServoBank, TeamMessage};
 
 /// A team message every this many ticks (96 ms, about 10 Hz as HL teams send).
 const MESSAGE_TICKS: u64 = 8;
@@ -90,38 +90,6 @@ fn due(port: Option<PortSchema>, tick: u64) -> bool {
     port.is_some_and(|p| p.due(tick))
 }
 
-/// Self-localization until the vision and localization work lands: the true pose in the team's
-/// frame (own goal at −x) plus seeded noise, confidence 0.8 (0.3 when not upright). The one place
-/// the simulator's localization comes from, for every team.
-pub struct LocalizationStandIn {
-    noise: Rng,
-}
-
-impl LocalizationStandIn {
-    /// Position σ (m) and heading σ (rad) of each estimate.
-    pub const SIGMA: (f64, f64) = (0.08, 0.04);
-
-    /// The stand-in of robot `robot` of a match with seed `seed` (its own noise stream).
-    pub fn new(seed: u64, robot: usize) -> Self {
-        Self { noise: Rng::stream(seed, 1000 + robot as u64) }
-    }
-
-    /// One estimate of `state`'s pose (`sign` the team's attack sign: −1 when it attacks −x).
-    pub fn estimate(&mut self, state: &RobotState, sign: f64) -> Localization {
-        let p = state.pose;
-        let (sx, st) = Self::SIGMA;
-        let turn = if sign < 0.0 { std::f64::consts::PI } else { 0.0 };
-        Localization {
-            pose: Pose2::new(
-                sign * p.x + self.noise.gauss(sx),
-                sign * p.y + self.noise.gauss(sx),
-                wrap_angle(p.theta + turn + self.noise.gauss(st)),
-            ),
-            conf: if state.activity.upright() { 0.8 } else { 0.3 },
-        }
-    }
-}
-
 /// The newest message of each teammate, by player number − 1, with its sending tick.
 #[derive(Clone, Copy, Debug, Default)]
 struct MateTable {
@@ -171,7 +139,8 @@ pub struct InterfaceBrain {
     schedule: Schedule,
     /// Present when the program reads or commands servos.
     servos: Option<ServoBank>,
-    localization: LocalizationStandIn,
+    /// Present once a program that reads `localization` has run a tick.
+    localization: Option<SelfLocalization>,
     mates: MateTable,
     /// Bus cycles that failed (emulated bus only).
     bus_failures: u64,
@@ -195,7 +164,7 @@ impl InterfaceBrain {
             outputs: Box::default(),
             schedule,
             servos,
-            localization: LocalizationStandIn::new(setup.seed, setup.robot),
+            localization: None,
             mates: MateTable::default(),
             bus_failures: 0,
         })
@@ -230,8 +199,16 @@ impl InterfaceBrain {
             inputs.imu.accel = imu.accel;
             inputs.imu.gyro = imu.gyro;
         }
-        if s.camera().iter().any(|&p| due(p, n)) {
+        let localization_due = due(s.localization, n);
+        if s.camera().iter().any(|&p| due(p, n)) || localization_due {
             let seen = hw.vision.frame(hw.world, robot);
+            if s.localization.is_some() {
+                let localization = self.localization.get_or_insert_with(|| SelfLocalization::new(hw.world));
+                let estimate = localization.update(hw.world, robot, Some(&seen));
+                if localization_due {
+                    inputs.localization = estimate;
+                }
+            }
             let percept = |p: nbh_sim::Percept| Percept { pos: p.pos, conf: p.conf };
             if due(s.ball, n) {
                 inputs.ball = percept(seen.ball);
@@ -253,9 +230,6 @@ impl InterfaceBrain {
             if due(s.obstacle, n) {
                 inputs.obstacle = percept(seen.obstacle);
             }
-        }
-        if due(s.localization, n) {
-            inputs.localization = self.localization.estimate(state, hw.world.attack_sign(state.team));
         }
         if due(s.game, n) {
             let team_number = hw.world.config().game.team_numbers[state.team.index()];
@@ -360,6 +334,10 @@ impl Brain for InterfaceBrain {
 
     fn bus_failures(&self) -> u64 {
         self.bus_failures
+    }
+
+    fn localization(&self) -> Option<Localization> {
+        self.localization.as_ref().map(SelfLocalization::newest)
     }
 }
 

@@ -7,14 +7,16 @@
 //! the packets and messages it received; it never reads a clock.
 
 mod interface;
+mod localization;
 mod message;
 mod servos;
 
-use nbh_runtime::robot::TeamProgram;
+use nbh_runtime::robot::{Localization, TeamProgram};
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_sim::{Packet, Percepts, RobotCommand, SimNetwork, World};
 
-pub use interface::{InterfaceBrain, LocalizationStandIn};
+pub use interface::InterfaceBrain;
+pub use localization::{SelfLocalization, field_landmarks, goal_colour, observations};
 pub use message::{MESSAGE_SIZE, TeamMessage};
 pub use servos::{BusMode, ServoBank, ServoReading};
 
@@ -131,5 +133,10 @@ pub trait Brain {
     /// Servo bus cycles that failed so far (the program kept the last states); 0 without a bus.
     fn bus_failures(&self) -> u64 {
         0
+    }
+
+    /// The robot's newest self-localization (team frame), when its program reads it.
+    fn localization(&self) -> Option<Localization> {
+        None
     }
 }

@@ -111,6 +111,9 @@ pub(crate) struct Robot {
     pub contacts: u32,
     /// Penalty code while removed.
     pub penalty: u8,
+    /// The gait's own odometry summed since the start (what the robot measures of its motion,
+    /// without the world's slip noise, pushes and placements).
+    pub odometry: Pose2,
 }
 
 /// The simulated match.
@@ -197,6 +200,7 @@ impl World {
                 gyro_bias: Vec2::new(rng.gauss(gb), rng.gauss(gb)),
                 contacts: 0,
                 penalty: 0,
+                odometry: Pose2::default(),
             });
         }
         Ok(World {
@@ -389,6 +393,14 @@ impl World {
     /// The last output of a robot's gait engine (walking velocity, phase, joint targets).
     pub fn gait_output(&self, robot: usize) -> Option<GaitOutput> {
         self.robots.get(robot).map(|r| r.gait_out)
+    }
+
+    /// Robot `robot`'s odometry: the increments its gait engine measured (forward kinematics of
+    /// the support foot), composed since the world began, in the frame it started in. The world
+    /// moves the robot by these increments with slip noise, and contacts and placements move it
+    /// without them, so this is what the robot itself knows of its motion, not its true pose.
+    pub fn odometry(&self, robot: usize) -> Option<Pose2> {
+        self.robots.get(robot).map(|r| r.odometry)
     }
 
     /// The GameController's state.

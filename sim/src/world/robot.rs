@@ -169,6 +169,7 @@ impl World {
         let out = r.gait.0.step(command.walk, command.gaze, Vec2::zeros());
         r.gait_out = out;
         let o = out.odometry;
+        r.odometry = nbh_hal::body::odometry::compose(r.odometry, o);
         // Draw every number on every step, so the stream does not depend on the motion.
         let noise = [rng.gauss(odometry_noise), rng.gauss(odometry_noise), rng.gauss(odometry_noise)];
         let heading = rng.gauss(heading_noise) * f64::from(u8::from(out.walking));

@@ -1,0 +1,236 @@
+//! Self-localization of a simulated robot: the landmark map of the simulator's field, the
+//! percepts of its cameras as landmark observations, the odometry of its gait, and the
+//! localizer of `nbh-localize` (docs/localization.md). The one source of the `localization` port
+//! for every team.
+//!
+//! - **Map** ([`field_landmarks`]): goal centres, posts, penalty and centre marks, corner poles
+//!   when the field has them, and any landmark poles given (the paper's field has two on the
+//!   ends of the centre line). The goal at −x is yellow, the one at +x blue (the colours vision
+//!   tells them apart by; the simulator's percepts name them own and opponent instead, and the
+//!   team's side says which is which).
+//! - **Odometry**: [`World::odometry`], the increments the robot's own gait engine measured, not
+//!   the true pose (the world moves the robot by them with slip noise, and pushes and placements
+//!   move it without them). A robot on a real field has exactly this.
+//! - **Resets**: the pose is forgotten when the team changes sides (half time: the robots are
+//!   placed by hand) and when the robot comes back from a penalty, as a robot knows from the
+//!   GameController; a fall (the robot's own fall detection: it is no longer upright) adds
+//!   uncertainty. Any other placement (a referee moving a robot at set, a test teleporting it) is
+//!   the localizer's kidnap recovery to find.
+//! - **Output**: the estimate in the team's frame (own goal at −x); confidence 0 before the
+//!   first estimate.
+//!
+//! Guarantees: deterministic; no allocation per update; the world is only read.
+
+use nbh_hal::body::odometry::{compose, inverse};
+use nbh_localize::{
+    GoalColour, Landmark, Localizer, MAX_LANDMARKS, Map, Observation, Observations, Params, PostSide,
+};
+use nbh_runtime::builtins::wrap_angle;
+use nbh_runtime::robot::Localization;
+use nbh_runtime::{Pose2, Vec2};
+use nbh_sim::field::{End, Field};
+use nbh_sim::{Percept, Percepts, World};
+use nbh_vision::bounded::Bounded;
+
+/// The landmarks of a field, by identity.
+pub type Landmarks = Bounded<(Landmark, Vec2), MAX_LANDMARKS>;
+
+/// The colour of the goal at `end` (yellow at −x, as in `nbh_vision::synth`).
+pub fn goal_colour(end: End) -> GoalColour {
+    match end {
+        End::NegativeX => GoalColour::Yellow,
+        End::PositiveX => GoalColour::Blue,
+    }
+}
+
+/// The identity of corner pole `k` in the simulator's field order (−x−y, −x+y, +x−y, +x+y): the
+/// colours of the goal at its end, numbered from −y.
+fn corner_pole(k: usize) -> Landmark {
+    let end = if k < 2 { End::NegativeX } else { End::PositiveX };
+    Landmark::Pole { outer: goal_colour(end), index: (k % 2) as u8 }
+}
+
+/// The landmarks of `field`: goals, posts, marks, the four corner poles when `corner_poles`, and
+/// `landmark_poles` (outer colour, field position; numbered by colour in the order given).
+pub fn field_landmarks(field: &Field, corner_poles: bool, landmark_poles: &[(GoalColour, Vec2)]) -> Landmarks {
+    let mut out = Landmarks::default();
+    for end in [End::NegativeX, End::PositiveX] {
+        let colour = goal_colour(end);
+        let [left, right] = field.goal_posts(end);
+        out.push((Landmark::GoalCentre(colour), field.goal_centre(end)));
+        out.push((Landmark::Post(colour, PostSide::Left), left.pos));
+        out.push((Landmark::Post(colour, PostSide::Right), right.pos));
+        out.push((Landmark::PenaltyMark(colour), field.penalty_mark(end)));
+    }
+    out.push((Landmark::CentreMark, Vec2::zeros()));
+    if corner_poles {
+        for (k, pole) in field.poles.iter().take(4).enumerate() {
+            out.push((corner_pole(k), pole.pos));
+        }
+    }
+    for &(outer, pos) in landmark_poles {
+        // Numbered after the poles of the same colours already listed (corner poles first).
+        let taken = out.iter().filter(|(l, _)| matches!(l, Landmark::Pole { outer: o, .. } if *o == outer)).count();
+        out.push((Landmark::Pole { outer, index: taken as u8 }, pos));
+    }
+    out
+}
+
+/// The landmarks among the simulator's `percepts` of a robot whose team defends `own`.
+pub fn observations(percepts: &Percepts, own: End, out: &mut Observations) {
+    out.clear();
+    let mut push = |landmark: Landmark, p: Percept| {
+        if let Some(o) = Observation::from_robot_frame(landmark, p.pos, p.conf) {
+            out.push(o);
+        }
+    };
+    let (ours, theirs) = (goal_colour(own), goal_colour(own.other()));
+    push(Landmark::GoalCentre(ours), percepts.own_goal);
+    push(Landmark::GoalCentre(theirs), percepts.opponent_goal);
+    let posts = [(ours, PostSide::Left), (ours, PostSide::Right), (theirs, PostSide::Left), (theirs, PostSide::Right)];
+    for (&(colour, side), &p) in posts.iter().zip(&percepts.goalposts) {
+        push(Landmark::Post(colour, side), p);
+    }
+    let marks = [Landmark::PenaltyMark(ours), Landmark::CentreMark, Landmark::PenaltyMark(theirs)];
+    for (&mark, &p) in marks.iter().zip(&percepts.markers) {
+        push(mark, p);
+    }
+    for (k, &p) in percepts.corner_poles.iter().enumerate() {
+        push(corner_pole(k), p);
+    }
+}
+
+/// The pose `p` (field frame) in the frame of a team that attacks towards `sign` · x.
+fn team_frame(p: Pose2, sign: f64) -> Pose2 {
+    let turn = if sign < 0.0 { std::f64::consts::PI } else { 0.0 };
+    Pose2::new(sign * p.x, sign * p.y, wrap_angle(p.theta + turn))
+}
+
+/// One robot's self-localization in the simulator (see the module doc).
+pub struct SelfLocalization {
+    localizer: Localizer,
+    map: Map,
+    observations: Observations,
+    /// The world's odometry read-out and tick at the last update.
+    last: Option<(Pose2, u64)>,
+    /// Whether the team defended −x at the last update.
+    defended_negative_x: Option<bool>,
+    was_upright: bool,
+    was_removed: bool,
+    newest: Localization,
+}
+
+impl SelfLocalization {
+    /// The localization of a robot in `world` (its field's map, default parameters).
+    pub fn new(world: &World) -> SelfLocalization {
+        let landmarks = field_landmarks(world.field(), world.config().field.corner_poles, &[]);
+        // Unique identities, at most `MAX_LANDMARKS`, finite positions of a validated
+        // configuration: the map cannot be refused; were it ever, the robot stays unlocalised.
+        let map = Map::new(landmarks.as_slice()).unwrap_or_default();
+        SelfLocalization {
+            localizer: Localizer::new(Params::default()),
+            map,
+            observations: Observations::default(),
+            last: None,
+            defended_negative_x: None,
+            was_upright: true,
+            was_removed: false,
+            newest: Localization::default(),
+        }
+    }
+
+    /// The map this robot localises against.
+    pub fn map(&self) -> &Map {
+        &self.map
+    }
+
+    /// The newest estimate (what [`SelfLocalization::update`] last returned).
+    pub fn newest(&self) -> Localization {
+        self.newest
+    }
+
+    /// One update of robot `robot` with the camera frame `percepts` (`None`: no frame this time);
+    /// the estimate in the team's frame.
+    pub fn update(&mut self, world: &World, robot: usize, percepts: Option<&Percepts>) -> Localization {
+        let Some(state) = world.robot(robot) else { return Localization::default() };
+        let negative_x = world.defends_negative_x(state.team);
+        let removed = !state.activity.on_field();
+        let side_changed = self.defended_negative_x.is_some_and(|before| before != negative_x);
+        if side_changed || (self.was_removed && !removed) {
+            self.localizer.reset();
+        }
+        let upright = state.activity.upright();
+        if self.was_upright && !upright {
+            self.localizer.fell();
+        }
+        (self.defended_negative_x, self.was_upright, self.was_removed) = (Some(negative_x), upright, removed);
+
+        let odometry = world.odometry(robot).unwrap_or_default();
+        let tick = world.tick();
+        if let Some((before, at)) = self.last {
+            let dt = tick.saturating_sub(at) as f64 * world.config().dt;
+            self.localizer.predict(compose(inverse(before), odometry), dt);
+        }
+        self.last = Some((odometry, tick));
+        if let Some(percepts) = percepts {
+            observations(percepts, End::defended(negative_x), &mut self.observations);
+            self.localizer.update(&self.map, self.observations.as_slice());
+        }
+        self.newest = match self.localizer.estimate() {
+            Some(e) => Localization { pose: team_frame(e.pose, world.attack_sign(state.team)), conf: e.conf },
+            None => Localization::default(),
+        };
+        self.newest
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nbh_sim::SimConfig;
+
+    use super::*;
+
+    #[test]
+    fn todays_field_has_thirteen_landmarks_and_centre_line_poles_can_be_added() {
+        let config = SimConfig::kid_size();
+        let field = Field::new(&config.field);
+        let landmarks = field_landmarks(&field, true, &[]);
+        assert_eq!(landmarks.len(), 13);
+        let map = Map::new(landmarks.as_slice()).unwrap();
+        assert_eq!(map.position(Landmark::Post(GoalColour::Blue, PostSide::Left)), Some(Vec2::new(4.5, -1.35)));
+        assert_eq!(map.position(Landmark::Pole { outer: GoalColour::Yellow, index: 1 }), Some(Vec2::new(-4.5, 3.0)));
+        // The paper's field: no corner poles, a pole of each colour order on the centre line.
+        let poles = [(GoalColour::Yellow, Vec2::new(0.0, 3.4)), (GoalColour::Blue, Vec2::new(0.0, -3.4))];
+        let paper = Map::new(field_landmarks(&field, false, &poles).as_slice()).unwrap();
+        assert_eq!(paper.entries().len(), 11);
+        assert_eq!(paper.single_pole(GoalColour::Yellow), Some(Landmark::Pole { outer: GoalColour::Yellow, index: 0 }));
+    }
+
+    #[test]
+    fn percepts_are_named_by_the_colour_of_the_goal_the_team_defends() {
+        let mut p = Percepts::default();
+        p.own_goal = Percept { pos: Vec2::new(-1.0, 0.0), conf: 0.9 };
+        p.goalposts[2] = Percept { pos: Vec2::new(3.0, 1.0), conf: 0.8 };
+        p.corner_poles[3] = Percept { pos: Vec2::new(2.0, 2.0), conf: 0.7 };
+        let mut out = Observations::default();
+        observations(&p, End::PositiveX, &mut out);
+        let names: Vec<Landmark> = out.iter().map(|o| o.landmark).collect();
+        assert_eq!(
+            names,
+            [
+                Landmark::GoalCentre(GoalColour::Blue),
+                Landmark::Post(GoalColour::Yellow, PostSide::Left),
+                Landmark::Pole { outer: GoalColour::Blue, index: 1 },
+            ]
+        );
+        assert!((out.as_slice()[0].bearing.abs() - std::f64::consts::PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_team_frame_turns_the_field_for_a_team_that_attacks_minus_x() {
+        let p = team_frame(Pose2::new(1.0, -2.0, 0.5), -1.0);
+        assert!((p.x + 1.0).abs() < 1e-15 && (p.y - 2.0).abs() < 1e-15);
+        assert!((p.theta - wrap_angle(0.5 + std::f64::consts::PI)).abs() < 1e-15);
+        assert_eq!(team_frame(Pose2::new(1.0, -2.0, 0.5), 1.0), Pose2::new(1.0, -2.0, 0.5));
+    }
+}

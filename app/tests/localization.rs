@@ -1,0 +1,187 @@
+//! Self-localization in the simulator (docs/localization.md): the estimate the `nimbro` robots
+//! get over a whole seeded game against its truth, recovery after a robot is carried elsewhere
+//! and after a fall, and that the estimate comes from what the robot sees, not from the truth.
+//!
+//! Figures are printed (`-- --nocapture`); the asserted bounds are the measured values with a
+//! margin (seeded, logical time: they do not depend on the machine).
+
+use nbh_app::game::{BusMode, Robots, TeamName};
+use nbh_app::teams::{Brain, BrainSetup, Hardware, InterfaceBrain, Vision};
+use nbh_runtime::builtins::wrap_angle;
+use nbh_runtime::robot::Localization;
+use nbh_runtime::{Pose2, Vec2};
+use nbh_sim::{Event, GameState, Percepts, RobotCommand, SimConfig, SimNetwork, World};
+
+fn team(name: &str) -> TeamName {
+    TeamName::parse(name).expect("a team of behaviors/programs/")
+}
+
+/// The estimate (team frame) in the field frame of a team attacking towards `sign` · x.
+fn field_pose(l: Localization, sign: f64) -> Pose2 {
+    let turn = if sign < 0.0 { std::f64::consts::PI } else { 0.0 };
+    Pose2::new(sign * l.pose.x, sign * l.pose.y, wrap_angle(l.pose.theta + turn))
+}
+
+/// Position and heading error of robot `robot`'s estimate, if it has one.
+fn error(world: &World, robots: &Robots, robot: usize) -> Option<(f64, f64, f64)> {
+    let truth = world.robot(robot)?;
+    let estimate = robots.localization(robot).filter(|l| l.conf > 0.0)?;
+    let p = field_pose(estimate, world.attack_sign(truth.team));
+    Some(((p.position() - truth.pose.position()).norm(), wrap_angle(p.theta - truth.pose.theta).abs(), estimate.conf))
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+fn step(world: &mut World, robots: &mut Robots, commands: &mut [RobotCommand]) -> Vec<Event> {
+    robots.think(world, commands);
+    world.step(commands).iter().copied().collect()
+}
+
+#[test]
+fn over_a_whole_seeded_game_the_estimate_stays_close_to_the_truth() {
+    let mut config = SimConfig::kid_size();
+    // Two halves of 3 minutes (the test runs unoptimised); docs/localization.md has the figures of
+    // full games.
+    config.game.half_duration = 180.0;
+    let seed = 7;
+    let mut world = World::new(&config, seed, 2, 2).expect("world");
+    let teams = [team("nimbro"), team("nimbro"), team("chaser"), team("chaser")];
+    let mut robots = Robots::new(&config, &teams, seed, BusMode::Direct, 2).expect("robots");
+    let mut commands = vec![RobotCommand::default(); 4];
+    let (mut position, mut heading, mut unlocalised, mut on_field) = (Vec::new(), Vec::new(), 0usize, 0usize);
+    while !world.game().over() {
+        step(&mut world, &mut robots, &mut commands);
+        for robot in 0..2 {
+            let state = world.robot(robot).expect("robot");
+            if !state.activity.on_field() {
+                continue;
+            }
+            on_field += 1;
+            match error(&world, &robots, robot) {
+                Some((dp, dt, _)) => {
+                    position.push(dp);
+                    heading.push(dt);
+                }
+                None => unlocalised += 1,
+            }
+        }
+    }
+    position.sort_by(f64::total_cmp);
+    heading.sort_by(f64::total_cmp);
+    let far = position.iter().filter(|&&e| e > 0.5).count() as f64 / position.len() as f64;
+    let (p50, p95) = (quantile(&position, 0.5), quantile(&position, 0.95));
+    let (h50, h95) = (quantile(&heading, 0.5), quantile(&heading, 0.95));
+    println!(
+        "seed {seed}, {} robot-ticks on the field: position error median {p50:.3} m, 95th percentile {p95:.3} m; \
+         heading median {h50:.4} rad, 95th {h95:.4} rad; {:.2} % of the time off by more than 0.5 m; \
+         {unlocalised} ticks without an estimate",
+        on_field,
+        100.0 * far
+    );
+    assert!(p50 < 0.15 && p95 < 0.4, "position error: median {p50}, 95th percentile {p95}");
+    assert!(h50 < 0.05 && h95 < 0.15, "heading error: median {h50}, 95th percentile {h95}");
+    assert!(far < 0.03, "off by more than 0.5 m {:.2} % of the time", 100.0 * far);
+    assert!(unlocalised < on_field / 100, "{unlocalised} of {on_field} ticks without an estimate");
+}
+
+/// A world in playing with two `nimbro` robots; the goalie (robot 0) is taken off the field.
+fn striker_alone(seed: u64) -> (World, Robots) {
+    let config = SimConfig::kid_size();
+    let mut world = World::new(&config, seed, 2, 0).expect("world");
+    world.set_game_state(GameState::Playing);
+    let robots = Robots::new(&config, &[team("nimbro"), team("nimbro")], seed, BusMode::Direct, 2).expect("robots");
+    world.remove_robot(0);
+    (world, robots)
+}
+
+/// Runs until robot 1's estimate has been within `bound` m for a second; the seconds it took
+/// until it was within the bound for good, or `None` within `limit` s.
+fn time_to_recover(world: &mut World, robots: &mut Robots, bound: f64, min_conf: f64, limit: f64) -> Option<f64> {
+    let dt = world.config().dt;
+    let mut commands = vec![RobotCommand::default(); 2];
+    let (mut good_since, mut t) = (None, 0.0);
+    while t < limit {
+        step(world, robots, &mut commands);
+        t += dt;
+        let good = error(world, robots, 1).is_some_and(|(dp, _, conf)| dp < bound && conf > min_conf);
+        good_since = if good { good_since.or(Some(t)) } else { None };
+        if good_since.is_some_and(|since| t - since >= 1.0) {
+            return good_since;
+        }
+    }
+    None
+}
+
+#[test]
+fn a_robot_carried_elsewhere_is_found_again_within_a_second() {
+    let mut worst: f64 = 0.0;
+    for (seed, to) in [(1, Pose2::new(-3.0, 2.0, -1.5)), (2, Pose2::new(3.5, -2.5, 2.8)), (3, Pose2::new(0.5, 0.0, 3.1))] {
+        let (mut world, mut robots) = striker_alone(seed);
+        world.place_robot(1, Pose2::new(-1.0, -1.0, 0.5));
+        world.place_ball(Vec2::new(1.0, 1.5), Vec2::zeros());
+        let settled = time_to_recover(&mut world, &mut robots, 0.3, 0.5, 10.0);
+        assert!(settled.is_some(), "seed {seed}: never localised at the start");
+        // Carried: the world moves the robot, its odometry does not.
+        world.place_robot(1, to);
+        let (dp, _, _) = error(&world, &robots, 1).expect("an estimate");
+        assert!(dp > 1.0, "seed {seed}: the estimate must not follow the truth ({dp} m)");
+        let recovered = time_to_recover(&mut world, &mut robots, 0.5, 0.0, 10.0);
+        let t = recovered.unwrap_or_else(|| panic!("seed {seed}: not back within 0.5 m in 10 s"));
+        println!("seed {seed}: kidnapped to {to:?}, within 0.5 m again after {t:.3} s");
+        worst = worst.max(t);
+    }
+    // Measured: 0.072–0.096 s (three or four updates at 24 ms).
+    assert!(worst <= 0.25, "recovery took {worst} s");
+}
+
+#[test]
+fn after_a_fall_the_robot_is_confident_again_soon_after_it_gets_up() {
+    let (mut world, mut robots) = striker_alone(4);
+    world.place_robot(1, Pose2::new(1.0, 0.5, 0.0));
+    world.place_ball(Vec2::new(-2.0, 0.0), Vec2::zeros());
+    assert!(time_to_recover(&mut world, &mut robots, 0.3, 0.5, 10.0).is_some());
+    let before = error(&world, &robots, 1).expect("an estimate").2;
+    assert!(world.push_over(1, Vec2::new(1.0, 0.0)));
+    let mut commands = vec![RobotCommand::default(); 2];
+    let mut lowest: f64 = 1.0;
+    loop {
+        let events = step(&mut world, &mut robots, &mut commands);
+        lowest = lowest.min(error(&world, &robots, 1).expect("an estimate").2);
+        if events.iter().any(|e| matches!(e, Event::GetUpDone { robot: 1 })) {
+            break;
+        }
+    }
+    assert!(lowest < 0.5 && lowest < before, "the fall lowered the confidence: {before} → {lowest}");
+    let t = time_to_recover(&mut world, &mut robots, 0.5, 0.5, 10.0).expect("confident again");
+    println!("confidence {before:.2} before the fall, {lowest:.2} at its lowest; within 0.5 m and above 0.5 {t:.3} s after getting up");
+    assert!(t <= 0.5, "{t} s after getting up");
+}
+
+/// A camera that sees nothing.
+struct Blind;
+
+impl Vision for Blind {
+    fn frame(&mut self, _: &mut World, _: usize) -> Percepts {
+        Percepts::default()
+    }
+}
+
+#[test]
+fn a_robot_that_sees_no_landmark_has_no_pose() {
+    let config = SimConfig::kid_size();
+    let mut world = World::new(&config, 1, 1, 0).expect("world");
+    world.set_game_state(GameState::Playing);
+    let mut network = SimNetwork::new(&config.network, config.dt, 1, 1, 0);
+    let program = (nbh_behaviors::TEAMS.iter().find(|t| t.name == "nimbro").expect("nimbro").new)();
+    let setup = BrainSetup { robot: 0, seed: 1, bus: BusMode::Direct, dt: config.dt };
+    let mut brain = InterfaceBrain::new(program, &setup).expect("brain");
+    for _ in 0..50 {
+        let mut hw = Hardware { world: &mut world, vision: &mut Blind, packet: None, network: &mut network };
+        let command = brain.think(&mut hw, 0, None);
+        world.step(&[command]);
+    }
+    // The true pose is never handed out: without landmarks there is no estimate.
+    assert_eq!(brain.localization(), Some(Localization::default()));
+}
