@@ -39,51 +39,93 @@ fn step(world: &mut World, robots: &mut Robots, commands: &mut [RobotCommand]) -
     world.step(commands).iter().copied().collect()
 }
 
-#[test]
-fn over_a_whole_seeded_game_the_estimate_stays_close_to_the_truth() {
-    let mut config = SimConfig::kid_size();
-    // Two halves of 3 minutes (the test runs unoptimised); docs/localization.md has the figures of
-    // full games.
-    config.game.half_duration = 180.0;
-    let seed = 7;
-    let mut world = World::new(&config, seed, 2, 2).expect("world");
-    let teams = [team("nimbro"), team("nimbro"), team("chaser"), team("chaser")];
-    let mut robots = Robots::new(&config, &teams, seed, BusMode::Direct, 2).expect("robots");
-    let mut commands = vec![RobotCommand::default(); 4];
-    let (mut position, mut heading, mut unlocalised, mut on_field) = (Vec::new(), Vec::new(), 0usize, 0usize);
-    while !world.game().over() {
-        step(&mut world, &mut robots, &mut commands);
-        for robot in 0..2 {
-            let state = world.robot(robot).expect("robot");
-            if !state.activity.on_field() {
-                continue;
-            }
-            on_field += 1;
-            match error(&world, &robots, robot) {
-                Some((dp, dt, _)) => {
-                    position.push(dp);
-                    heading.push(dt);
+/// Errors of the `nimbro` robots' estimates on every tick they are on the field, over a whole
+/// game of `nimbro` against `chaser` (2 v 2) with halves of `half` seconds.
+#[derive(Default)]
+struct GameErrors {
+    position: Vec<f64>,
+    heading: Vec<f64>,
+    unlocalised: usize,
+    on_field: usize,
+}
+
+impl GameErrors {
+    fn play(seed: u64, half: f64, into: &mut GameErrors) {
+        let mut config = SimConfig::kid_size();
+        config.game.half_duration = half;
+        let mut world = World::new(&config, seed, 2, 2).expect("world");
+        let teams = [team("nimbro"), team("nimbro"), team("chaser"), team("chaser")];
+        let mut robots = Robots::new(&config, &teams, seed, BusMode::Direct, 2).expect("robots");
+        let mut commands = vec![RobotCommand::default(); 4];
+        while !world.game().over() {
+            step(&mut world, &mut robots, &mut commands);
+            for robot in 0..2 {
+                if !world.robot(robot).expect("robot").activity.on_field() {
+                    continue;
                 }
-                None => unlocalised += 1,
+                into.on_field += 1;
+                match error(&world, &robots, robot) {
+                    Some((dp, dt, _)) => {
+                        into.position.push(dp);
+                        into.heading.push(dt);
+                    }
+                    None => into.unlocalised += 1,
+                }
             }
         }
     }
-    position.sort_by(f64::total_cmp);
-    heading.sort_by(f64::total_cmp);
-    let far = position.iter().filter(|&&e| e > 0.5).count() as f64 / position.len() as f64;
-    let (p50, p95) = (quantile(&position, 0.5), quantile(&position, 0.95));
-    let (h50, h95) = (quantile(&heading, 0.5), quantile(&heading, 0.95));
-    println!(
-        "seed {seed}, {} robot-ticks on the field: position error median {p50:.3} m, 95th percentile {p95:.3} m; \
-         heading median {h50:.4} rad, 95th {h95:.4} rad; {:.2} % of the time off by more than 0.5 m; \
-         {unlocalised} ticks without an estimate",
-        on_field,
-        100.0 * far
-    );
-    assert!(p50 < 0.15 && p95 < 0.4, "position error: median {p50}, 95th percentile {p95}");
-    assert!(h50 < 0.05 && h95 < 0.15, "heading error: median {h50}, 95th percentile {h95}");
-    assert!(far < 0.03, "off by more than 0.5 m {:.2} % of the time", 100.0 * far);
-    assert!(unlocalised < on_field / 100, "{unlocalised} of {on_field} ticks without an estimate");
+
+    /// Median and 95th percentile of position (m) and heading (rad) error, and the share of the
+    /// time off by more than 0.5 m; printed.
+    fn figures(&mut self, what: &str) -> [f64; 5] {
+        self.position.sort_by(f64::total_cmp);
+        self.heading.sort_by(f64::total_cmp);
+        let far = self.position.iter().filter(|&&e| e > 0.5).count() as f64 / self.position.len() as f64;
+        let (p50, p95) = (quantile(&self.position, 0.5), quantile(&self.position, 0.95));
+        let (h50, h95) = (quantile(&self.heading, 0.5), quantile(&self.heading, 0.95));
+        println!(
+            "{what}, {} robot-ticks on the field: position error median {p50:.3} m, 95th percentile {p95:.3} m, \
+             largest {:.2} m; heading median {h50:.4} rad, 95th {h95:.4} rad; {:.3} % of the time off by more \
+             than 0.5 m; {} ticks without an estimate",
+            self.on_field,
+            self.position.last().copied().unwrap_or(0.0),
+            100.0 * far,
+            self.unlocalised,
+        );
+        [p50, p95, h50, h95, far]
+    }
+}
+
+#[test]
+fn over_a_whole_seeded_game_the_estimate_stays_close_to_the_truth() {
+    // Two halves of 3 minutes (the test runs unoptimised); the ignored test below plays full games.
+    let mut errors = GameErrors::default();
+    GameErrors::play(7, 180.0, &mut errors);
+    let [p50, p95, h50, h95, far] = errors.figures("seed 7, halves of 3 min");
+    // Measured: 0.011 m, 0.032 m; 0.0023 rad, 0.0088 rad; 0.01 %.
+    assert!(p50 < 0.04 && p95 < 0.1, "position error: median {p50}, 95th percentile {p95}");
+    assert!(h50 < 0.01 && h95 < 0.03, "heading error: median {h50}, 95th percentile {h95}");
+    assert!(far < 0.005, "off by more than 0.5 m {:.2} % of the time", 100.0 * far);
+    assert!(errors.unlocalised < errors.on_field / 100, "{} of {} ticks without an estimate", errors.unlocalised, errors.on_field);
+}
+
+/// The figures of docs/localization.md: ten full games (halves of 10 min), seeds 1 to 10.
+/// `cargo test --release -p nbh --test localization -- --ignored --nocapture`
+#[test]
+#[ignore = "ten full games: run it optimised for the figures of docs/localization.md"]
+fn figures_over_ten_full_games() {
+    let mut all = GameErrors::default();
+    for seed in 1..=10 {
+        let mut one = GameErrors::default();
+        GameErrors::play(seed, 600.0, &mut one);
+        one.figures(&format!("seed {seed}"));
+        all.position.extend(&one.position);
+        all.heading.extend(&one.heading);
+        all.unlocalised += one.unlocalised;
+        all.on_field += one.on_field;
+    }
+    let [p50, p95, ..] = all.figures("seeds 1 to 10");
+    assert!(p50 < 0.04 && p95 < 0.1);
 }
 
 /// A world in playing with two `nimbro` robots; the goalie (robot 0) is taken off the field.
@@ -125,14 +167,15 @@ fn a_robot_carried_elsewhere_is_found_again_within_a_second() {
         assert!(settled.is_some(), "seed {seed}: never localised at the start");
         // Carried: the world moves the robot, its odometry does not.
         world.place_robot(1, to);
-        let (dp, _, _) = error(&world, &robots, 1).expect("an estimate");
-        assert!(dp > 1.0, "seed {seed}: the estimate must not follow the truth ({dp} m)");
         let recovered = time_to_recover(&mut world, &mut robots, 0.5, 0.0, 10.0);
         let t = recovered.unwrap_or_else(|| panic!("seed {seed}: not back within 0.5 m in 10 s"));
         println!("seed {seed}: kidnapped to {to:?}, within 0.5 m again after {t:.3} s");
+        // The first measurements after the carry disagree with the track and are refused: the
+        // filter restarts only when they agree among themselves (the truth is never handed out).
+        assert!(t >= 0.048, "seed {seed}: back after {t} s, before two updates had disagreed");
         worst = worst.max(t);
     }
-    // Measured: 0.072–0.096 s (three or four updates at 24 ms).
+    // Measured: 0.072 s for each (the third update at 24 ms restarts the filter).
     assert!(worst <= 0.25, "recovery took {worst} s");
 }
 
@@ -156,6 +199,7 @@ fn after_a_fall_the_robot_is_confident_again_soon_after_it_gets_up() {
     assert!(lowest < 0.5 && lowest < before, "the fall lowered the confidence: {before} → {lowest}");
     let t = time_to_recover(&mut world, &mut robots, 0.5, 0.5, 10.0).expect("confident again");
     println!("confidence {before:.2} before the fall, {lowest:.2} at its lowest; within 0.5 m and above 0.5 {t:.3} s after getting up");
+    // Measured: 0.024 s (the first update after getting up).
     assert!(t <= 0.5, "{t} s after getting up");
 }
 

@@ -26,7 +26,7 @@ pub enum PostSide {
 }
 
 /// One recognisable landmark.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Landmark {
     /// The centre of a goal's mouth, on its goal line.
     GoalCentre(GoalColour),
@@ -36,7 +36,18 @@ pub enum Landmark {
     Pole { outer: GoalColour, index: u8 },
     /// The penalty mark in front of the goal of this colour.
     PenaltyMark(GoalColour),
+    #[default]
     CentreMark,
+}
+
+impl Landmark {
+    /// A pole's outer colour (`None` for the other landmarks).
+    pub fn pole_colour(self) -> Option<GoalColour> {
+        match self {
+            Landmark::Pole { outer, .. } => Some(outer),
+            _ => None,
+        }
+    }
 }
 
 impl fmt::Display for Landmark {
@@ -124,7 +135,7 @@ impl Map {
     /// The only pole with outer colour `outer`, if there is exactly one (how a pole seen by
     /// vision, which knows only the colours, is named).
     pub fn single_pole(&self, outer: GoalColour) -> Option<Landmark> {
-        let mut poles = self.entries().iter().filter(|(l, _)| matches!(l, Landmark::Pole { outer: o, .. } if *o == outer));
+        let mut poles = self.entries().iter().filter(|(l, _)| l.pole_colour() == Some(outer));
         match (poles.next(), poles.next()) {
             (Some(&(l, _)), None) => Some(l),
             _ => None,

@@ -16,7 +16,7 @@ use crate::map::{GoalColour, Landmark, Map, PostSide};
 pub const MAX_OBSERVATIONS: usize = crate::map::MAX_LANDMARKS;
 
 /// One landmark seen by the robot.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Observation {
     pub landmark: Landmark,
     /// From the origin of the robot frame (on the ground between the feet), m.
@@ -25,12 +25,6 @@ pub struct Observation {
     pub bearing: f64,
     /// In (0, 1]: how sure vision is of the landmark (a weight, not a variance).
     pub conf: f64,
-}
-
-impl Default for Observation {
-    fn default() -> Self {
-        Observation { landmark: Landmark::CentreMark, distance: 0.0, bearing: 0.0, conf: 0.0 }
-    }
 }
 
 impl Observation {

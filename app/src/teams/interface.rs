@@ -17,7 +17,6 @@
 //! reads; no allocation per tick.
 
 use nbh_hal::body::Side;
-use nbh_runtime::builtins::wrap_angle;
 use nbh_runtime::ports::{PortDirection, PortSchema, find};
 use nbh_runtime::robot::{
     Dive, Game, GameInfo, Inputs, KickLeg, Localization, MATES, Mate, Outputs, Percept, RobotProgram, Role, ServoState,

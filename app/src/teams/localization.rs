@@ -70,7 +70,7 @@ pub fn field_landmarks(field: &Field, corner_poles: bool, landmark_poles: &[(Goa
     }
     for &(outer, pos) in landmark_poles {
         // Numbered after the poles of the same colours already listed (corner poles first).
-        let taken = out.iter().filter(|(l, _)| matches!(l, Landmark::Pole { outer: o, .. } if *o == outer)).count();
+        let taken = out.iter().filter(|(l, _)| l.pole_colour() == Some(outer)).count();
         out.push((Landmark::Pole { outer, index: taken as u8 }, pos));
     }
     out
