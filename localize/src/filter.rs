@@ -38,6 +38,9 @@ use crate::triangulate::{Hypothesis, triangulate};
 
 /// Pairs of [`MAX_OBSERVATIONS`] observations.
 pub const MAX_PAIRS: usize = MAX_OBSERVATIONS * (MAX_OBSERVATIONS - 1) / 2;
+/// Gauss–Newton steps of the final fit (from the fused pose, which is close: the second step
+/// moves it by micrometres).
+const REFINE_STEPS: usize = 2;
 
 /// Every parameter of the localization (defaults in docs/localization.md).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -231,11 +234,37 @@ impl Localizer {
                 None => return Outcome::Nothing,
             }
         }
-        let mut r = fused.covariance * p.measurement_inflation;
+        // The pose fitted to the inliers' own ranges and bearings, and its covariance.
+        let (pose, mut r) = self.refine(fused.pose, fused.used & !misread, seen).unwrap_or((fused.pose, fused.covariance * p.measurement_inflation));
         r[(0, 0)] = r[(0, 0)].max(p.min_sigma.0 * p.min_sigma.0);
         r[(1, 1)] = r[(1, 1)].max(p.min_sigma.0 * p.min_sigma.0);
         r[(2, 2)] = r[(2, 2)].max(p.min_sigma.1 * p.min_sigma.1);
-        self.correct(fused.pose, symmetric(r), fused.inliers, fused.outliers)
+        self.correct(pose, symmetric(r), fused.inliers, fused.outliers)
+    }
+
+    /// Gauss–Newton on the ranges and bearings of the resolved observations in `used` (a bit
+    /// each) from `start`: the pose that fits them best, and its covariance (the observations'
+    /// noise as [`Localizer::single_noise`] gives it); `None` when their information is singular.
+    fn refine(&self, start: Pose2, used: u32, seen: usize) -> Option<(Pose2, Matrix3<f64>)> {
+        let mut pose = start;
+        let mut covariance = Matrix3::zeros();
+        for _ in 0..REFINE_STEPS {
+            let (mut info, mut gradient) = (Matrix3::zeros(), Vector3::zeros());
+            let inliers = self.resolved[..seen].iter().enumerate().filter(|(k, _)| used & (1 << k) != 0);
+            for (at, o) in inliers.map(|(_, r)| r) {
+                let Some((innovation, h)) = range_bearing(pose, *at, o) else { continue };
+                let weight = self.single_noise(o).try_inverse()?;
+                info += h.transpose() * weight * h;
+                gradient += h.transpose() * weight * innovation;
+            }
+            covariance = info.try_inverse()?;
+            let step = covariance * gradient;
+            if !step.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            pose = Pose2::new(pose.x + step.x, pose.y + step.y, wrap_angle(pose.theta + step.z));
+        }
+        Some((pose, covariance))
     }
 
     /// The resolved observations (a bit each) whose range and bearing disagree with the fused

@@ -24,5 +24,18 @@ pub mod observe;
 pub mod triangulate;
 
 pub use filter::{Estimate, Localizer, Outcome, Params};
+
+/// `a − b` for headings in [−π, π] (as every stored heading is), in [−π, π]: one comparison
+/// instead of `wrap_angle`'s remainder, in the loops that compare many headings.
+pub(crate) fn heading_difference(a: f64, b: f64) -> f64 {
+    let d = a - b;
+    if d > std::f64::consts::PI {
+        d - std::f64::consts::TAU
+    } else if d < -std::f64::consts::PI {
+        d + std::f64::consts::TAU
+    } else {
+        d
+    }
+}
 pub use map::{GoalColour, Landmark, MAX_LANDMARKS, Map, MapError, PostSide};
 pub use observe::{MAX_OBSERVATIONS, Noise, Observation, Observations};

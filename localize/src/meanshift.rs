@@ -1,9 +1,9 @@
 //! The dominant mode of the pose hypotheses and their fusion into one measurement.
 //!
 //! Mean-shift with a Gaussian kernel in (x, y, θ) (bandwidths [`Bandwidth`]; θ differences
-//! wrapped, θ means circular), each hypothesis weighted by its confidence. It climbs from the
-//! [`STARTS`] most confident hypotheses and from a hint (the filter's predicted pose), and the
-//! mode with the largest kernel density wins: with one landmark misread, its pairs scatter while
+//! wrapped, θ means circular), each hypothesis weighted by its confidence. It climbs from a hint
+//! (the filter's predicted pose) and, unless the mode found there holds half of all the weight,
+//! from the [`STARTS`] most confident hypotheses; the mode with the largest kernel density wins: with one landmark misread, its pairs scatter while
 //! the pairs of the good landmarks agree. Hypotheses within `gate` bandwidths of the mode are the
 //! inliers; the rest are rejected.
 //!
@@ -19,6 +19,7 @@ use nalgebra::{Matrix3, Vector3};
 use nbh_runtime::Pose2;
 use nbh_runtime::builtins::wrap_angle;
 
+use crate::heading_difference;
 use crate::triangulate::Hypothesis;
 
 /// Kernel widths: one σ of the Gaussian kernel.
@@ -33,8 +34,9 @@ pub struct Bandwidth {
 /// The climbs start from this many of the most confident hypotheses (and the hint).
 pub const STARTS: usize = 3;
 const MAX_ITERATIONS: usize = 20;
-/// A shift shorter than this (in bandwidths) has converged.
-const CONVERGED: f64 = 1e-3;
+/// A shift shorter than this (in bandwidths) has converged (the fusion, not the mode, gives the
+/// pose: the mode only has to be good enough to pick the inliers).
+const CONVERGED: f64 = 1e-2;
 
 /// A mode and its kernel density (the weighted sum of kernels there).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,25 +48,34 @@ pub struct Mode {
 /// Squared distance of `a` from `b` in bandwidths.
 pub fn distance2(a: Pose2, b: Pose2, bw: &Bandwidth) -> f64 {
     let (dx, dy) = ((a.x - b.x) / bw.position, (a.y - b.y) / bw.position);
-    let dt = wrap_angle(a.theta - b.theta) / bw.heading;
+    let dt = heading_difference(a.theta, b.theta) / bw.heading;
     dx * dx + dy * dy + dt * dt
 }
 
-/// One mean-shift step from `at`: the kernel-weighted mean and the density at `at`.
+/// Beyond this squared distance (5 bandwidths) a kernel is taken for 0 (e^−12.5 < 4 · 10⁻⁶).
+const KERNEL_CUT: f64 = 25.0;
+
+/// One mean-shift step from `at`: the kernel-weighted mean and the density at `at`. The mean is
+/// taken of the offsets from `at` with θ wrapped (the kernel is narrow next to 2π, so this is the
+/// circular mean without a sine and cosine per hypothesis).
 fn shift(at: Pose2, hypotheses: &[Hypothesis], bw: &Bandwidth) -> (Pose2, f64) {
-    let (mut weight, mut x, mut y, mut s, mut c) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut weight, mut x, mut y, mut t) = (0.0, 0.0, 0.0, 0.0);
     for h in hypotheses {
-        let w = h.conf * (-0.5 * distance2(h.pose, at, bw)).exp();
+        let (dx, dy, dt) = (h.pose.x - at.x, h.pose.y - at.y, heading_difference(h.pose.theta, at.theta));
+        let d2 = (dx * dx + dy * dy) / (bw.position * bw.position) + dt * dt / (bw.heading * bw.heading);
+        if d2 > KERNEL_CUT {
+            continue;
+        }
+        let w = h.conf * (-0.5 * d2).exp();
         weight += w;
-        x += w * h.pose.x;
-        y += w * h.pose.y;
-        s += w * h.pose.theta.sin();
-        c += w * h.pose.theta.cos();
+        x += w * dx;
+        y += w * dy;
+        t += w * dt;
     }
     if weight <= 1e-300 {
         return (at, 0.0);
     }
-    (Pose2::new(x / weight, y / weight, s.atan2(c)), weight)
+    (Pose2::new(at.x + x / weight, at.y + y / weight, wrap_angle(at.theta + t / weight)), weight)
 }
 
 fn climb(mut at: Pose2, hypotheses: &[Hypothesis], bw: &Bandwidth) -> Mode {
@@ -79,8 +90,15 @@ fn climb(mut at: Pose2, hypotheses: &[Hypothesis], bw: &Bandwidth) -> Mode {
     Mode { pose: at, density: shift(at, hypotheses, bw).1 }
 }
 
-/// The densest mode of `hypotheses` (see the module doc); `hint` is one more start.
+/// The densest mode of `hypotheses` (see the module doc); `hint` is one more start, climbed
+/// first: a mode there with at least half of all the hypotheses' weight is taken at once (no
+/// other mode can be denser), which is the usual case of a robot that is tracked.
 pub fn dominant_mode(hypotheses: &[Hypothesis], hint: Option<Pose2>, bw: &Bandwidth) -> Option<Mode> {
+    let total: f64 = hypotheses.iter().map(|h| h.conf.max(0.0)).sum();
+    let tracked = hint.map(|at| climb(at, hypotheses, bw));
+    if let Some(mode) = tracked.filter(|m| m.density > 0.0 && m.density >= 0.5 * total) {
+        return Some(mode);
+    }
     // The most confident few, without sorting (no allocation): repeatedly the best not yet taken.
     let mut starts = [usize::MAX; STARTS];
     for k in 0..STARTS {
@@ -88,10 +106,9 @@ pub fn dominant_mode(hypotheses: &[Hypothesis], hint: Option<Pose2>, bw: &Bandwi
         let Some((best, _)) = untaken.max_by(|a, b| a.1.conf.total_cmp(&b.1.conf)) else { break };
         starts[k] = best;
     }
-    let from_hypotheses = starts.iter().filter(|&&i| i != usize::MAX).map(|&i| hypotheses[i].pose);
-    let mut best: Option<Mode> = None;
-    for start in from_hypotheses.chain(hint) {
-        let mode = climb(start, hypotheses, bw);
+    let climbed = starts.iter().filter(|&&i| i != usize::MAX).map(|&i| climb(hypotheses[i].pose, hypotheses, bw));
+    let mut best: Option<Mode> = tracked.filter(|m| m.density > 0.0);
+    for mode in climbed {
         if mode.density > 0.0 && best.is_none_or(|b| mode.density > b.density) {
             best = Some(mode);
         }
@@ -108,6 +125,8 @@ pub struct Fused {
     pub outliers: usize,
     /// Distinct observations among the inliers' pairs.
     pub landmarks: usize,
+    /// The same, a bit per observation index.
+    pub used: u32,
 }
 
 /// Fuses the hypotheses within `gate` bandwidths of `mode` (see the module doc); `None` when the
@@ -116,7 +135,7 @@ pub fn fuse(hypotheses: &[Hypothesis], mode: Pose2, bw: &Bandwidth, gate: f64) -
     let (mut info, mut pull, mut weight, mut inliers, mut seen) = (Matrix3::zeros(), Vector3::zeros(), 0.0, 0, 0u32);
     for h in hypotheses.iter().filter(|h| h.conf > 0.0 && distance2(h.pose, mode, bw) <= gate * gate) {
         let weighted = h.info * h.conf;
-        let offset = Vector3::new(h.pose.x - mode.x, h.pose.y - mode.y, wrap_angle(h.pose.theta - mode.theta));
+        let offset = Vector3::new(h.pose.x - mode.x, h.pose.y - mode.y, heading_difference(h.pose.theta, mode.theta));
         info += weighted;
         pull += weighted * offset;
         weight += h.conf;
@@ -134,6 +153,7 @@ pub fn fuse(hypotheses: &[Hypothesis], mode: Pose2, bw: &Bandwidth, gate: f64) -
         inliers,
         outliers: hypotheses.iter().filter(|h| h.conf > 0.0).count() - inliers,
         landmarks,
+        used: seen,
     })
 }
 

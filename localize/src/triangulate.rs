@@ -42,8 +42,9 @@ impl Default for Hypothesis {
     }
 }
 
-/// Gauss–Newton steps from the closed form (the second changes a pose by micrometres).
-const REFINE_STEPS: usize = 2;
+/// Gauss–Newton steps from the closed form (a second one moves a pose by millimetres where the
+/// noise is centimetres; it would cost half the update).
+const REFINE_STEPS: usize = 1;
 /// Gauss–Newton steps are cut to this (m, or rad): far from the closed form, the linearisation of
 /// a nearly degenerate pair is not to be trusted far.
 const MAX_STEP: f64 = 1.0;
@@ -72,17 +73,23 @@ pub fn triangulate(a: Vec2, oa: &Observation, b: Vec2, ob: &Observation, noise: 
         return None;
     }
     let points = circle_points(a, oa.distance, b, ob.distance)?;
-    let seen_turn = wrap_angle(ob.bearing - oa.bearing);
-    let turn_error = |p: Vec2| {
-        let predicted = wrap_angle(angle(b - p) - angle(a - p));
-        wrap_angle(predicted - seen_turn).abs()
-    };
-    let p = if turn_error(points[0]) <= turn_error(points[1]) { points[0] } else { points[1] };
-    let heading = circular_mean(angle(a - p) - oa.bearing, angle(b - p) - ob.bearing);
+    // Directions of the landmarks in the robot frame; `cross(ua, ub)` is sin(b₂ − b₁).
+    let (ua, ub) = (unit(oa.bearing), unit(ob.bearing));
+    let seen_turn = cross(ua, ub);
+    // At the right point the landmarks lie in the same turning order; the mirror point has the
+    // opposite one (the candidates' crosses have opposite signs).
+    let p = if cross(a - points[0], b - points[0]) * seen_turn >= 0.0 { points[0] } else { points[1] };
+    // The heading turns each robot-frame direction into the field direction from `p`:
+    // e^{iθ} = f · conj(u), summed over both landmarks.
+    let (fa, fb) = ((a - p).normalize(), (b - p).normalize());
+    let heading = (cross(ua, fa) + cross(ub, fb)).atan2(fa.dot(&ua) + fb.dot(&ub));
     let mut pose = Pose2::from_position(p, heading);
-    let measured = [(a, oa), (b, ob)];
+    let measured = [(a, oa, ua), (b, ob, ub)];
+    // The information of the last step's linearisation: the pose moved by less than the noise.
+    let mut info = Matrix3::zeros();
     for _ in 0..REFINE_STEPS {
-        let (info, gradient) = normal_equations(pose, &measured, noise);
+        let gradient;
+        (info, gradient) = normal_equations(pose, &measured, noise);
         let Some(step) = info.try_inverse().map(|inv| inv * gradient) else { break };
         if !step.iter().all(|v| v.is_finite()) {
             break;
@@ -90,21 +97,23 @@ pub fn triangulate(a: Vec2, oa: &Observation, b: Vec2, ob: &Observation, noise: 
         let step = step * (MAX_STEP / step.amax()).min(1.0);
         pose = Pose2::new(pose.x + step.x, pose.y + step.y, wrap_angle(pose.theta + step.z));
     }
-    let (info, _) = normal_equations(pose, &measured, noise);
-    let geometry = seen_turn.sin().abs();
-    Some(Hypothesis { pose, info, conf: (oa.conf * ob.conf * geometry).clamp(0.0, 1.0), pair })
+    Some(Hypothesis { pose, info, conf: (oa.conf * ob.conf * seen_turn.abs()).clamp(0.0, 1.0), pair })
 }
 
-/// `JᵀWJ` and `JᵀW r` of the range and bearing residuals of `measured` at `pose`.
-pub(crate) fn normal_equations(pose: Pose2, measured: &[(Vec2, &Observation)], noise: &Noise) -> (Matrix3<f64>, Vector3<f64>) {
+/// `JᵀWJ` and `JᵀW r` of the range and bearing residuals at `pose` of observations (landmark,
+/// observation, the observation's unit direction in the robot frame).
+fn normal_equations(pose: Pose2, measured: &[(Vec2, &Observation, Vec2)], noise: &Noise) -> (Matrix3<f64>, Vector3<f64>) {
     let (mut info, mut gradient) = (Matrix3::zeros(), Vector3::zeros());
-    for &(landmark, o) in measured {
+    let (s, c) = pose.theta.sin_cos();
+    for &(landmark, o, u) in measured {
         let delta = landmark - pose.position();
         let range = delta.norm().max(1e-6);
         let range_row = Vector3::new(-delta.x / range, -delta.y / range, 0.0);
         let bearing_row = Vector3::new(delta.y / (range * range), -delta.x / (range * range), -1.0);
         let range_residual = o.distance - range;
-        let bearing_residual = wrap_angle(o.bearing - (angle(delta) - pose.theta));
+        // The observed direction in the field frame, and its angle from the predicted one.
+        let seen = Vec2::new(c * u.x - s * u.y, s * u.x + c * u.y);
+        let bearing_residual = cross(delta, seen).atan2(delta.dot(&seen));
         let (wr, wb) = (noise.range_sigma(o.distance).powi(-2), noise.bearing.powi(-2));
         info += range_row * range_row.transpose() * wr + bearing_row * bearing_row.transpose() * wb;
         gradient += range_row * (wr * range_residual) + bearing_row * (wb * bearing_residual);
@@ -112,12 +121,14 @@ pub(crate) fn normal_equations(pose: Pose2, measured: &[(Vec2, &Observation)], n
     (info, gradient)
 }
 
-fn angle(v: Vec2) -> f64 {
-    v.y.atan2(v.x)
+fn unit(angle: f64) -> Vec2 {
+    let (s, c) = angle.sin_cos();
+    Vec2::new(c, s)
 }
 
-fn circular_mean(a: f64, b: f64) -> f64 {
-    (a.sin() + b.sin()).atan2(a.cos() + b.cos())
+/// The z component of `a × b`: |a| |b| sin of the angle from `a` to `b`.
+fn cross(a: Vec2, b: Vec2) -> f64 {
+    a.x * b.y - a.y * b.x
 }
 
 #[cfg(test)]
@@ -131,7 +142,7 @@ mod tests {
         Observation {
             landmark: Landmark::CentreMark,
             distance: d.norm(),
-            bearing: wrap_angle(angle(d) - pose.theta),
+            bearing: wrap_angle(d.y.atan2(d.x) - pose.theta),
             conf: 1.0,
         }
     }

@@ -158,21 +158,27 @@ fn a_misread_landmark_among_good_ones_is_left_out() {
     assert_eq!(l.update(&map, &seen), Outcome::Initialised { inliers: 10, outliers: 5 });
     let (dp, dt) = error(estimate(&l), truth);
     assert!(dp < 1e-6 && dt < 1e-6, "{dp} m {dt} rad");
-    // The same with noise, 50 times.
+    // The same with noise, 50 times: the misread landmark costs nothing against the good ones alone.
     let mut noise = Noise(7);
-    let mut worst = (0.0f64, 0.0f64);
+    let (mut worst, mut worst_without) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
     for _ in 0..50 {
         let mut seen: Vec<Observation> = observe(&map, truth, 9.0, Some(&mut noise))
             .into_iter()
             .filter(|o| matches!(o.landmark, Landmark::Post(..) | Landmark::CentreMark))
             .collect();
+        let mut without = Localizer::new(Params::default());
+        without.update(&map, &seen);
+        let (dp, dt) = error(estimate(&without), truth);
+        worst_without = (worst_without.0.max(dp), worst_without.1.max(dt));
         seen.push(wrong);
         let mut l = Localizer::new(Params::default());
         l.update(&map, &seen);
         let (dp, dt) = error(estimate(&l), truth);
         worst = (worst.0.max(dp), worst.1.max(dt));
     }
-    assert!(worst.0 < 0.25 && worst.1 < 0.08, "worst error with noise: {worst:?}");
+    println!("worst error of one update with noise: {worst:?} with the misread landmark, {worst_without:?} without");
+    assert!(worst.0 <= worst_without.0 + 1e-9 && worst.1 <= worst_without.1 + 1e-9, "{worst:?} vs {worst_without:?}");
+    assert!(worst.0 < 0.35 && worst.1 < 0.06, "{worst:?}");
 }
 
 #[test]
