@@ -7,13 +7,14 @@
 //!   and slips that odometry does not see), so the confidence drops while nothing is seen.
 //! - **Update** ([`Localizer::update`]): one hypothesis per pair of distinct landmarks
 //!   ([`crate::triangulate`]); the dominant mode and its inliers ([`crate::meanshift`]) give one
-//!   pose measurement with covariance (inflated by `measurement_inflation`, at least
-//!   `min_sigma`). An observation whose own range and bearing then disagree with that pose
-//!   (beyond `single_gate`, the pose's uncertainty counted) was misread: its pairs are dropped and
-//!   the rest fused again. The measurement corrects the filter when its Mahalanobis distance is
-//!   within `gate`.
-//!   Without a pair, each landmark's range and bearing correct the filter on its own (gated by
-//!   `single_gate`): a heading and range constraint.
+//!   fused pose. An observation whose own range and bearing then disagree with that pose (beyond
+//!   `single_gate`, the pose's uncertainty counted) was misread: its pairs are dropped and the
+//!   rest fused again. From the fused pose, Gauss–Newton fits the pose to the ranges and
+//!   bearings of the inliers' landmarks, each counted once (noise as for one landmark: the
+//!   model's σ, variance × `measurement_inflation` / confidence); that pose and its covariance
+//!   (at least `min_sigma`) are the measurement. It corrects the filter when its Mahalanobis
+//!   distance is within `gate`. Without a pair, each landmark's range and bearing correct the
+//!   filter on its own (gated by `single_gate`): a heading and range constraint.
 //! - **Recovery**: a measurement outside the gate is a candidate pose, moved by odometry like the
 //!   estimate. When `reinit_after` rejected measurements in a row agree with the candidate, the
 //!   robot was carried elsewhere (or the estimate was wrong): the filter restarts at the newest
@@ -51,7 +52,8 @@ pub struct Params {
     pub inlier_gate: f64,
     /// Pair hypotheses below this confidence are not made.
     pub min_pair_conf: f64,
-    /// Fused covariance × this (the pairs' errors are not independent, the noise model not exact).
+    /// Measurement variances × this (the noise model is not exact; the pairs' errors are not
+    /// independent).
     pub measurement_inflation: f64,
     /// Smallest σ of a fused measurement: position m, heading rad.
     pub min_sigma: (f64, f64),
