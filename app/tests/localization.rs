@@ -106,7 +106,12 @@ fn over_a_whole_seeded_game_the_estimate_stays_close_to_the_truth() {
     assert!(p50 < 0.04 && p95 < 0.1, "position error: median {p50}, 95th percentile {p95}");
     assert!(h50 < 0.01 && h95 < 0.03, "heading error: median {h50}, 95th percentile {h95}");
     assert!(far < 0.005, "off by more than 0.5 m {:.2} % of the time", 100.0 * far);
-    assert!(errors.unlocalised < errors.on_field / 100, "{} of {} ticks without an estimate", errors.unlocalised, errors.on_field);
+    assert!(
+        errors.unlocalised < errors.on_field / 100,
+        "{} of {} ticks without an estimate",
+        errors.unlocalised,
+        errors.on_field
+    );
 }
 
 /// The figures of docs/localization.md: ten full games (halves of 10 min), seeds 1 to 10.
@@ -159,7 +164,9 @@ fn time_to_recover(world: &mut World, robots: &mut Robots, bound: f64, min_conf:
 #[test]
 fn a_robot_carried_elsewhere_is_found_again_within_a_second() {
     let mut worst: f64 = 0.0;
-    for (seed, to) in [(1, Pose2::new(-3.0, 2.0, -1.5)), (2, Pose2::new(3.5, -2.5, 2.8)), (3, Pose2::new(0.5, 0.0, 3.1))] {
+    for (seed, to) in
+        [(1, Pose2::new(-3.0, 2.0, -1.5)), (2, Pose2::new(3.5, -2.5, 2.8)), (3, Pose2::new(0.5, 0.0, 3.1))]
+    {
         let (mut world, mut robots) = striker_alone(seed);
         world.place_robot(1, Pose2::new(-1.0, -1.0, 0.5));
         world.place_ball(Vec2::new(1.0, 1.5), Vec2::zeros());
@@ -198,7 +205,9 @@ fn after_a_fall_the_robot_is_confident_again_soon_after_it_gets_up() {
     }
     assert!(lowest < 0.5 && lowest < before, "the fall lowered the confidence: {before} → {lowest}");
     let t = time_to_recover(&mut world, &mut robots, 0.5, 0.5, 10.0).expect("confident again");
-    println!("confidence {before:.2} before the fall, {lowest:.2} at its lowest; within 0.5 m and above 0.5 {t:.3} s after getting up");
+    println!(
+        "confidence {before:.2} before the fall, {lowest:.2} at its lowest; within 0.5 m and above 0.5 {t:.3} s after getting up"
+    );
     // Measured: 0.024 s (the first update after getting up).
     assert!(t <= 0.5, "{t} s after getting up");
 }

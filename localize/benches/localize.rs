@@ -88,9 +88,11 @@ fn observe(map: &Map, pose: Pose2, scene: Scene, rng: &mut Rng, out: &mut Vec<Ob
 fn main() {
     let map = kid_size();
     println!("one update (predict + update), median of {RUNS}, robot walking a circle of 2 m radius:");
-    for (scene, name) in
-        [(Scene::Everything, "every landmark in range"), (Scene::GoalsOnly, "goals only"), (Scene::Misread, "+ a misread landmark")]
-    {
+    for (scene, name) in [
+        (Scene::Everything, "every landmark in range"),
+        (Scene::GoalsOnly, "goals only"),
+        (Scene::Misread, "+ a misread landmark"),
+    ] {
         let mut rng = Rng(42);
         let mut l = Localizer::new(Params::default());
         let mut seen = Vec::with_capacity(32);

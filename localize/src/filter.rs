@@ -166,7 +166,8 @@ impl Localizer {
         let (pose, covariance) = self.state?;
         let p = &self.params;
         let position_var = 0.5 * (covariance[(0, 0)] + covariance[(1, 1)]);
-        let exponent = position_var / (p.conf_sigma.0 * p.conf_sigma.0) + covariance[(2, 2)] / (p.conf_sigma.1 * p.conf_sigma.1);
+        let exponent =
+            position_var / (p.conf_sigma.0 * p.conf_sigma.0) + covariance[(2, 2)] / (p.conf_sigma.1 * p.conf_sigma.1);
         let doubt = if self.candidate.is_some() { 0.5 } else { 1.0 };
         Some(Estimate { pose, covariance, conf: doubt * (-0.5 * exponent).exp() })
     }
@@ -187,7 +188,8 @@ impl Localizer {
             let f = Matrix3::new(1.0, 0.0, -s * dx - c * dy, 0.0, 1.0, c * dx - s * dy, 0.0, 0.0, 1.0);
             let g = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
             let q = Matrix3::from_diagonal(&motion_sd.component_mul(&motion_sd));
-            let drift = Matrix3::from_diagonal(&Vector3::new(p.drift.0.powi(2), p.drift.0.powi(2), p.drift.1.powi(2))) * dt;
+            let drift =
+                Matrix3::from_diagonal(&Vector3::new(p.drift.0.powi(2), p.drift.0.powi(2), p.drift.1.powi(2))) * dt;
             symmetric(f * covariance * f.transpose() + g * q * g.transpose() + drift)
         };
         if let Some((pose, covariance)) = self.state {
@@ -237,7 +239,9 @@ impl Localizer {
             }
         }
         // The pose fitted to the inliers' own ranges and bearings, and its covariance.
-        let (pose, mut r) = self.refine(fused.pose, fused.used & !misread, seen).unwrap_or((fused.pose, fused.covariance * p.measurement_inflation));
+        let (pose, mut r) = self
+            .refine(fused.pose, fused.used & !misread, seen)
+            .unwrap_or((fused.pose, fused.covariance * p.measurement_inflation));
         r[(0, 0)] = r[(0, 0)].max(p.min_sigma.0 * p.min_sigma.0);
         r[(1, 1)] = r[(1, 1)].max(p.min_sigma.0 * p.min_sigma.0);
         r[(2, 2)] = r[(2, 2)].max(p.min_sigma.1 * p.min_sigma.1);
@@ -277,7 +281,9 @@ impl Localizer {
             let Some((innovation, h)) = range_bearing(fused.pose, *at, o) else { continue };
             let r = self.single_noise(o);
             let s = h * fused.covariance * h.transpose() + r;
-            if s.try_inverse().is_some_and(|inv| (innovation.transpose() * inv * innovation)[0] > self.params.single_gate) {
+            if s.try_inverse()
+                .is_some_and(|inv| (innovation.transpose() * inv * innovation)[0] > self.params.single_gate)
+            {
                 out |= 1 << k;
             }
         }

@@ -33,7 +33,10 @@ pub enum Landmark {
     Post(GoalColour, PostSide),
     /// A landmark pole with outer segments of colour `outer`; `index` tells poles of the same
     /// colours apart (0 when there is one).
-    Pole { outer: GoalColour, index: u8 },
+    Pole {
+        outer: GoalColour,
+        index: u8,
+    },
     /// The penalty mark in front of the goal of this colour.
     PenaltyMark(GoalColour),
     #[default]
@@ -66,9 +69,17 @@ impl fmt::Display for Landmark {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum MapError {
     /// The same identity twice (the second entry's index).
-    Duplicate { landmark: Landmark, index: usize },
-    NotFinite { landmark: Landmark, index: usize },
-    TooMany { count: usize },
+    Duplicate {
+        landmark: Landmark,
+        index: usize,
+    },
+    NotFinite {
+        landmark: Landmark,
+        index: usize,
+    },
+    TooMany {
+        count: usize,
+    },
 }
 
 impl fmt::Display for MapError {
@@ -78,7 +89,10 @@ impl fmt::Display for MapError {
                 write!(f, "landmark map entry {index}: {landmark} is listed twice; give each landmark one position")
             }
             MapError::NotFinite { landmark, index } => {
-                write!(f, "landmark map entry {index}: {landmark} has a non-finite position; give it field coordinates in m")
+                write!(
+                    f,
+                    "landmark map entry {index}: {landmark} has a non-finite position; give it field coordinates in m"
+                )
             }
             MapError::TooMany { count } => {
                 write!(f, "the landmark map has {count} landmarks; at most {MAX_LANDMARKS} are supported")
@@ -165,9 +179,12 @@ mod tests {
     fn landmarks_are_found_by_identity_and_single_poles_by_colour() {
         let yellow = Landmark::Pole { outer: GoalColour::Yellow, index: 0 };
         let blue = |index| Landmark::Pole { outer: GoalColour::Blue, index };
-        let map =
-            Map::new(&[(yellow, Vec2::new(0.0, 2.4)), (blue(0), Vec2::new(0.0, -2.4)), (blue(1), Vec2::new(1.0, -2.4))])
-                .unwrap();
+        let map = Map::new(&[
+            (yellow, Vec2::new(0.0, 2.4)),
+            (blue(0), Vec2::new(0.0, -2.4)),
+            (blue(1), Vec2::new(1.0, -2.4)),
+        ])
+        .unwrap();
         assert_eq!(map.position(blue(1)), Some(Vec2::new(1.0, -2.4)));
         assert_eq!(map.position(Landmark::CentreMark), None);
         assert_eq!(map.single_pole(GoalColour::Yellow), Some(yellow));

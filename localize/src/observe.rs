@@ -134,7 +134,14 @@ mod tests {
         let mut out = Observations::default();
         vision_observations(&p, &map, &mut out);
         let names: Vec<Landmark> = out.iter().map(|o| o.landmark).collect();
-        assert_eq!(names, [Landmark::Post(GoalColour::Blue, PostSide::Right), Landmark::Post(GoalColour::Blue, PostSide::Left), yellow_pole]);
+        assert_eq!(
+            names,
+            [
+                Landmark::Post(GoalColour::Blue, PostSide::Right),
+                Landmark::Post(GoalColour::Blue, PostSide::Left),
+                yellow_pole
+            ]
+        );
         assert!(out.as_slice()[0].bearing > 0.0, "the defender's right post is on the robot's left");
     }
 }

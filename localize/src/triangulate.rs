@@ -67,7 +67,14 @@ pub fn circle_points(a: Vec2, da: f64, b: Vec2, db: f64) -> Option<[Vec2; 2]> {
 
 /// The pose hypothesis of observations `oa` of a landmark at `a` and `ob` of one at `b` (field
 /// frame), with observation indices `pair`.
-pub fn triangulate(a: Vec2, oa: &Observation, b: Vec2, ob: &Observation, noise: &Noise, pair: [u8; 2]) -> Option<Hypothesis> {
+pub fn triangulate(
+    a: Vec2,
+    oa: &Observation,
+    b: Vec2,
+    ob: &Observation,
+    noise: &Noise,
+    pair: [u8; 2],
+) -> Option<Hypothesis> {
     let finite = [a.x, a.y, b.x, b.y, oa.distance, oa.bearing, ob.distance, ob.bearing].iter().all(|v| v.is_finite());
     if !finite || oa.distance <= 0.0 || ob.distance <= 0.0 {
         return None;
@@ -102,7 +109,11 @@ pub fn triangulate(a: Vec2, oa: &Observation, b: Vec2, ob: &Observation, noise: 
 
 /// `JᵀWJ` and `JᵀW r` of the range and bearing residuals at `pose` of observations (landmark,
 /// observation, the observation's unit direction in the robot frame).
-fn normal_equations(pose: Pose2, measured: &[(Vec2, &Observation, Vec2)], noise: &Noise) -> (Matrix3<f64>, Vector3<f64>) {
+fn normal_equations(
+    pose: Pose2,
+    measured: &[(Vec2, &Observation, Vec2)],
+    noise: &Noise,
+) -> (Matrix3<f64>, Vector3<f64>) {
     let (mut info, mut gradient) = (Matrix3::zeros(), Vector3::zeros());
     let (s, c) = pose.theta.sin_cos();
     for &(landmark, o, u) in measured {
@@ -148,7 +159,9 @@ mod tests {
     }
 
     fn close(a: Pose2, b: Pose2, tolerance: f64) -> bool {
-        (a.x - b.x).abs() < tolerance && (a.y - b.y).abs() < tolerance && wrap_angle(a.theta - b.theta).abs() < tolerance
+        (a.x - b.x).abs() < tolerance
+            && (a.y - b.y).abs() < tolerance
+            && wrap_angle(a.theta - b.theta).abs() < tolerance
     }
 
     #[test]
@@ -161,7 +174,8 @@ mod tests {
         for i in -9..=12 {
             for j in -6..=6 {
                 for k in 0..8 {
-                    let truth = Pose2::new(0.5 * f64::from(i), 0.5 * f64::from(j), wrap_angle(0.8 * f64::from(k) - 3.0));
+                    let truth =
+                        Pose2::new(0.5 * f64::from(i), 0.5 * f64::from(j), wrap_angle(0.8 * f64::from(k) - 3.0));
                     let p = truth.position();
                     // On the line through the landmarks the two points coincide: nothing to decide.
                     if (p.x - 4.5).abs() < 1e-9 || (p - a).norm() < 0.1 || (p - b).norm() < 0.1 {

@@ -94,14 +94,19 @@ fn estimate(l: &Localizer) -> Pose2 {
 #[test]
 fn exact_observations_start_the_filter_at_the_exact_pose() {
     let map = kid_size();
-    for (k, truth) in [Pose2::new(0.0, 0.0, 0.0), Pose2::new(-3.7, 2.1, 2.5), Pose2::new(2.9, -1.4, -1.0)].iter().enumerate() {
+    for (k, truth) in
+        [Pose2::new(0.0, 0.0, 0.0), Pose2::new(-3.7, 2.1, 2.5), Pose2::new(2.9, -1.4, -1.0)].iter().enumerate()
+    {
         let mut l = Localizer::new(Params::default());
         assert_eq!(l.estimate(), None, "no pose before any landmark");
         let seen = observe(&map, *truth, 9.0, None);
         let n = seen.len();
         // Every pair but those in line with the robot (too little confidence to be made) agrees.
         let outcome = l.update(&map, &seen);
-        assert!(matches!(outcome, Outcome::Initialised { inliers, outliers: 0 } if inliers >= n), "pose {k}: {outcome:?}");
+        assert!(
+            matches!(outcome, Outcome::Initialised { inliers, outliers: 0 } if inliers >= n),
+            "pose {k}: {outcome:?}"
+        );
         let (dp, dt) = error(estimate(&l), *truth);
         assert!(dp < 1e-6 && dt < 1e-6, "pose {k}: off by {dp} m, {dt} rad");
         let e = l.estimate().unwrap();
@@ -213,7 +218,9 @@ fn disagreeing_measurements_that_disagree_among_themselves_do_not_restart_the_fi
     let mut l = Localizer::new(Params::default());
     let here = Pose2::new(0.5, 0.5, 1.0);
     l.update(&map, &observe(&map, here, 9.0, None));
-    for (k, elsewhere) in [Pose2::new(3.0, 2.0, 0.0), Pose2::new(-3.0, -2.0, 2.0), Pose2::new(2.0, -2.0, -2.0)].iter().enumerate() {
+    for (k, elsewhere) in
+        [Pose2::new(3.0, 2.0, 0.0), Pose2::new(-3.0, -2.0, 2.0), Pose2::new(2.0, -2.0, -2.0)].iter().enumerate()
+    {
         let outcome = l.update(&map, &observe(&map, *elsewhere, 9.0, None));
         assert_eq!(outcome, Outcome::Rejected { count: 1 }, "measurement {k}");
         assert!(l.estimate().unwrap().conf < 0.5, "a standing disagreement halves the confidence");

@@ -22,9 +22,7 @@
 //! Guarantees: deterministic; no allocation per update; the world is only read.
 
 use nbh_hal::body::odometry::{compose, inverse};
-use nbh_localize::{
-    GoalColour, Landmark, Localizer, MAX_LANDMARKS, Map, Observation, Observations, Params, PostSide,
-};
+use nbh_localize::{GoalColour, Landmark, Localizer, MAX_LANDMARKS, Map, Observation, Observations, Params, PostSide};
 use nbh_runtime::builtins::wrap_angle;
 use nbh_runtime::robot::Localization;
 use nbh_runtime::{Pose2, Vec2};
@@ -208,8 +206,7 @@ mod tests {
 
     #[test]
     fn percepts_are_named_by_the_colour_of_the_goal_the_team_defends() {
-        let mut p = Percepts::default();
-        p.own_goal = Percept { pos: Vec2::new(-1.0, 0.0), conf: 0.9 };
+        let mut p = Percepts { own_goal: Percept { pos: Vec2::new(-1.0, 0.0), conf: 0.9 }, ..Percepts::default() };
         p.goalposts[2] = Percept { pos: Vec2::new(3.0, 1.0), conf: 0.8 };
         p.corner_poles[3] = Percept { pos: Vec2::new(2.0, 2.0), conf: 0.7 };
         let mut out = Observations::default();
