@@ -102,7 +102,7 @@ fn over_a_whole_seeded_game_the_estimate_stays_close_to_the_truth() {
     let mut errors = GameErrors::default();
     GameErrors::play(7, 180.0, &mut errors);
     let [p50, p95, h50, h95, far] = errors.figures("seed 7, halves of 3 min");
-    // Measured: 0.011 m, 0.032 m; 0.0023 rad, 0.0088 rad; 0.01 %.
+    // Measured: 0.010 m, 0.031 m; 0.0022 rad, 0.0079 rad; 0.018 %.
     assert!(p50 < 0.04 && p95 < 0.1, "position error: median {p50}, 95th percentile {p95}");
     assert!(h50 < 0.01 && h95 < 0.03, "heading error: median {h50}, 95th percentile {h95}");
     assert!(far < 0.005, "off by more than 0.5 m {:.2} % of the time", 100.0 * far);
