@@ -7,13 +7,15 @@
 //! the packets and messages it received; it never reads a clock.
 
 mod interface;
+mod localization;
 mod servos;
 
-use nbh_runtime::robot::RobotProgram;
+use nbh_runtime::robot::{Localization, RobotProgram};
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_sim::{Packet, Percepts, RobotCommand, SimNetwork, World};
 
-pub use interface::{InterfaceBrain, LocalizationStandIn};
+pub use interface::InterfaceBrain;
+pub use localization::{SelfLocalization, field_landmarks, goal_colour, observations};
 /// The team message is `nbh_net`'s, the one codec of robots and the simulator.
 pub use nbh_net::team::{MESSAGE_SIZE, TeamMessage};
 pub use servos::{BusMode, ServoBank, ServoReading};
@@ -190,5 +192,10 @@ pub trait Brain {
     /// Servo bus cycles that failed so far (the program kept the last states); 0 without a bus.
     fn bus_failures(&self) -> u64 {
         0
+    }
+
+    /// The robot's newest self-localization (team frame), when its program reads it.
+    fn localization(&self) -> Option<Localization> {
+        None
     }
 }
