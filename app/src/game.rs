@@ -101,7 +101,7 @@ impl Robots {
     pub fn new(config: &SimConfig, teams: &[TeamName], seed: u64, bus: BusMode, home: usize) -> Result<Robots, String> {
         Ok(Robots {
             seats: seats(config, teams, seed, bus)?,
-            vision: VisionMode::default().source(),
+            vision: VisionMode::default().source(seed),
             network: SimNetwork::new(&config.network, config.dt, seed, home, teams.len() - home),
             packet: None,
         })
@@ -119,6 +119,11 @@ impl Robots {
         for (i, seat) in self.seats.iter_mut().enumerate() {
             commands[i] = seat.brain.think(&mut hw, i, seat.trace.as_mut());
         }
+    }
+
+    /// Takes the robots' percepts from `vision` (for a match with `seed`).
+    pub fn set_vision(&mut self, vision: VisionMode, seed: u64) {
+        self.vision = vision.source(seed);
     }
 
     /// Starts recording robot `robot`'s program (the newest `ticks` ticks are kept).
@@ -162,7 +167,7 @@ pub fn play(
     let mut world = World::new(&config, options.seed, n, n).map_err(|e| e.to_string())?;
     let teams: Vec<TeamName> = (0..2 * n).map(|i| if i < n { home } else { away }).collect();
     let mut robots = Robots::new(&config, &teams, options.seed, options.bus, n)?;
-    robots.vision = options.vision.source();
+    robots.set_vision(options.vision, options.seed);
     let names = [home.name(), away.name()];
     let mut world_trace = None;
     if let Some(tap) = &options.record {
@@ -331,6 +336,18 @@ pub fn penalty(
     seed: u64,
     bus: BusMode,
 ) -> Result<PenaltyResult, String> {
+    penalty_with_vision(config, striker, keeper, seed, bus, VisionMode::Simulated)
+}
+
+/// [`penalty`] with the robots' percepts from `vision`.
+pub fn penalty_with_vision(
+    config: &SimConfig,
+    striker: TeamName,
+    keeper: TeamName,
+    seed: u64,
+    bus: BusMode,
+    vision: VisionMode,
+) -> Result<PenaltyResult, String> {
     config.validate().map_err(|e| e.to_string())?;
     // The striker is a field player (number 2): its team's goalie (number 1) is taken off the
     // field for the shoot-out, as the other players are in a real one.
@@ -343,6 +360,7 @@ pub fn penalty(
     world.place_robot(1, nbh_runtime::Pose2::new(mark.x - 1.0, mark.y, 0.0));
     world.place_robot(2, nbh_runtime::Pose2::new(half_length - 0.1, 0.0, std::f64::consts::PI));
     let mut robots = Robots::new(config, &[striker, striker, keeper], seed, bus, 2)?;
+    robots.set_vision(vision, seed);
     let mut commands = [RobotCommand::default(); 3];
     let ticks = (PENALTY_SECONDS / config.dt) as u64;
     let mut saved = false;

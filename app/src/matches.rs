@@ -49,8 +49,8 @@ pub struct MatchArgs {
     /// the Dynamixel bus master and emulator, byte by byte).
     #[arg(long, default_value = "direct", value_parser = BusMode::parse)]
     bus: BusMode,
-    /// Percepts from the simulator's camera model (`simulated`), or rendered images through the
-    /// vision pipeline (`pixels`, not available yet).
+    /// Percepts from the simulator's camera model (`simulated`), or camera images rendered from
+    /// the world and run through the vision pipeline (`pixels`, 32 frames per second per robot).
     #[arg(long, default_value = "simulated", value_parser = VisionMode::parse)]
     vision: VisionMode,
 }

@@ -4,7 +4,7 @@
 use std::process::ExitCode;
 
 use clap::Args;
-use nbh_app::game::{BusMode, PenaltyResult, TeamName, penalty};
+use nbh_app::game::{BusMode, PenaltyResult, TeamName, VisionMode, penalty_with_vision};
 use nbh_sim::SimConfig;
 
 #[derive(Args)]
@@ -25,6 +25,10 @@ pub struct PenaltyArgs {
     /// the Dynamixel bus master and emulator, byte by byte).
     #[arg(long, default_value = "direct", value_parser = BusMode::parse)]
     bus: BusMode,
+    /// Percepts from the simulator's camera model (`simulated`), or camera images rendered from
+    /// the world and run through the vision pipeline (`pixels`).
+    #[arg(long, default_value = "simulated", value_parser = VisionMode::parse)]
+    vision: VisionMode,
 }
 
 pub fn run(args: PenaltyArgs) -> ExitCode {
@@ -37,7 +41,7 @@ pub fn run(args: PenaltyArgs) -> ExitCode {
     let config = SimConfig::kid_size();
     let mut scored = 0;
     for k in 0..args.kicks {
-        match penalty(&config, home, away, args.seed.wrapping_add(k as u64), bus) {
+        match penalty_with_vision(&config, home, away, args.seed.wrapping_add(k as u64), bus, args.vision) {
             Ok(result) => {
                 if result == PenaltyResult::Scored {
                     scored += 1;

@@ -35,6 +35,10 @@ pub struct TournamentArgs {
     /// the Dynamixel bus master and emulator, byte by byte).
     #[arg(long, default_value = "direct", value_parser = BusMode::parse)]
     bus: BusMode,
+    /// Percepts from the simulator's camera model (`simulated`), or camera images rendered from
+    /// the world and run through the vision pipeline (`pixels`).
+    #[arg(long, default_value = "simulated", value_parser = VisionMode::parse)]
+    vision: VisionMode,
 }
 
 /// Student's t quantile for a two-sided 95 % interval (normal beyond 30 degrees of freedom).
@@ -65,7 +69,7 @@ pub fn run(args: TournamentArgs) -> ExitCode {
         realtime: false,
         record: None,
         bus,
-        vision: VisionMode::Simulated,
+        vision: args.vision,
     };
     // Each game: (index, A's goals, B's goals, outcome seen from A).
     let results: Vec<Result<(usize, MatchOutcome, bool), String>> = std::thread::scope(|scope| {

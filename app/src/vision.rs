@@ -5,6 +5,8 @@
 //!   (boxes and labels, like the paper's Fig. 3).
 //! - `calibrate --image IMG --region CLASS:x0,y0,x1,y1 ... -o CALIB.toml`: fits the colour
 //!   classes to the pixels of marked rectangles; each `--region` marks the `--image` before it.
+//! - `render --seed S --robot R --camera C [--tick T] -o FRAME.png|.yuv`: a camera frame of a
+//!   seeded match, as `--vision pixels` renders it (`render.rs`).
 //!
 //! Exit codes: 0 success; 1 an output could not be written; 2 bad arguments or bad input (an
 //! image or calibration that cannot be read, a region outside its image). Outputs are written
@@ -24,6 +26,8 @@ use nbh_vision::frame::{HEIGHT, WIDTH};
 use nbh_vision::pipeline::Pipeline;
 use serde_json::{Value, json};
 
+mod render;
+
 #[derive(Args)]
 pub struct VisionArgs {
     #[command(subcommand)]
@@ -36,6 +40,8 @@ enum VisionCommand {
     Detect(DetectArgs),
     /// Fit a colour calibration to marked regions of sample images.
     Calibrate(CalibrateArgs),
+    /// Render a camera frame of a seeded match (as `--vision pixels` sees it).
+    Render(render::RenderArgs),
 }
 
 #[derive(Args)]
@@ -73,6 +79,7 @@ pub fn run(args: VisionArgs) -> ExitCode {
     let result = match args.command {
         VisionCommand::Detect(a) => detect(&a),
         VisionCommand::Calibrate(a) => calibrate(&a),
+        VisionCommand::Render(a) => render::render(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

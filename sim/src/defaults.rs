@@ -1,30 +1,82 @@
 //! The documented defaults of every [`crate::config`] section (the tables of docs/sim.md).
 //!
-//! Guarantees: these values are the ones docs/sim.md lists; the motion durations equal those of
-//! the `nbh_hal` motions at the 12 ms base period (tested in `tests/config.rs`).
+//! Guarantees: these values are the ones docs/sim.md lists (the field's for each preset); the
+//! motion durations equal those of the `nbh_hal` motions at the 12 ms base period (tested in
+//! `tests/config.rs`).
 
 use std::f64::consts::PI;
 
 use crate::config::{
-    BallConfig, CameraConfig, ContactConfig, DiveConfig, FieldConfig, GameConfig, ImuConfig, KickConfig, NetworkConfig,
-    RobotConfig,
+    BallConfig, CameraConfig, ConfigError, ContactConfig, DiveConfig, FieldConfig, FieldPreset, GameConfig, ImuConfig,
+    KickConfig, NetworkConfig, RobotConfig,
 };
+use crate::field::End;
 
 impl Default for FieldConfig {
     fn default() -> Self {
-        FieldConfig {
-            length: 9.0,
-            width: 6.0,
-            border: 1.0,
-            goal_width: 2.6,
-            goal_depth: 0.6,
-            post_radius: 0.05,
-            penalty_mark_distance: 1.5,
-            centre_circle_diameter: 1.5,
-            corner_poles: true,
-            pole_radius: 0.05,
-            obstacles: Vec::new(),
+        FieldConfig::preset(FieldPreset::default())
+    }
+}
+
+impl FieldConfig {
+    /// The field of `preset` (the tables of docs/sim.md, where the paper's values are sourced).
+    pub fn preset(preset: FieldPreset) -> FieldConfig {
+        match preset {
+            FieldPreset::Kidsize2007 => FieldConfig {
+                preset,
+                length: 6.0,
+                width: 4.0,
+                border: 0.7,
+                goal_width: 1.5,
+                goal_depth: 0.5,
+                goal_height: 0.9,
+                goal_wall_height: 0.4,
+                post_radius: 0.05,
+                penalty_mark_distance: 1.5,
+                centre_circle_diameter: 1.2,
+                line_width: 0.05,
+                mark_size: 0.1,
+                yellow_goal: End::NegativeX,
+                corner_poles: false,
+                pole_radius: 0.05,
+                landmark_poles: true,
+                landmark_pole_radius: 0.1,
+                landmark_pole_segment: 0.2,
+                landmark_pole_offset: 0.4,
+                obstacles: Vec::new(),
+            },
+            FieldPreset::Hl9x6 => FieldConfig {
+                preset,
+                length: 9.0,
+                width: 6.0,
+                border: 1.0,
+                goal_width: 2.6,
+                goal_depth: 0.6,
+                goal_height: 0.9,
+                goal_wall_height: 0.0,
+                post_radius: 0.05,
+                penalty_mark_distance: 1.5,
+                centre_circle_diameter: 1.5,
+                line_width: 0.05,
+                mark_size: 0.1,
+                yellow_goal: End::NegativeX,
+                corner_poles: true,
+                pole_radius: 0.05,
+                landmark_poles: false,
+                landmark_pole_radius: 0.1,
+                landmark_pole_segment: 0.2,
+                landmark_pole_offset: 0.4,
+                obstacles: Vec::new(),
+            },
         }
+    }
+
+    /// This field with the keys of a `[field]` TOML table (already known to parse) put over it.
+    pub(crate) fn overlaid(&self, given: toml::Table) -> Result<FieldConfig, ConfigError> {
+        let fail = |e: String| ConfigError::Parse(format!("field: {e}"));
+        let mut table = toml::Table::try_from(self).map_err(|e| fail(e.to_string()))?;
+        table.extend(given);
+        toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| fail(e.to_string()))
     }
 }
 

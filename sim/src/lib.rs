@@ -1,6 +1,7 @@
 //! nbh's deterministic 2D soccer simulator: the world a match is played in.
 //!
-//! - [`config`]: every parameter, TOML, documented defaults ([`SimConfig::kid_size`], [`SimConfig::small`]).
+//! - [`config`]: every parameter, TOML, documented defaults and the field presets
+//!   ([`SimConfig::kid_size`], the paper's 6 m × 4 m field; [`SimConfig::hl9x6`]).
 //! - [`field`]: field geometry and line judgements.
 //! - [`world`]: [`World`], stepped once per base period with one [`RobotCommand`] per robot.
 //! - [`sensors`]: [`Percepts`] of the three cameras and the [`ImuReading`].
@@ -19,7 +20,7 @@ pub mod rng;
 pub mod sensors;
 pub mod world;
 
-pub use config::{ConfigError, SimConfig};
+pub use config::{ConfigError, FieldPreset, SimConfig};
 pub use gamecontroller::{Game, GameState, Packet, StatusMessage, Team};
 pub use network::SimNetwork;
 pub use sensors::{ImuReading, Percept, Percepts};

@@ -1,6 +1,9 @@
 //! Simulated sensors: the IMU and the percepts of three cameras, in the robot frame (x forward,
 //! y left, origin between the feet), as a vision system would deliver them.
 //!
+//! Objects: the ball, the goals and their posts, the penalty and centre marks, the corner and
+//! landmark poles (by the field's order), and the nearest obstacle (robots, obstacle poles).
+//!
 //! Cameras: yaws 0°, ±120° relative to the trunk (turned by the gaze), 140° × 90° each. An
 //! object is seen only if it lies within a camera's horizontal field of view, beyond the nearest
 //! ground distance the vertical field of view allows (`height / tan(tilt + vfov/2)`), within its
@@ -51,6 +54,9 @@ pub struct Percepts {
     pub markers: [Percept; 3],
     /// Corner poles in field order (−x−y, −x+y, +x−y, +x+y); zero-confidence when the field has none.
     pub corner_poles: [Percept; 4],
+    /// Landmark poles in field order: the one at −y, then the one at +y (`Field::landmarks`, whose
+    /// `outer` gives each one's colour order); zero-confidence when the field has none.
+    pub landmark_poles: [Percept; 2],
 }
 
 /// One IMU sample.
@@ -118,17 +124,20 @@ impl World {
         for (k, m) in markers.iter().enumerate() {
             out.markers[k] = self.sense(robot, &view, *m, obstacle_range);
         }
-        let corners = if self.config.field.corner_poles { 4 } else { 0 };
-        for k in 0..corners {
+        for k in 0..self.field.corner_count {
             let p = self.field.poles[k].pos;
             out.corner_poles[k] = self.sense(robot, &view, p, landmark);
+        }
+        for k in 0..self.field.landmarks.len() {
+            let p = self.field.landmarks[k].pole.pos;
+            out.landmark_poles[k] = self.sense(robot, &view, p, landmark);
         }
 
         // The nearest obstacle: other robots on the field and obstacle poles.
         let mut nearest: Option<(f64, Vec2)> = None;
         let candidates = self.robots.iter().enumerate().filter(|&(j, o)| j != robot && o.state.activity.on_field());
         let robots = candidates.map(|(_, o)| o.state.pose.position());
-        let poles = self.field.poles[corners..].iter().map(|p| p.pos);
+        let poles = self.field.obstacle_poles().iter().map(|p| p.pos);
         for p in robots.chain(poles) {
             let d = (p - view.pos).norm();
             if nearest.is_none_or(|(best, _)| d < best) {

@@ -2,23 +2,72 @@
 //! `nbh_hal` motions.
 
 use nbh_hal::body::{GetupMotion, GoalieMotion, GoalieMotions, KickMotion, Posture, Side};
-use nbh_sim::config::ConfigError;
+use nbh_sim::config::{ConfigError, FieldPreset};
+use nbh_sim::field::{End, GoalColour};
 use nbh_sim::{SimConfig, World};
 
 #[test]
-fn kid_size_defaults_are_the_current_rules() {
+fn the_default_field_is_the_papers_and_hl9x6_the_current_one() {
     let c = SimConfig::kid_size();
     let f = &c.field;
-    assert_eq!(
-        (f.length, f.width, f.goal_width, f.penalty_mark_distance, f.centre_circle_diameter),
-        (9.0, 6.0, 2.6, 1.5, 1.5)
-    );
+    assert_eq!(f.preset, FieldPreset::Kidsize2007);
+    assert_eq!((f.length, f.width, f.border, f.goal_width, f.goal_depth), (6.0, 4.0, 0.7, 1.5, 0.5));
+    assert_eq!((f.goal_height, f.goal_wall_height, f.yellow_goal), (0.9, 0.4, End::NegativeX));
+    assert!(f.landmark_poles && !f.corner_poles);
+    assert_eq!((f.landmark_pole_radius, f.landmark_pole_segment, f.landmark_pole_offset), (0.1, 0.2, 0.4));
     assert_eq!(c.dt, 0.012);
     assert_eq!(SimConfig::default(), c);
-    let s = SimConfig::small();
-    assert!(s.field.length < f.length && s.field.width < f.width);
-    s.validate().unwrap();
+    let h = SimConfig::hl9x6();
+    let g = &h.field;
+    assert_eq!(
+        (g.length, g.width, g.goal_width, g.penalty_mark_distance, g.centre_circle_diameter),
+        (9.0, 6.0, 2.6, 1.5, 1.5)
+    );
+    assert!(g.corner_poles && !g.landmark_poles && g.goal_wall_height == 0.0);
+    assert_eq!((&h.ball, &h.camera, &h.game), (&c.ball, &c.camera, &c.game), "only the field differs");
+    h.validate().unwrap();
     c.validate().unwrap();
+}
+
+#[test]
+fn the_paper_field_has_two_landmark_poles_in_the_goals_colours() {
+    let world = World::new(&SimConfig::kid_size(), 1, 1, 1).unwrap();
+    let field = world.field();
+    assert_eq!(field.goal_colour(End::NegativeX), GoalColour::Yellow);
+    assert_eq!(field.goal_colour(End::PositiveX), GoalColour::Blue);
+    // Field order: −y, then +y; seen from the field, the +y pole has the −x (yellow) goal on its left.
+    let poles: Vec<_> = field.landmarks.iter().map(|l| (l.pole.pos.x, l.pole.pos.y, l.outer)).collect();
+    assert_eq!(poles, [(0.0, -2.4, GoalColour::Blue), (0.0, 2.4, GoalColour::Yellow)]);
+    assert!(field.corner_poles().is_empty() && field.obstacle_poles().is_empty());
+    assert_eq!(field.poles.len(), 2, "the landmark poles are physical: the ball bounces off them");
+    // A blue goal at −x swaps the poles' colour orders.
+    let swapped = SimConfig::from_toml("[field]\nyellow_goal = \"positive_x\"\n").unwrap();
+    let world = World::new(&swapped, 1, 1, 1).unwrap();
+    assert_eq!(world.field().goal_colour(End::NegativeX), GoalColour::Blue);
+    assert_eq!(world.field().landmarks[1].outer, GoalColour::Blue);
+}
+
+#[test]
+fn a_preset_gives_the_field_keys_a_file_leaves_out() {
+    let h = SimConfig::from_toml("[field]\npreset = \"hl9x6\"\n").unwrap();
+    assert_eq!(h, SimConfig::hl9x6());
+    let mixed =
+        SimConfig::from_toml("[field]\npreset = \"hl9x6\"\ngoal_width = 2.0\n[ball]\nfriction = 1.0\n").unwrap();
+    assert_eq!((mixed.field.length, mixed.field.goal_width, mixed.ball.friction), (9.0, 2.0, 1.0));
+    assert!(mixed.field.corner_poles);
+    let paper = SimConfig::from_toml("[field]\npreset = \"kidsize2007\"\nlength = 7.0\n").unwrap();
+    assert_eq!((paper.field.length, paper.field.width), (7.0, 4.0));
+    let e = SimConfig::from_toml("[field]\npreset = \"spl\"\n").unwrap_err().to_string();
+    assert!(e.contains("preset") && e.contains("kidsize2007") && e.contains("hl9x6"), "{e}");
+    let e = SimConfig::from_toml("[field]\nyellow_goal = \"left\"\n").unwrap_err().to_string();
+    assert!(e.contains("yellow_goal") && e.contains("negative_x"), "{e}");
+    assert_eq!(FieldPreset::parse("hl9x6"), Ok(FieldPreset::Hl9x6));
+    assert!(FieldPreset::parse("x").unwrap_err().contains("kidsize2007"));
+    // The keys left out come from the file's preset: its 2.6 m goal does not fit a 2.5 m wide
+    // field, the default's 1.5 m goal does.
+    let e = SimConfig::from_toml("[field]\npreset = \"hl9x6\"\nwidth = 2.5\n").unwrap_err().to_string();
+    assert!(e.contains("field.goal_width"), "{e}");
+    assert_eq!(SimConfig::from_toml("[field]\nwidth = 2.5\n").unwrap().field.goal_width, 1.5);
 }
 
 #[test]
@@ -40,8 +89,9 @@ fn motion_durations_match_the_hal_motions() {
 
 #[test]
 fn toml_round_trips_and_missing_keys_take_defaults() {
-    let c = SimConfig::small();
-    assert_eq!(SimConfig::from_toml(&c.to_toml()), Ok(c));
+    for c in [SimConfig::kid_size(), SimConfig::hl9x6()] {
+        assert_eq!(SimConfig::from_toml(&c.to_toml()), Ok(c));
+    }
     let partial = SimConfig::from_toml("[ball]\nfriction = 1.5\n[field]\nobstacles = [[1.0, 0.5]]\n").unwrap();
     assert_eq!(partial.ball.friction, 1.5);
     assert_eq!(partial.field.obstacles, vec![[1.0, 0.5]]);
@@ -90,14 +140,14 @@ fn rejected(toml: &str) -> String {
 #[test]
 fn a_replace_inset_beyond_half_the_field_is_refused_before_clamp_panics() {
     let e = rejected("[ball]\nreplace_inset = 5.0\n");
-    assert!(e.contains("`ball.replace_inset` = 5 must be below half the field width (3 m)"), "{e}");
+    assert!(e.contains("`ball.replace_inset` = 5 must be below half the field width (2 m)"), "{e}");
     assert!(e.contains("`field.width`"), "names the other key: {e}");
-    // On the small field (4 m wide) the limit is 2 m.
-    let mut c = SimConfig::small();
-    c.ball.replace_inset = 1.9;
+    // On the 9 m × 6 m field the limit is 3 m.
+    let mut c = SimConfig::hl9x6();
+    c.ball.replace_inset = 2.9;
     c.validate().unwrap();
-    c.ball.replace_inset = 2.0;
-    assert!(World::new(&c, 0, 1, 1).unwrap_err().to_string().contains("below half the field width (2 m)"));
+    c.ball.replace_inset = 3.0;
+    assert!(World::new(&c, 0, 1, 1).unwrap_err().to_string().contains("below half the field width (3 m)"));
     // A narrow, short field: the length limits it.
     let e = rejected(
         "[field]\nlength = 2.0\nwidth = 2.0\ncentre_circle_diameter = 0.5\npenalty_mark_distance = 0.5\ngoal_width = 1.0\n[ball]\nreplace_inset = 1.0\n",
@@ -142,9 +192,9 @@ fn huge_radii_and_noise_are_refused() {
         let e = rejected(toml);
         assert!(e.contains(&format!("`{key}` = ")) && e.contains("is outside its range ["), "{toml}: {e}");
     }
-    // Radii in range can still not fit together: a 1 m robot holds the ball beyond its kick's reach.
-    let e = rejected("[robot]\nradius = 1.0\n");
-    assert!(e.contains("`kick.reach` = 0.32 must be more than `robot.radius` + `ball.radius` (1.075 m)"), "{e}");
+    // Radii in range can still not fit together: a 0.3 m robot holds the ball beyond its kick's reach.
+    let e = rejected("[robot]\nradius = 0.3\n");
+    assert!(e.contains("`kick.reach` = 0.32 must be more than `robot.radius` + `ball.radius` (0.375 m)"), "{e}");
 }
 
 #[test]
@@ -164,7 +214,7 @@ fn errors_give_key_value_range_and_what_to_do() {
     let e = rejected(&format!("[field]\nobstacles = [{}]\n", many.join(", ")));
     assert!(e.contains("`field.obstacles` = a list of 17 poles is outside its range [0, 16] poles"), "{e}");
     let e = rejected("[field]\nobstacles = [[1.0, 0.5], [5.0, 0.0]]\n");
-    assert!(e.contains("`field.obstacles` = [5, 0] (entry 1) must be inside the field lines (|x| ≤ 4.5 m"), "{e}");
+    assert!(e.contains("`field.obstacles` = [5, 0] (entry 1) must be inside the field lines (|x| ≤ 3 m"), "{e}");
     let e = rejected("[kick]\nreach = 0.15\n");
     assert!(e.contains("change `kick.reach` or `robot.radius` or `ball.radius`"), "{e}");
 }
@@ -222,12 +272,17 @@ fn every_constraint_is_checked_and_names_its_keys() {
         ("[field]\npenalty_mark_distance = 4.5\n", "`field.penalty_mark_distance` < `field.length` / 2"),
         ("[field]\nlength = 30.0\ncentre_circle_diameter = 6.0\n", "`field.centre_circle_diameter` < `field.width`"),
         (
-            "[field]\ncentre_circle_diameter = 4.5\n",
+            "[field]\ncentre_circle_diameter = 3.0\n",
             "`field.centre_circle_diameter` / 2 + `robot.radius` ≤ `field.length` / 4",
         ),
         (
             "[field]\nobstacles = [[0.0, 3.5]]\n",
             "every `field.obstacles` entry [x, y] lies within ±`field.length` / 2 in x and ±`field.width` / 2 in y",
+        ),
+        ("[field]\ngoal_wall_height = 1.0\n", "`field.goal_wall_height` ≤ `field.goal_height`"),
+        (
+            "[field]\nlandmark_pole_offset = 0.65\n",
+            "with `field.landmark_poles`, `field.landmark_pole_offset` + `field.landmark_pole_radius` ≤ `field.border`",
         ),
         ("[game]\nleave_margin = 1.0\n", "`game.leave_margin` < `field.border`"),
         (
@@ -294,8 +349,12 @@ fn docs_list_the_same_ranges_units_and_defaults_as_the_code() {
         let key = row[0].trim_matches('`');
         seen.push(key.to_string());
         let (default, min, max, unit) = (&row[1], &row[2], &row[3], &row[4]);
+        let not_a_number = |text: &str| assert_eq!((default.as_str(), min.as_str(), max.as_str()), (text, "–", "–"));
         match key {
-            "field.corner_poles" => assert_eq!((default.as_str(), min.as_str(), max.as_str()), ("true", "–", "–")),
+            "field.preset" => not_a_number("\"kidsize2007\""),
+            "field.yellow_goal" => not_a_number("\"negative_x\""),
+            "field.corner_poles" => not_a_number("false"),
+            "field.landmark_poles" => not_a_number("true"),
             "field.obstacles" => {
                 assert!(defaults.field.obstacles.is_empty() && default == "[]");
                 assert_eq!(
@@ -318,7 +377,10 @@ fn docs_list_the_same_ranges_units_and_defaults_as_the_code() {
         }
     }
     let mut expected: Vec<String> = BOUNDS.iter().map(|b| b.key.to_string()).collect();
-    expected.extend(["field.corner_poles".into(), "field.obstacles".into()]);
+    expected.extend(
+        ["field.preset", "field.yellow_goal", "field.corner_poles", "field.landmark_poles", "field.obstacles"]
+            .map(String::from),
+    );
     let (mut a, mut b) = (seen.clone(), expected);
     a.sort();
     b.sort();

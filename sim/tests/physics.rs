@@ -119,7 +119,8 @@ fn ball_bounces_off_a_post() {
 fn ball_into_the_goal_scores_and_restarts_with_ready() {
     let c = quiet();
     let mut w = playing(&c, 0, 0);
-    w.place_ball(Vec2::new(3.8, 0.0), Vec2::new(3.0, 0.0));
+    let hl = w.field().half_length;
+    w.place_ball(Vec2::new(hl - 0.7, 0.0), Vec2::new(3.0, 0.0));
     let mut goal = false;
     for _ in 0..100 {
         goal |= w.step(&[]).iter().any(|e| *e == Event::Goal { team: nbh_sim::Team::Home });
@@ -135,7 +136,8 @@ fn ball_into_the_goal_scores_and_restarts_with_ready() {
 fn ball_over_the_touch_line_is_placed_back() {
     let c = quiet();
     let mut w = playing(&c, 0, 0);
-    w.place_ball(Vec2::new(1.0, 2.8), Vec2::new(0.0, 1.5));
+    let hw = w.field().half_width;
+    w.place_ball(Vec2::new(1.0, hw - 0.2), Vec2::new(0.0, 1.5));
     let mut out = None;
     for _ in 0..200 {
         for e in w.step(&[]).iter() {
@@ -145,7 +147,7 @@ fn ball_over_the_touch_line_is_placed_back() {
         }
     }
     let placed = out.expect("ball out");
-    assert!((placed.y - (3.0 - c.ball.replace_inset)).abs() < 1e-9);
+    assert!((placed.y - (hw - c.ball.replace_inset)).abs() < 1e-9);
     assert!(w.field().inside(w.ball().pos, 0.0));
 }
 
@@ -208,8 +210,9 @@ fn a_diving_goalie_blocks_a_shot_and_then_gets_up() {
     let c = quiet();
     let mut w = playing(&c, 1, 0);
     // Goalie on its goal line facing the field; a shot comes at its left.
-    w.place_robot(0, Pose2::new(-4.3, 0.0, 0.0));
-    w.place_ball(Vec2::new(-2.0, 0.4), Vec2::new(-3.0, 0.0));
+    let hl = w.field().half_length;
+    w.place_robot(0, Pose2::new(-hl + 0.2, 0.0, 0.0));
+    w.place_ball(Vec2::new(-hl + 2.5, 0.4), Vec2::new(-3.0, 0.0));
     let dive = RobotCommand { dive: Some(Dive::Left), ..Default::default() };
     let mut blocked = false;
     let mut up = None;
@@ -330,9 +333,12 @@ fn a_ball_the_defenders_put_over_their_goal_line_gives_a_corner() {
     let c = quiet();
     let mut w = playing(&c, 1, 0);
     // The home defender (robot 0) kicks the ball over its own goal line, beside the goal.
-    w.place_robot(0, Pose2::new(-3.0, 2.0, std::f64::consts::PI));
+    let (hl, hw) = (w.field().half_length, w.field().half_width);
+    let (x, y) = (-hl + 1.5, hw - 0.8);
+    assert!(y > w.field().half_goal_width + 0.2, "beside the goal");
+    w.place_robot(0, Pose2::new(x, y, std::f64::consts::PI));
     // Facing −x, the left foot is at −y.
-    w.place_ball(Vec2::new(-3.0 - 0.21, 2.0 - c.kick.foot_offset), Vec2::zeros());
+    w.place_ball(Vec2::new(x - 0.21, y - c.kick.foot_offset), Vec2::zeros());
     let kick = Some(Kick { leg: Side::Left, strength: 1.0, yaw: 0.0 });
     w.step(&[RobotCommand { kick, ..Default::default() }]);
     let mut placed = None;
@@ -344,7 +350,7 @@ fn a_ball_the_defenders_put_over_their_goal_line_gives_a_corner() {
         }
     }
     let p = placed.expect("out");
-    let corner = Vec2::new(-(4.5 - c.ball.replace_inset), 3.0 - c.ball.replace_inset);
+    let corner = Vec2::new(-(hl - c.ball.replace_inset), hw - c.ball.replace_inset);
     assert!((p - corner).norm() < 1e-9, "{p:?}");
 }
 

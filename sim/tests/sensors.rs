@@ -83,12 +83,33 @@ fn another_robot_hides_the_ball_and_is_the_obstacle() {
 fn goals_and_posts_are_identified_for_the_team() {
     let c = exact();
     let mut w = world(&c, 1);
+    let hl = w.field().half_length;
     let p = w.percepts(0);
-    assert!((p.opponent_goal.pos - Vec2::new(4.5, 0.0)).norm() < 1e-9);
-    assert!((p.own_goal.pos - Vec2::new(-4.5, 0.0)).norm() < 1e-9);
+    assert!((p.opponent_goal.pos - Vec2::new(hl, 0.0)).norm() < 1e-9);
+    assert!((p.own_goal.pos - Vec2::new(-hl, 0.0)).norm() < 1e-9);
     // Opponent goal's left post, seen by its defender, is on our right.
     assert!(p.goalposts[2].pos.y < 0.0 && p.goalposts[3].pos.y > 0.0);
     assert!(p.markers[1].conf == 0.0, "the centre mark is under the robot");
+}
+
+#[test]
+fn landmark_poles_are_seen_in_field_order_and_corner_poles_only_where_they_stand() {
+    let c = exact();
+    let mut w = world(&c, 1);
+    // At the centre mark facing +x: the pole at −y is on the right, the one at +y on the left.
+    let y = w.field().half_width + c.field.landmark_pole_offset;
+    let p = w.percepts(0);
+    assert!((p.landmark_poles[0].pos - Vec2::new(0.0, -y)).norm() < 1e-9, "{:?}", p.landmark_poles);
+    assert!((p.landmark_poles[1].pos - Vec2::new(0.0, y)).norm() < 1e-9);
+    assert!(p.landmark_poles.iter().all(|l| l.conf > 0.5));
+    assert!(p.corner_poles.iter().all(|k| k.conf == 0.0), "the paper's field has no corner poles");
+    let mut h = SimConfig::hl9x6();
+    h.camera = c.camera.clone();
+    let mut w = World::new(&h, 1, 1, 0).unwrap();
+    w.place_robot(0, nbh_runtime::Pose2::new(0.0, 0.0, 0.0));
+    let p = w.percepts(0);
+    assert!(p.landmark_poles.iter().all(|l| l.conf == 0.0));
+    assert!((p.corner_poles[3].pos - Vec2::new(4.5, 3.0)).norm() < 1e-9, "{:?}", p.corner_poles);
 }
 
 #[test]

@@ -65,7 +65,8 @@ fn a_goal_into_the_positive_x_goal_counts_for_the_team_attacking_it() {
     let mut w = World::new(&c, 2, 0, 0).unwrap();
     to_second_half(&mut w, &[]);
     w.set_game_state(GameState::Playing);
-    w.place_ball(Vec2::new(3.8, 0.0), Vec2::new(3.0, 0.0));
+    let hl = w.field().half_length;
+    w.place_ball(Vec2::new(hl - 0.7, 0.0), Vec2::new(3.0, 0.0));
     let mut goals = Vec::new();
     for _ in 0..100 {
         for e in w.step(&[]).iter() {
@@ -92,19 +93,20 @@ fn own_and_opponent_goal_percepts_flip_at_half_time() {
         w.place_robot(0, Pose2::new(0.0, 0.0, 0.0));
         w.percepts(0)
     };
+    let hl = w.field().half_length;
     let p = look(&mut w);
-    assert!((p.own_goal.pos - Vec2::new(-4.5, 0.0)).norm() < 1e-9);
-    assert!((p.opponent_goal.pos - Vec2::new(4.5, 0.0)).norm() < 1e-9);
+    assert!((p.own_goal.pos - Vec2::new(-hl, 0.0)).norm() < 1e-9);
+    assert!((p.opponent_goal.pos - Vec2::new(hl, 0.0)).norm() < 1e-9);
     let first_marks = p.markers;
     to_second_half(&mut w, &[]);
     let p = look(&mut w);
-    assert!((p.own_goal.pos - Vec2::new(4.5, 0.0)).norm() < 1e-9, "{:?}", p.own_goal);
-    assert!((p.opponent_goal.pos - Vec2::new(-4.5, 0.0)).norm() < 1e-9);
+    assert!((p.own_goal.pos - Vec2::new(hl, 0.0)).norm() < 1e-9, "{:?}", p.own_goal);
+    assert!((p.opponent_goal.pos - Vec2::new(-hl, 0.0)).norm() < 1e-9);
     assert!((p.markers[0].pos - first_marks[2].pos).norm() < 1e-9, "own penalty mark is now at +x");
     // The posts of the goal the robot defends, left and right as seen by their defender: facing
     // the goal from the centre, the defender's left post is on the robot's right.
     assert!(p.goalposts[0].pos.y < 0.0 && p.goalposts[1].pos.y > 0.0);
-    assert!(p.goalposts[0].pos.x > 4.0 && p.goalposts[2].pos.x < -4.0);
+    assert!(p.goalposts[0].pos.x > hl - 0.5 && p.goalposts[2].pos.x < 0.5 - hl);
 }
 
 #[test]

@@ -9,7 +9,9 @@
 //! - [`camera`]: the fisheye lens, mounts, attitude; pixel ↔ ray ↔ ground point.
 //! - [`fusion`]: one percept per object from the three cameras; [`track`]: the ball filter.
 //! - [`calibrate`]: colour classes fitted to sample pixels; [`io`], [`annotate`]: files and pictures.
-//! - [`synth`]: synthetic frames with known ground truth (tests, benchmarks).
+//! - [`render`]: the fast camera renderer (scene, lighting, noise, motion blur) for the simulator.
+//! - [`synth`]: synthetic frames with known ground truth (tests, benchmarks), the renderer's
+//!   per-pixel reference.
 
 pub mod annotate;
 pub mod bounded;
@@ -21,6 +23,7 @@ pub mod frame;
 pub mod fusion;
 pub mod io;
 pub mod pipeline;
+pub mod render;
 pub mod segment;
 pub mod synth;
 pub mod track;

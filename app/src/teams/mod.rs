@@ -8,6 +8,7 @@
 
 mod interface;
 mod message;
+pub mod pixels;
 mod servos;
 
 use nbh_runtime::robot::TeamProgram;
@@ -16,6 +17,7 @@ use nbh_sim::{Packet, Percepts, RobotCommand, SimNetwork, World};
 
 pub use interface::{InterfaceBrain, LocalizationStandIn};
 pub use message::{MESSAGE_SIZE, TeamMessage};
+pub use pixels::PixelVision;
 pub use servos::{BusMode, ServoBank, ServoReading};
 
 /// A team that can play: a program directory of `behaviors/programs/` written against the robot
@@ -79,29 +81,30 @@ impl Vision for CameraModel {
     }
 }
 
-/// `--vision`: the simulator's camera model, or rendered camera images run through the vision
-/// pipeline (`pixels`, which arrives with the vision work; until then it is refused).
+/// `--vision`: the simulator's camera model (`simulated`), or camera images rendered from the
+/// world and run through the vision pipeline (`pixels`, [`PixelVision`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum VisionMode {
     #[default]
     Simulated,
+    Pixels,
 }
 
 impl VisionMode {
     pub fn parse(text: &str) -> Result<VisionMode, String> {
         match text {
             "simulated" => Ok(VisionMode::Simulated),
-            "pixels" => Err("`--vision pixels` (rendered camera images through the vision pipeline) is not available \
-                             yet: it comes with the vision pipeline; use `--vision simulated`"
-                .into()),
-            _ => Err(format!("unknown vision mode `{text}`; use `simulated`")),
+            "pixels" => Ok(VisionMode::Pixels),
+            _ => Err(format!("unknown vision mode `{text}`; use `simulated` or `pixels`")),
         }
     }
 
-    /// The percept source of this mode.
-    pub fn source(self) -> Box<dyn Vision + Send> {
+    /// The percept source of this mode for a match with `seed` (the pixels' noise and lighting
+    /// derive from it).
+    pub fn source(self, seed: u64) -> Box<dyn Vision + Send> {
         match self {
             VisionMode::Simulated => Box::new(CameraModel),
+            VisionMode::Pixels => Box::new(PixelVision::new(seed)),
         }
     }
 }

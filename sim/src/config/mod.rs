@@ -7,9 +7,11 @@
 //! can overflow), there are at most [`MAX_OBSTACLES`] obstacles, and the values that must fit
 //! together do ([`RELATIONS`]). An unknown key, a wrong type, an out-of-range value or a conflict
 //! is a [`ConfigError`] that names the key, the value and what is allowed. A validated config
-//! never makes the world panic or produce non-finite poses (property-tested). Defaults are the
-//! RoboCup Humanoid KidSize field ([`SimConfig::kid_size`]); [`SimConfig::small`] is a 6 m × 4 m
-//! field like the one of the NimbRo 2007 paper.
+//! never makes the world panic or produce non-finite poses (property-tested). The defaults
+//! ([`SimConfig::kid_size`]) are the KidSize field of the NimbRo 2007 paper (6 m × 4 m, coloured
+//! goals with walls, two landmark poles); [`SimConfig::hl9x6`] is the 9 m × 6 m Humanoid League
+//! field. In TOML, `field.preset` (`"kidsize2007"` or `"hl9x6"`) chooses which of the two the
+//! field keys the file leaves out come from.
 //!
 //! - `bounds.rs`: the one table of ranges, which docs/sim.md repeats (tested).
 //! - `relations.rs`: the cross-field constraints, also listed in docs/sim.md (tested).
@@ -22,6 +24,8 @@ mod relations;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+
+use crate::field::End;
 
 pub use bounds::{BOUNDS, Bound, MAX_OBSTACLES};
 pub use error::ConfigError;
@@ -56,31 +60,83 @@ pub struct SimConfig {
     pub network: NetworkConfig,
 }
 
+/// Which field [`FieldConfig`] starts from; the keys a TOML file gives override it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FieldPreset {
+    /// The KidSize field of the NimbRo 2007 paper: 6 m × 4 m, goals of 1.5 m with 0.4 m walls,
+    /// the yellow goal at −x, two landmark poles at the ends of the centre line.
+    #[default]
+    Kidsize2007,
+    /// The Humanoid League's 9 m × 6 m field: goals of 2.6 m without walls, corner poles.
+    Hl9x6,
+}
+
+impl FieldPreset {
+    /// Every preset with its TOML name.
+    pub const ALL: [(FieldPreset, &'static str); 2] =
+        [(FieldPreset::Kidsize2007, "kidsize2007"), (FieldPreset::Hl9x6, "hl9x6")];
+
+    /// The TOML name (`kidsize2007`, `hl9x6`).
+    pub fn name(self) -> &'static str {
+        FieldPreset::ALL.iter().find(|(p, _)| *p == self).map_or("", |(_, n)| n)
+    }
+
+    /// The preset of a TOML name, or an error listing the names.
+    pub fn parse(name: &str) -> Result<FieldPreset, String> {
+        FieldPreset::ALL.iter().find(|(_, n)| *n == name).map(|(p, _)| *p).ok_or_else(|| {
+            format!("unknown field preset `{name}`; the presets are `kidsize2007` (the default) and `hl9x6`")
+        })
+    }
+}
+
 /// Field geometry. Lines are where the rules put them; goal posts stand on the goal line just
 /// outside the goal width (which is the inner distance between the posts).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FieldConfig {
+    /// The preset the field keys left out of a TOML file come from.
+    pub preset: FieldPreset,
     /// Touch line length (goal line to goal line), m.
     pub length: f64,
     /// Goal line length, m.
     pub width: f64,
-    /// Free strip around the lines that robots can walk on, m.
+    /// Free strip around the lines that robots can walk on (the carpet beyond the lines), m.
     pub border: f64,
     /// Inner distance between the goal posts, m.
     pub goal_width: f64,
     /// Depth of the goal behind the goal line, m.
     pub goal_depth: f64,
+    /// Height of the posts and the crossbar, m (the camera renderer draws them).
+    pub goal_height: f64,
+    /// Height of the goal's back and side walls, in the goal's colour, m (0: no walls).
+    pub goal_wall_height: f64,
     /// Radius of goal posts, m.
     pub post_radius: f64,
     /// Distance of each penalty mark from its goal line, m.
     pub penalty_mark_distance: f64,
     /// Diameter of the centre circle, m.
     pub centre_circle_diameter: f64,
+    /// Width of the white lines, m.
+    pub line_width: f64,
+    /// Side of the square centre and penalty marks, m.
+    pub mark_size: f64,
+    /// The end whose goal is yellow (the other one is blue).
+    pub yellow_goal: End,
     /// Corner poles stand at the four corners.
     pub corner_poles: bool,
     /// Radius of corner poles and obstacle poles, m.
     pub pole_radius: f64,
+    /// Two landmark poles stand beside the field at the ends of the centre line, each of three
+    /// segments: the lowest and the highest in the colour of the goal on the pole's left (seen
+    /// from the field), the middle one in the other goal's colour.
+    pub landmark_poles: bool,
+    /// Radius of the landmark poles, m.
+    pub landmark_pole_radius: f64,
+    /// Height of each of a landmark pole's three segments, m.
+    pub landmark_pole_segment: f64,
+    /// Distance of the landmark poles' centres outside the touch lines, m.
+    pub landmark_pole_offset: f64,
     /// Obstacle poles (technical challenges), field coordinates [x, y] in m.
     pub obstacles: Vec<[f64; 2]>,
 }
@@ -283,11 +339,23 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
-    /// The current RoboCup Humanoid KidSize field (9 m × 6 m) and the defaults of docs/sim.md.
+    /// The defaults of docs/sim.md: the KidSize field of the NimbRo 2007 paper
+    /// ([`FieldPreset::Kidsize2007`]).
     pub fn kid_size() -> SimConfig {
+        SimConfig::with_field(FieldPreset::Kidsize2007)
+    }
+
+    /// The Humanoid League's 9 m × 6 m field ([`FieldPreset::Hl9x6`]); every other parameter as
+    /// [`SimConfig::kid_size`].
+    pub fn hl9x6() -> SimConfig {
+        SimConfig::with_field(FieldPreset::Hl9x6)
+    }
+
+    /// The defaults with the field of `preset`.
+    pub fn with_field(preset: FieldPreset) -> SimConfig {
         SimConfig {
             dt: 0.012,
-            field: FieldConfig::default(),
+            field: FieldConfig::preset(preset),
             ball: BallConfig::default(),
             robot: RobotConfig::default(),
             kick: KickConfig::default(),
@@ -300,26 +368,18 @@ impl SimConfig {
         }
     }
 
-    /// A smaller field (6 m × 4 m, goals 1.5 m wide, the NimbRo 2007 paper's size), e.g. for
-    /// 2 v 2 and technical challenges; all other parameters as [`SimConfig::kid_size`].
-    pub fn small() -> SimConfig {
-        let mut config = SimConfig::kid_size();
-        config.field = FieldConfig {
-            length: 6.0,
-            width: 4.0,
-            border: 0.7,
-            goal_width: 1.5,
-            goal_depth: 0.5,
-            penalty_mark_distance: 1.5,
-            centre_circle_diameter: 1.2,
-            ..FieldConfig::default()
-        };
-        config
-    }
-
-    /// Parses a TOML document (missing keys take their defaults) and validates it.
+    /// Parses a TOML document (missing keys take their defaults, missing field keys those of
+    /// `field.preset`) and validates it.
     pub fn from_toml(text: &str) -> Result<SimConfig, ConfigError> {
-        let config: SimConfig = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        let parse = |e: toml::de::Error| ConfigError::Parse(e.to_string());
+        // Parsed straight from the text first, so that unknown keys and wrong types are reported
+        // with their line.
+        let mut config: SimConfig = toml::from_str(text).map_err(parse)?;
+        if config.field.preset != FieldPreset::default() {
+            let table: toml::Table = toml::from_str(text).map_err(parse)?;
+            let given = table.get("field").and_then(toml::Value::as_table).cloned().unwrap_or_default();
+            config.field = FieldConfig::preset(config.field.preset).overlaid(given)?;
+        }
         config.validate()?;
         Ok(config)
     }

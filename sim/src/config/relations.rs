@@ -130,6 +130,29 @@ pub const RELATIONS: &[Relation] = &[
         },
     },
     Relation {
+        keys: &["field.goal_wall_height", "field.goal_height"],
+        rule: "`field.goal_wall_height` ≤ `field.goal_height`",
+        why: "the goal's walls stand under its crossbar",
+        violation: |c| {
+            let f = &c.field;
+            broken(f.goal_wall_height > f.goal_height, f.goal_wall_height, || {
+                format!("at most `field.goal_height` ({} m)", limit(f.goal_height))
+            })
+        },
+    },
+    Relation {
+        keys: &["field.landmark_pole_offset", "field.landmark_pole_radius", "field.border"],
+        rule: "with `field.landmark_poles`, `field.landmark_pole_offset` + `field.landmark_pole_radius` ≤ `field.border`",
+        why: "the landmark poles stand on the carpet beside the touch lines, where the robots and the ball can meet them",
+        violation: |c| {
+            let f = &c.field;
+            let room = f.border - f.landmark_pole_radius;
+            broken(f.landmark_poles && f.landmark_pole_offset > room, f.landmark_pole_offset, || {
+                format!("at most `field.border` − `field.landmark_pole_radius` ({} m)", limit(room))
+            })
+        },
+    },
+    Relation {
         keys: &["game.leave_margin", "field.border"],
         rule: "`game.leave_margin` < `field.border`",
         why: "robots are kept within the border, so a larger margin never removes a robot that walks off",
