@@ -20,7 +20,10 @@ use nbh_vision::render::{Effects, Pose, Renderer, Scene, SceneBall};
 use nbh_vision::synth::{paper_scene, robot};
 
 const VIEWS: usize = 64;
-const ROUNDS: usize = 15;
+/// Rounds over the views (`NBH_RENDER_ROUNDS` overrides, e.g. 1 under valgrind).
+fn rounds() -> usize {
+    std::env::var("NBH_RENDER_ROUNDS").ok().and_then(|r| r.parse().ok()).unwrap_or(15)
+}
 
 fn thread_cpu_seconds() -> f64 {
     let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
@@ -91,14 +94,16 @@ fn main() {
     let mut frame = Frame::new(WIDTH, HEIGHT);
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
-        "nbh-vision render, {WIDTH} × {HEIGHT}, one core, {VIEWS} views × {ROUNDS} rounds (load average {})",
+        "nbh-vision render, {WIDTH} × {HEIGHT}, one core, {VIEWS} views × {} rounds (load average {})",
+        rounds(),
         load.trim()
     );
     let (mut render_wall, mut render_cpu, mut both_wall, mut both_cpu) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut filled, mut blocks) = (0usize, 0usize);
     let mut traced = [0usize; 3];
-    for round in 0..ROUNDS + 2 {
+    let mut tests = 0usize;
+    for round in 0..rounds() + 2 {
         for c in &cases {
             let (t, cpu) = (Instant::now(), thread_cpu_seconds());
             renderer.render(&c.scene, c.pose, &c.camera, &c.effects, &mut frame);
@@ -113,15 +118,17 @@ fn main() {
                 filled += renderer.stats.filled;
                 blocks += renderer.stats.blocks;
                 let st = renderer.stats;
+                tests += st.prim_tests;
                 for (t, n) in traced.iter_mut().zip([st.traced_prims, st.traced_ground, st.traced_horizon]) {
                     *t += n;
                 }
             }
         }
     }
-    let frames = (VIEWS * ROUNDS) as f64;
+    let frames = (VIEWS * rounds()) as f64;
     let (r, rc, b, bc) = (median(render_wall), median(render_cpu), median(both_wall), median(both_cpu));
     println!("render: median {r:.3} ms per frame (CPU {rc:.3} ms)");
+    println!("  {:.2} primitive tests per traced pixel near objects", tests as f64 / traced[0].max(1) as f64);
     let all: usize = traced.iter().sum();
     println!(
         "  {:.1} % of the blocks filled without tracing; {:.0} pixels traced per frame ({:.1} % of the image): \

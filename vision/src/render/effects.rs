@@ -115,7 +115,6 @@ impl NoiseTexture {
 
     /// `out = clean + noise`, saturating, with the texture read from `offset`; rows longer than
     /// 4096 bytes get noise on their first 4096 bytes only.
-    #[inline(never)]
     pub fn add(&self, clean: &[u8], out: &mut [u8], offset: usize) {
         let len = clean.len().min(out.len());
         let n = len.min(MAX_ROW);
@@ -143,24 +142,41 @@ impl RowOffsets {
 
 /// A horizontal box filter of `k` pixels on the YUYV row `src`, written to `dst` for the pixels
 /// `x0..x1`: each luma is the mean of the `k` lumas around it, each pair's chroma the mean of the
-/// `k / 2` pairs around it (at least one); windows are cut at the row's ends.
+/// `k / 2` pairs around it (at least one); windows are cut at the row's ends. Running sums: a
+/// constant cost per pixel whatever `k`.
 pub fn box_filter(src: &[u8], dst: &mut [u8], x0: usize, x1: usize, k: usize) {
     let width = src.len() / 2;
-    let (x1, half) = (x1.min(width), k / 2);
-    for x in x0..x1 {
-        let (a, b) = (x.saturating_sub(half), (x + k - half).min(width));
-        let sum: u32 = (a..b).map(|i| u32::from(src[2 * i])).sum();
-        dst[2 * x] = ((sum + (b - a) as u32 / 2) / (b - a) as u32) as u8;
-    }
+    slide(src, dst, 0, 2, x0, x1.min(width), k, width);
     let (pairs, kp) = (width / 2, (k / 2).max(1));
-    let hp = kp / 2;
-    for p in x0 / 2..x1.div_ceil(2).min(pairs) {
-        let (a, b) = (p.saturating_sub(hp), (p + kp - hp).min(pairs));
-        let n = (b - a) as u32;
-        for c in [1, 3] {
-            let sum: u32 = (a..b).map(|i| u32::from(src[4 * i + c])).sum();
-            dst[4 * p + c] = ((sum + n / 2) / n) as u8;
+    let (p0, p1) = (x0 / 2, x1.div_ceil(2).min(pairs));
+    slide(src, dst, 1, 4, p0, p1, kp, pairs);
+    slide(src, dst, 3, 4, p0, p1, kp, pairs);
+}
+
+/// For each `x` in `x0..x1`, `dst[first + stride·x]` = the rounded mean of `src[first +
+/// stride·i]` over the window `x − k/2 .. x − k/2 + k` cut to `0..len`.
+#[allow(clippy::too_many_arguments)]
+fn slide(src: &[u8], dst: &mut [u8], first: usize, stride: usize, x0: usize, x1: usize, k: usize, len: usize) {
+    if x0 >= x1 {
+        return;
+    }
+    let half = k / 2;
+    let at = |i: usize| u32::from(src[first + stride * i]);
+    let (mut a, mut b) = (x0.saturating_sub(half), (x0 + k - half).min(len));
+    let mut sum: u32 = (a..b).map(at).sum();
+    for x in x0..x1 {
+        // The window moves by at most one at each end per pixel.
+        let (na, nb) = (x.saturating_sub(half), (x + k - half).min(len));
+        if na > a {
+            sum -= at(a);
+            a = na;
         }
+        if nb > b {
+            sum += at(b);
+            b = nb;
+        }
+        let n = (b - a) as u32;
+        dst[first + stride * x] = ((sum + n / 2) / n) as u8;
     }
 }
 

@@ -35,15 +35,22 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 pub use effects::{Effects, NOISE_SIGMA};
 use scene::MATERIALS;
 pub use scene::{FieldLayout, GoalLayout, Material, PlainPole, Pose, Scene, SceneBall, ScenePole, SceneRobot};
-use trace::{Ground, Prims, V3};
+use trace::{Ground, Prims, Rays, V3};
+
+/// What the ground looks like to a block's rays (`Renderer::footprint`).
+struct Footprint {
+    features: u32,
+    on_carpet: bool,
+    beyond: bool,
+}
 
 use crate::camera::{Camera, Lens, MAX_THETA};
 use crate::frame::Frame;
 
 /// Side of the image blocks, pixels.
 pub const BLOCK: usize = 8;
-/// Side of the smallest cells a block is split into before its pixels are traced.
-const SMALL_CELL: usize = 4;
+/// Rows drawn before blur and noise: two block rows, for the 2 × 2 blocks tested together.
+const BAND: usize = 2 * BLOCK;
 
 /// Extra pixels around a primitive's projected box (for the blended rays' error and rounding).
 const BOX_MARGIN: f32 = 1.5;
@@ -67,6 +74,8 @@ pub struct RenderStats {
     pub traced_ground: usize,
     pub traced_horizon: usize,
     pub prims: usize,
+    /// Primitive tests made by the traced pixels.
+    pub prim_tests: usize,
 }
 
 /// Reusable buffers and the lens's corner rays; one renderer serves every camera with its lens.
@@ -82,6 +91,8 @@ pub struct Renderer {
     corner_dirs: Vec<V3>,
     /// Primitives touching each block.
     block_prims: Vec<u64>,
+    /// Nearest and farthest distance of each primitive in the current cell's cone (`in_cone`).
+    depth: [(f32, f32); trace::MAX_PRIMS],
     /// The bounding spheres relative to the optical centre, for the current frame.
     spheres: Vec<[f32; 4]>,
     /// Rays whose depression slope (−z / |xy|) is below this meet the ground beyond the carpet.
@@ -90,9 +101,10 @@ pub struct Renderer {
     ground: Ground,
     /// The largest θ of any pixel (the image corners).
     max_theta: f32,
-    /// One block row of clean YUYV, and a copy of one row for the blur.
+    /// Two block rows of clean YUYV, and a copy of one row for the blur.
     band: Vec<u8>,
     row_copy: Vec<u8>,
+    /// How each block of the band was drawn: `[half * blocks_x + bx]`.
     drawn: Vec<Drawn>,
     /// YUYV of each pair of materials under the frame's lighting, `[first * MATERIALS + second]`.
     pairs: [[u8; 4]; MATERIALS * MATERIALS],
@@ -122,14 +134,15 @@ impl Renderer {
             corner_dirs: corner_rays.clone(),
             corner_rays,
             block_prims: vec![0; blocks_x * blocks_y],
+            depth: [(0.0, 0.0); trace::MAX_PRIMS],
             spheres: Vec::with_capacity(trace::MAX_ALL_SPHERES),
             far_slope: 0.0,
             prims: Prims::default(),
             ground: Ground::default(),
             max_theta: corner + 0.02,
-            band: vec![0; BLOCK * w * 2],
+            band: vec![0; BAND * w * 2],
             row_copy: vec![0; w * 2],
-            drawn: vec![Drawn::Traced; blocks_x],
+            drawn: vec![Drawn::Traced; 2 * blocks_x],
             pairs: [[0; 4]; MATERIALS * MATERIALS],
             noise: effects::NoiseTexture::new(NOISE_SIGMA),
             stats: RenderStats::default(),
@@ -159,17 +172,31 @@ impl Renderer {
         self.stats =
             RenderStats { blocks: self.blocks_x * self.blocks_y, prims: self.prims.len(), ..Default::default() };
         let mut rows = effects::RowOffsets::new(effects.noise_seed);
-        for by in 0..self.blocks_y {
-            for bx in 0..self.blocks_x {
-                self.drawn[bx] = self.block(bx, by, o);
+        for sy in 0..self.blocks_y.div_ceil(2) {
+            for sx in 0..self.blocks_x.div_ceil(2) {
+                if let Some(m) = self.super_cell(sx, sy, o) {
+                    for (i, j) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                        if 2 * sx + i < self.blocks_x {
+                            self.drawn[j * self.blocks_x + 2 * sx + i] = Drawn::Uniform(m);
+                        }
+                    }
+                    continue;
+                }
+                for (i, j) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let (bx, by) = (2 * sx + i, 2 * sy + j);
+                    if bx < self.blocks_x && by < self.blocks_y {
+                        self.drawn[j * self.blocks_x + bx] = self.block(bx, by, o);
+                    }
+                }
             }
-            let band_rows = BLOCK.min(h - by * BLOCK);
+            let top = sy * BAND;
+            let band_rows = BAND.min(h - top);
             if effects.blur >= 2.0 {
                 self.blur(band_rows, effects.blur);
             }
             for r in 0..band_rows {
                 let clean = &self.band[r * 2 * w..(r + 1) * 2 * w];
-                let out = &mut frame.data_mut()[(by * BLOCK + r) * 2 * w..(by * BLOCK + r + 1) * 2 * w];
+                let out = &mut frame.data_mut()[(top + r) * 2 * w..(top + r + 1) * 2 * w];
                 if effects.noisy {
                     self.noise.add(clean, out, rows.next());
                 } else {
@@ -180,7 +207,6 @@ impl Renderer {
     }
 
     /// Sets each block's mask of the primitives whose projected bounding spheres touch it.
-    #[inline(never)]
     fn cull(&mut self, m: &[[f32; 3]; 3], o: V3) {
         self.block_prims.fill(0);
         self.spheres.clear();
@@ -227,98 +253,123 @@ impl Renderer {
         self.corner_dirs[j * (self.blocks_x + 1) + i]
     }
 
-    /// Draws block (bx, by) into the band.
-    fn block(&mut self, bx: usize, by: usize, o: V3) -> Drawn {
-        let c = [self.corner(bx, by), self.corner(bx + 1, by), self.corner(bx, by + 1), self.corner(bx + 1, by + 1)];
-        let prims = self.block_prims[by * self.blocks_x + bx];
-        match self.cell(bx * BLOCK, 0, BLOCK, c, o, prims) {
-            Some(m) => {
-                self.stats.filled += 1;
-                Drawn::Uniform(m)
-            }
-            None => Drawn::Traced,
+    /// Fills the 2 × 2 blocks (2sx, 2sy) to (2sx + 1, 2sy + 1) with one material, if no
+    /// primitive touches them and their nine corner rays show that all of their rays see the
+    /// floor beyond the carpet, or the sky, or the carpet without a line or mark (each block's
+    /// rays being blends of its own corners, the nine corners bound them all).
+    fn super_cell(&mut self, sx: usize, sy: usize, o: V3) -> Option<Material> {
+        let (bx, by) = (2 * sx, 2 * sy);
+        if bx + 2 > self.blocks_x || by + 2 > self.blocks_y {
+            return None;
+        }
+        let bw = self.blocks_x;
+        let free = [by * bw + bx, by * bw + bx + 1, (by + 1) * bw + bx, (by + 1) * bw + bx + 1];
+        if free.iter().any(|&b| self.block_prims[b] != 0) {
+            return None;
+        }
+        let mut c = [V3::default(); 9];
+        for (k, ray) in c.iter_mut().enumerate() {
+            *ray = self.corner(bx + k % 3, by + k / 3);
+        }
+        let material = self.ground_only(&c, o)?;
+        self.fill(bx * BLOCK, 0, BAND, material);
+        self.stats.filled += 4;
+        Some(material)
+    }
+
+    /// What the ground looks like to the rays blended from the corner rays `c`: the features
+    /// their ground points may meet, whether they all lie on the carpet, or all beyond it
+    /// (the ground points of blended rays lie in the hull of the corners' ground points).
+    fn footprint(&self, c: &[V3], o: V3) -> Footprint {
+        if !c.iter().all(|d| d.z < 0.0) {
+            return Footprint { features: self.ground.all(), on_carpet: false, beyond: false };
+        }
+        let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY);
+        for d in c {
+            let t = -o.z / d.z;
+            let (x, y) = (o.x + t * d.x, o.y + t * d.y);
+            (x_lo, x_hi, y_lo, y_hi) = (x_lo.min(x), x_hi.max(x), y_lo.min(y), y_hi.max(y));
+        }
+        let (hx, hy) = (self.ground.half_x, self.ground.half_y);
+        Footprint {
+            features: self.ground.touching(x_lo, x_hi, y_lo, y_hi),
+            on_carpet: x_lo >= -hx && x_hi <= hx && y_lo >= -hy && y_hi <= hy,
+            beyond: x_lo > hx || x_hi < -hx || y_lo > hy || y_hi < -hy,
         }
     }
 
-    /// Draws the square cell of `size` pixels at column `x0`, band row `r0`, whose corner rays
-    /// are `c` (top left, top right, bottom left, bottom right), with the primitives of `prims`
-    /// possibly in it. Returns its material if it was filled with one.
-    ///
-    /// A cell is filled without tracing when no primitive's bounding spheres meet its cone of
-    /// rays and its rays miss the carpet or see it without a line or mark; or when one primitive
-    /// alone meets its cone and the four corner rays meet it first on one part: being convex, it
-    /// is met by every ray between them, and nothing else can be in front of it. Otherwise a cell
-    /// of [`BLOCK`] pixels is split in four, and a smaller one is traced pixel by pixel.
-    #[inline(never)]
-    fn cell(&mut self, x0: usize, r0: usize, size: usize, c: [V3; 4], o: V3, prims: u64) -> Option<Material> {
-        if x0 >= self.lens.width {
-            // Beyond a last, partial block.
+    /// The one material every ray blended from the corner rays `c` sees if no primitive is in
+    /// their way: they miss the carpet (too shallow for it, or above the horizon), or see it
+    /// without a line or mark.
+    fn ground_only(&self, c: &[V3], o: V3) -> Option<Material> {
+        let far2 = self.far_slope * self.far_slope;
+        // A blended ray is no steeper than the steepest corner ray (within 1 %: the corners of
+        // two blocks are at most 4° apart).
+        if c.iter().all(|d| d.z >= 0.0 || d.z * d.z * 1.0201 < far2 * (d.x * d.x + d.y * d.y)) {
             return Some(Material::Background);
         }
-        let prims = if prims != 0 { self.in_cone(prims, c) } else { 0 };
-        let mut features = self.ground.all();
-        let mut edge = true;
-        if prims == 0 {
-            // Rays no steeper than the steepest corner ray (within 1 %: the corners are at most
-            // 2° apart) that are too shallow to reach the carpet see the floor beyond it, or the sky.
-            let far2 = self.far_slope * self.far_slope;
-            let shallow = |d: &V3| d.z >= 0.0 || d.z * d.z * 1.0201 < far2 * (d.x * d.x + d.y * d.y);
-            if c.iter().all(shallow) {
-                return Some(self.fill(x0, r0, size, Material::Background));
-            }
-        }
-        if c.iter().all(|d| d.z < 0.0) {
-            // The ground points of the cell's rays lie in the hull of the corners' ground points.
-            let g = c.map(|d| {
-                let t = -o.z / d.z;
-                (o.x + t * d.x, o.y + t * d.y)
-            });
-            let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (g[0].0, g[0].0, g[0].1, g[0].1);
-            for p in &g[1..] {
-                (x_lo, x_hi, y_lo, y_hi) = (x_lo.min(p.0), x_hi.max(p.0), y_lo.min(p.1), y_hi.max(p.1));
-            }
-            features = self.ground.touching(x_lo, x_hi, y_lo, y_hi);
-            let (hx, hy) = (self.ground.half_x, self.ground.half_y);
-            let inside = x_lo >= -hx && x_hi <= hx && y_lo >= -hy && y_hi <= hy;
-            let outside = x_lo > hx || x_hi < -hx || y_lo > hy || y_hi < -hy;
-            if prims == 0 && outside {
-                return Some(self.fill(x0, r0, size, Material::Background));
-            }
-            if prims == 0 && inside && features == 0 {
-                return Some(self.fill(x0, r0, size, Material::Carpet));
-            }
-            edge = !inside;
-        }
-        if prims.is_power_of_two() {
-            let seen = c.map(|d| trace::trace(&self.prims, prims, &self.ground, features, edge, o, d));
-            if seen[0].surface != 0 && seen.iter().all(|s| *s == seen[0]) {
-                return Some(self.fill(x0, r0, size, seen[0].material));
-            }
-        }
-        if size > SMALL_CELL {
-            let h = size / 2;
-            let mid = |a: V3, b: V3| lerp(a, b, 0.5);
-            let (top, bottom, left, right) = (mid(c[0], c[1]), mid(c[2], c[3]), mid(c[0], c[2]), mid(c[1], c[3]));
-            let centre = mid(top, bottom);
-            self.cell(x0, r0, h, [c[0], top, left, centre], o, prims);
-            self.cell(x0 + h, r0, h, [top, c[1], centre, right], o, prims);
-            self.cell(x0, r0 + h, h, [left, centre, c[2], bottom], o, prims);
-            self.cell(x0 + h, r0 + h, h, [centre, right, bottom, c[3]], o, prims);
-            return None;
-        }
-        if prims == 0 {
-            self.stats.traced_ground += size * size;
+        let f = self.footprint(c, o);
+        if f.beyond {
+            Some(Material::Background)
         } else {
-            self.stats.traced_prims += size * size;
+            (f.on_carpet && f.features == 0).then_some(Material::Carpet)
         }
-        self.traced(x0, r0, size, c, o, prims, features, edge);
-        None
+    }
+
+    /// Draws block (bx, by) into the band: filled with one material when its rays see one
+    /// (see [`Renderer::ground_only`], and: the four corner rays meet one primitive first, on
+    /// one part, and every other primitive whose bounding spheres meet the block's cone of rays
+    /// lies wholly behind that primitive's spheres; being convex, the primitive is met by every
+    /// ray between the corners, and nothing can be in front of it, not even the ground, which
+    /// is below); traced pixel by pixel otherwise.
+    fn block(&mut self, bx: usize, by: usize, o: V3) -> Drawn {
+        let c = [self.corner(bx, by), self.corner(bx + 1, by), self.corner(bx, by + 1), self.corner(bx + 1, by + 1)];
+        let (x0, r0) = (bx * BLOCK, (by % 2) * BLOCK);
+        let mut prims = self.block_prims[by * self.blocks_x + bx];
+        if prims != 0 {
+            prims = self.in_cone(prims, c);
+        }
+        if prims == 0
+            && let Some(m) = self.ground_only(&c, o)
+        {
+            self.stats.filled += 1;
+            return Drawn::Uniform(self.fill(x0, r0, BLOCK, m));
+        }
+        let f = self.footprint(&c, o);
+        let (features, edge) = (f.features, !f.on_carpet);
+        if prims != 0 {
+            let seen = trace::trace(&self.prims, prims, &self.ground, features, edge, o, &Rays::of(&c));
+            let surfaces = seen.surfaces();
+            let first = surfaces[0];
+            if first != 0 && surfaces[..4].iter().all(|&s| s == first) {
+                // Every primitive but the one met must lie wholly behind it in this cone.
+                let met = ((first - 1) / 4) as usize;
+                let far = self.depth[met].1;
+                let mut others = prims & !(1 << met);
+                let mut behind = true;
+                while others != 0 && behind {
+                    behind = self.depth[others.trailing_zeros() as usize].0 > far;
+                    others &= others - 1;
+                }
+                if behind {
+                    self.stats.filled += 1;
+                    return Drawn::Uniform(self.fill(x0, r0, BLOCK, trace::material(seen.materials()[0])));
+                }
+            }
+            self.stats.traced_prims += BLOCK * BLOCK;
+            self.stats.prim_tests += BLOCK * BLOCK * prims.count_ones() as usize;
+        } else {
+            self.stats.traced_ground += BLOCK * BLOCK;
+        }
+        self.traced(x0, r0, c, o, prims, features, edge);
+        Drawn::Traced
     }
 
     /// The primitives of `mask` with a bounding sphere that meets the cone of the corner rays
-    /// `c` (top left, top right, bottom left, bottom right); every ray of the cell lies in it.
-    #[inline(never)]
-    fn in_cone(&self, mask: u64, c: [V3; 4]) -> u64 {
+    /// `c` (top left, top right, bottom left, bottom right), in which every ray of the cell lies;
+    /// `depth[k]` is set to the nearest and farthest distance from the optical centre of the
+    /// spheres of primitive k that meet it.
+    fn in_cone(&mut self, mask: u64, c: [V3; 4]) -> u64 {
         let centre = V3::new(
             c[0].x + c[1].x + c[2].x + c[3].x,
             c[0].y + c[1].y + c[2].y + c[3].y,
@@ -340,66 +391,70 @@ impl Renderer {
             let k = bits.trailing_zeros() as usize;
             bits &= bits - 1;
             let prim = &self.prims.list.as_slice()[k];
-            let meets = self.spheres[prim.first_sphere as usize..prim.end_sphere as usize].iter().any(|s| {
+            let (mut near, mut far) = (f32::INFINITY, f32::NEG_INFINITY);
+            for s in &self.spheres[prim.first_sphere as usize..prim.end_sphere as usize] {
                 let v = V3::new(s[0], s[1], s[2]);
                 // In front of the camera, and not wholly outside a side plane.
-                dot(v, centre) > -s[3] * centre_len && planes.iter().all(|n| dot(*n, v) >= -s[3])
-            });
-            if meets {
+                let meets = dot(v, centre) > -s[3] * centre_len
+                    && dot(planes[0], v) >= -s[3]
+                    && dot(planes[1], v) >= -s[3]
+                    && dot(planes[2], v) >= -s[3]
+                    && dot(planes[3], v) >= -s[3];
+                if meets {
+                    let d = dot(v, v).sqrt();
+                    near = near.min(d - s[3]);
+                    far = far.max(d + s[3]);
+                }
+            }
+            if far >= near {
                 out |= 1 << k;
+                self.depth[k] = (near, far);
             }
         }
         out
     }
 
-    /// Fills the cell of `size` pixels at column `x0`, band row `r0` with one material.
+    /// Fills the square of `size` pixels ([`BLOCK`] or [`BAND`]) at column `x0`, band row `r0`
+    /// with one material.
     fn fill(&mut self, x0: usize, r0: usize, size: usize, material: Material) -> Material {
         let w = self.lens.width;
         let pair = self.pairs[material as usize * (MATERIALS + 1)];
-        let mut pattern = [0u8; 2 * BLOCK];
+        let mut pattern = [0u8; 2 * BAND];
         for p in pattern.chunks_exact_mut(4) {
             p.copy_from_slice(&pair);
         }
-        let bytes = 2 * ((x0 + size).min(w) - x0);
-        for r in r0..r0 + size {
-            let at = r * 2 * w + 2 * x0;
-            self.band[at..at + bytes].copy_from_slice(&pattern[..bytes]);
+        if x0 + size <= w && size == BLOCK {
+            let pattern: [u8; 2 * BLOCK] = pattern[..2 * BLOCK].try_into().expect("a block row");
+            for r in r0..r0 + BLOCK {
+                let at = r * 2 * w + 2 * x0;
+                self.band[at..at + 2 * BLOCK].copy_from_slice(&pattern);
+            }
+        } else {
+            let bytes = 2 * ((x0 + size).min(w) - x0);
+            for r in r0..r0 + size {
+                let at = r * 2 * w + 2 * x0;
+                self.band[at..at + bytes].copy_from_slice(&pattern[..bytes]);
+            }
         }
         material
     }
 
-    /// Traces every pixel of the cell of `size` pixels at column `x0`, band row `r0` (corner
-    /// rays `c`).
+    /// Traces every pixel of the block at column `x0`, band row `r0` (corner rays `c`), a row
+    /// of [`LANES`](trace::LANES) pixels at a time.
     #[allow(clippy::too_many_arguments)]
-    #[inline(never)]
-    fn traced(&mut self, x0: usize, r0: usize, size: usize, c: [V3; 4], o: V3, prims: u64, features: u32, edge: bool) {
+    fn traced(&mut self, x0: usize, r0: usize, c: [V3; 4], o: V3, prims: u64, features: u32, edge: bool) {
         let w = self.lens.width;
-        let x1 = (x0 + size).min(w);
-        let n = x1 - x0;
-        let scale = 1.0 / size as f32;
-        for r in 0..size {
+        let x1 = (x0 + BLOCK).min(w);
+        let scale = 1.0 / BLOCK as f32;
+        for r in 0..BLOCK {
             let f = r as f32 * scale;
-            let left = lerp(c[0], c[2], f);
-            let right = lerp(c[1], c[3], f);
+            let (left, right) = (lerp(c[0], c[2], f), lerp(c[1], c[3], f));
             let step = V3::new((right.x - left.x) * scale, (right.y - left.y) * scale, (right.z - left.z) * scale);
-            let mut mats = [Material::Background; BLOCK];
-            let mut d = left;
-            for m in mats.iter_mut().take(n) {
-                *m = if prims == 0 {
-                    if d.z < 0.0 {
-                        let t = -o.z / d.z;
-                        self.ground.material(o.x + t * d.x, o.y + t * d.y, features, edge)
-                    } else {
-                        Material::Background
-                    }
-                } else {
-                    trace::trace(&self.prims, prims, &self.ground, features, edge, o, d).material
-                };
-                d = V3::new(d.x + step.x, d.y + step.y, d.z + step.z);
-            }
+            let seen = trace::trace(&self.prims, prims, &self.ground, features, edge, o, &Rays::along(left, step));
             let row = &mut self.band[(r0 + r) * 2 * w + 2 * x0..(r0 + r) * 2 * w + 2 * x1];
-            for (p, pair) in row.chunks_exact_mut(4).zip(mats.chunks_exact(2)) {
-                p.copy_from_slice(&self.pairs[pair[0] as usize * MATERIALS + pair[1] as usize]);
+            let materials = seen.materials();
+            for (p, pair) in row.chunks_exact_mut(4).zip(materials.chunks_exact(2)) {
+                p.copy_from_slice(&self.pairs[(usize::from(pair[0]) * MATERIALS + usize::from(pair[1])) % (MATERIALS * MATERIALS)]);
             }
         }
     }
@@ -414,14 +469,15 @@ impl Renderer {
             let row = &mut self.band[r * 2 * w..(r + 1) * 2 * w];
             self.row_copy.copy_from_slice(row);
             let src = &self.row_copy;
-            let differs = |x: usize| {
-                let (p, q) = (4 * (x / 2), 4 * ((x - 1) / 2));
-                src[2 * x] != src[2 * x - 2] || src[p + 1] != src[q + 1] || src[p + 3] != src[q + 3]
-            };
-            // Pixels below `done` are filtered already.
-            let mut done = 0;
+            let drawn = &self.drawn[(r / BLOCK) * self.blocks_x..(r / BLOCK + 1) * self.blocks_x];
+            // A pair that differs from the pair before it (or whose two lumas differ) holds a
+            // change of colour; its first pixel stands for it.
+            let pair = |p: usize| u32::from_le_bytes([src[4 * p], src[4 * p + 1], src[4 * p + 2], src[4 * p + 3]]);
+            let differs = |p: usize| pair(p) != pair(p - 1) || src[4 * p] != src[4 * p + 2];
+            // The pixels to filter, as merged ranges.
+            let mut pending: Option<(usize, usize)> = None;
             for bx in 0..self.blocks_x {
-                let same_as_left = match (self.drawn[bx], bx.checked_sub(1).map(|a| self.drawn[a])) {
+                let same_as_left = match (drawn[bx], bx.checked_sub(1).map(|a| drawn[a])) {
                     (Drawn::Uniform(m), Some(Drawn::Uniform(l))) => m == l,
                     (Drawn::Uniform(_), None) => true,
                     _ => false,
@@ -429,15 +485,23 @@ impl Renderer {
                 if same_as_left {
                     continue;
                 }
-                for x in (bx * BLOCK).max(1)..((bx + 1) * BLOCK).min(w) {
-                    if differs(x) {
-                        let (lo, hi) = (x.saturating_sub(k).max(done), (x + k).min(w));
-                        if lo < hi {
-                            effects::box_filter(src, row, lo, hi, k);
-                            done = hi;
-                        }
+                for p in (bx * BLOCK / 2).max(1)..((bx + 1) * BLOCK).min(w) / 2 {
+                    if differs(p) {
+                        let x = 2 * p;
+                        let (lo, hi) = (x.saturating_sub(k + 1), (x + k + 2).min(w));
+                        pending = match pending {
+                            Some((a, b)) if lo <= b => Some((a, hi)),
+                            Some((a, b)) => {
+                                effects::box_filter(src, row, a, b, k);
+                                Some((lo, hi))
+                            }
+                            None => Some((lo, hi)),
+                        };
                     }
                 }
+            }
+            if let Some((a, b)) = pending {
+                effects::box_filter(src, row, a, b, k);
             }
         }
     }
@@ -532,14 +596,18 @@ pub fn reference_materials(scene: &Scene, pose: Pose, camera: &Camera) -> Vec<Ma
     let mut prims = Prims::default();
     trace::compile(scene, &mut prims);
     let ground = Ground::of(scene);
-    let all_prims = prims.all();
     let lens = camera.lens;
     let mut out = Vec::with_capacity(lens.width * lens.height);
+    let mut rays = Vec::with_capacity(trace::LANES);
     for y in 0..lens.height {
-        for x in 0..lens.width {
-            let r = lens.unproject(Vector2::new(x as f64 + 0.5, y as f64 + 0.5));
-            let d = rotate(&m, V3::new(r.x as f32, r.y as f32, r.z as f32));
-            out.push(trace::trace(&prims, all_prims, &ground, ground.all(), true, o, d).material);
+        for x0 in (0..lens.width).step_by(trace::LANES) {
+            rays.clear();
+            for x in x0..(x0 + trace::LANES).min(lens.width) {
+                let r = lens.unproject(Vector2::new(x as f64 + 0.5, y as f64 + 0.5));
+                rays.push(rotate(&m, V3::new(r.x as f32, r.y as f32, r.z as f32)));
+            }
+            let seen = trace::trace(&prims, prims.all(), &ground, ground.all(), true, o, &Rays::of(&rays));
+            out.extend(seen.materials()[..rays.len()].iter().map(|&b| trace::material(b)));
         }
     }
     out

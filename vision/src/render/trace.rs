@@ -9,10 +9,13 @@
 //! lines and marks as white rectangles, the centre circle as a white ring). Each primitive
 //! carries bounding spheres, which the renderer projects to cull it per image block.
 //!
+//! Rays are traced [`LANES`] at a time ([`Rays`]), each step one operation on vectors of
+//! lanes (`wide::f32x8`), without branches per lane.
+//!
 //! Guarantees: pure functions on `f32` values, no allocation; a ray that meets nothing is
 //! [`Material::Background`]; ties go to the earlier primitive.
 
-use nalgebra::Vector2;
+use wide::{CmpGe, CmpGt, CmpLe, CmpLt, f32x8};
 
 use super::scene::{Material, Scene};
 use crate::bounded::Bounded;
@@ -20,8 +23,10 @@ use crate::bounded::Bounded;
 /// Largest number of primitives in one scene (a bit per primitive in the block masks).
 pub const MAX_PRIMS: usize = 64;
 /// Bounding spheres per primitive, and in all.
-pub const MAX_SPHERES: usize = 12;
-pub const MAX_ALL_SPHERES: usize = MAX_PRIMS * 4;
+pub const MAX_SPHERES: usize = 24;
+pub const MAX_ALL_SPHERES: usize = MAX_PRIMS * 8;
+/// Size of the pieces bounding spheres cover, m (smaller: tighter culling, more spheres).
+const PIECE: f32 = 0.15;
 
 /// A plain 3-vector of `f32` (the per-pixel code avoids nalgebra's generic code, which is slow
 /// in the unoptimised builds that run the tests).
@@ -198,36 +203,13 @@ impl Ground {
         }
         mask
     }
-
-    /// The material at ground point (x, y), testing only the features of `mask` (and the
-    /// carpet's edge only if `edge`).
-    #[inline]
-    pub fn material(&self, x: f32, y: f32, mask: u32, edge: bool) -> Material {
-        if edge && (x.abs() > self.half_x || y.abs() > self.half_y) {
-            return Material::Background;
-        }
-        if mask & RING != 0 {
-            let r2 = x * x + y * y;
-            if r2 >= self.ring[0] && r2 <= self.ring[1] {
-                return Material::Line;
-            }
-        }
-        let mut bits = mask & !RING;
-        while bits != 0 {
-            let r = &self.rects[bits.trailing_zeros() as usize];
-            if x >= r[0] && x <= r[1] && y >= r[2] && y <= r[3] {
-                return Material::Line;
-            }
-            bits &= bits - 1;
-        }
-        Material::Carpet
-    }
 }
 
 /// Pushes the bounding spheres of a vertical cylinder from z0 to z1: stacked spheres each
-/// covering a slice of height at most about the radius (so that thin tall poles stay thin).
+/// covering a slice about as high as the radius (so that thin tall poles stay thin and the
+/// spheres stick out of the cylinder's sides by little).
 fn cylinder_spheres(spheres: &mut Bounded<[f32; 4], MAX_SPHERES>, x: f32, y: f32, r: f32, z0: f32, z1: f32) {
-    let n = (((z1 - z0) / (2.0 * r.max(0.05))).ceil() as usize).clamp(1, MAX_SPHERES);
+    let n = (((z1 - z0) / r.max(0.03)).ceil() as usize).clamp(1, MAX_SPHERES);
     let h = (z1 - z0) / n as f32;
     for i in 0..n {
         let z = z0 + h * (i as f32 + 0.5);
@@ -235,19 +217,33 @@ fn cylinder_spheres(spheres: &mut Bounded<[f32; 4], MAX_SPHERES>, x: f32, y: f32
     }
 }
 
-/// Pushes spheres covering the box [x0, x1] × [y0, y1] × [z0, z1] in `n` slices along its
-/// longest side.
-fn box_spheres(spheres: &mut Bounded<[f32; 4], MAX_SPHERES>, lo: [f32; 3], hi: [f32; 3], n: usize) {
+/// Pushes spheres covering the box [x0, x1] × [y0, y1] × [z0, z1]: a grid of pieces of about
+/// [`PIECE`] along its two longest sides (coarser if that needs more than [`MAX_SPHERES`]).
+fn box_spheres(spheres: &mut Bounded<[f32; 4], MAX_SPHERES>, lo: [f32; 3], hi: [f32; 3]) {
     let size = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
-    let axis = (0..3).max_by(|&a, &b| size[a].total_cmp(&size[b])).unwrap_or(0);
-    let n = n.clamp(1, MAX_SPHERES);
+    let mut axes = [0, 1, 2];
+    axes.sort_by(|&a, &b| size[b].total_cmp(&size[a]));
+    let (a, b) = (axes[0], axes[1]);
+    let mut piece = PIECE;
+    let count = |piece: f32| {
+        let n = |len: f32| ((len / piece).ceil() as usize).max(1);
+        (n(size[a]), n(size[b]))
+    };
+    while count(piece).0 * count(piece).1 > MAX_SPHERES {
+        piece *= 1.25;
+    }
+    let (na, nb) = count(piece);
     let mut slice = size;
-    slice[axis] /= n as f32;
+    slice[a] /= na as f32;
+    slice[b] /= nb as f32;
     let radius = 0.5 * (slice[0] * slice[0] + slice[1] * slice[1] + slice[2] * slice[2]).sqrt() * 1.001;
-    for i in 0..n {
-        let mut c = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])];
-        c[axis] = lo[axis] + slice[axis] * (i as f32 + 0.5);
-        spheres.push([c[0], c[1], c[2], radius]);
+    for i in 0..na {
+        for j in 0..nb {
+            let mut c = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])];
+            c[a] = lo[a] + slice[a] * (i as f32 + 0.5);
+            c[b] = lo[b] + slice[b] * (j as f32 + 0.5);
+            spheres.push([c[0], c[1], c[2], radius]);
+        }
     }
 }
 
@@ -290,18 +286,17 @@ pub fn compile(scene: &Scene, out: &mut Prims) {
         }
         let (x, half) = (goal.line_x as f32, (goal.half_width + 2.0 * goal.post_radius) as f32);
         push(Shape::Bar { x, z: h, r: pr, half }, post, &|s| {
-            let n = ((2.0 * half) / (4.0 * pr.max(0.05))).ceil() as usize;
-            box_spheres(s, [x - pr, -half, h - pr], [x + pr, half, h + pr], n)
+            box_spheres(s, [x - pr, -half, h - pr], [x + pr, half, h + pr])
         });
         if goal.wall_height > 0.0 {
             let (bx, hw, top) = (goal.back_x as f32, goal.half_width as f32, goal.wall_height as f32);
             push(Shape::WallX { x: bx, y0: -hw, y1: hw, top }, back, &|s| {
-                box_spheres(s, [bx, -hw, 0.0], [bx, hw, top], (2.0 * hw / top).ceil() as usize)
+                box_spheres(s, [bx, -hw, 0.0], [bx, hw, top])
             });
             let (x0, x1) = (x.min(bx), x.max(bx));
             for y in [-hw, hw] {
                 push(Shape::WallY { y, x0, x1, top }, side, &|s| {
-                    box_spheres(s, [x0, y, 0.0], [x1, y, top], ((x1 - x0) / top).ceil() as usize)
+                    box_spheres(s, [x0, y, 0.0], [x1, y, top])
                 });
             }
         }
@@ -335,124 +330,195 @@ pub fn compile(scene: &Scene, out: &mut Prims) {
     }
 }
 
-/// The nearest hit of the ray on `shape`: distance along `d` (in units of |d|), material, and
-/// which part of the primitive it is (a cylinder's band 0 to 2, or 3 for its top cap; 0
-/// otherwise).
+/// Rays traced at once.
+pub const LANES: usize = 8;
+
+/// [`LANES`] rays from one origin, as vectors of their coordinates (each step below is one
+/// vector operation over the lanes: `wide` maps them to the CPU's SIMD instructions).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Rays {
+    pub x: f32x8,
+    pub y: f32x8,
+    pub z: f32x8,
+}
+
+impl Rays {
+    /// `first + k·step` in lane k.
+    #[inline]
+    pub fn along(first: V3, step: V3) -> Rays {
+        let k = f32x8::new([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+        Rays {
+            x: f32x8::splat(first.x) + k * f32x8::splat(step.x),
+            y: f32x8::splat(first.y) + k * f32x8::splat(step.y),
+            z: f32x8::splat(first.z) + k * f32x8::splat(step.z),
+        }
+    }
+
+    /// The given rays (at most [`LANES`]), the last repeated in the lanes left over.
+    pub fn of(rays: &[V3]) -> Rays {
+        let lane = |f: fn(&V3) -> f32| {
+            f32x8::new(std::array::from_fn(|k| f(&rays[k.min(rays.len().saturating_sub(1))])))
+        };
+        Rays { x: lane(|d| d.x), y: lane(|d| d.y), z: lane(|d| d.z) }
+    }
+}
+
+/// What each lane's ray met first: its distance (in units of its direction's length), its
+/// material (`Material as u8`, as a float), and which surface it is (0: the ground or nothing;
+/// else `1 + 4 · primitive + part`, the part being a cylinder's band 0 to 2, or 3 for its top
+/// cap, as a float).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Seen {
+    pub t: f32x8,
+    pub material: f32x8,
+    pub surface: f32x8,
+}
+
+impl Seen {
+    pub fn materials(&self) -> [u8; LANES] {
+        self.material.to_array().map(|m| m as u8)
+    }
+
+    pub fn surfaces(&self) -> [u32; LANES] {
+        self.surface.to_array().map(|m| m as u32)
+    }
+
+    /// Keeps each lane's new hit where `hit` is set and it is nearer.
+    #[inline(always)]
+    fn keep(&mut self, t: f32x8, hit: f32x8, material: f32x8, surface: f32x8) {
+        let nearer = hit & t.cmp_lt(self.t);
+        self.t = nearer.blend(t, self.t);
+        self.material = nearer.blend(material, self.material);
+        self.surface = nearer.blend(surface, self.surface);
+    }
+}
+
+fn splat(v: f32) -> f32x8 {
+    f32x8::splat(v)
+}
+
+/// The hits of the rays on primitive `index`.
 #[inline]
-pub fn hit(prim: &Prim, o: V3, d: V3) -> Option<(f32, Material, u8)> {
+fn hit(prim: &Prim, index: usize, o: V3, d: &Rays, seen: &mut Seen) {
+    let id = splat((1 + 4 * index) as f32);
+    let material = splat(f32::from(prim.material as u8));
+    let zero = f32x8::ZERO;
     match prim.shape {
-        Shape::None => None,
+        Shape::None => {}
         Shape::Sphere { c, r } => {
             let (ox, oy, oz) = (o.x - c.x, o.y - c.y, o.z - c.z);
+            let cc = splat(ox * ox + oy * oy + oz * oz - r * r);
             let a = d.x * d.x + d.y * d.y + d.z * d.z;
-            let b = ox * d.x + oy * d.y + oz * d.z;
-            let disc = b * b - a * (ox * ox + oy * oy + oz * oz - r * r);
-            if disc < 0.0 {
-                return None;
-            }
-            let t = (-b - disc.sqrt()) / a;
-            (t > 0.0).then_some((t, prim.material, 0))
+            let b = splat(ox) * d.x + splat(oy) * d.y + splat(oz) * d.z;
+            let disc = b * b - a * cc;
+            let t = (-b - disc.max(zero).sqrt()) / a;
+            seen.keep(t, disc.cmp_ge(zero) & t.cmp_gt(zero), material, id);
         }
         Shape::Cylinder { cx, cy, r, top, bands, cap } => {
             let (ox, oy) = (o.x - cx, o.y - cy);
-            let mut best: Option<(f32, Material, u8)> = None;
-            let a = d.x * d.x + d.y * d.y;
-            if a > 1e-12 {
-                let b = ox * d.x + oy * d.y;
-                let disc = b * b - a * (ox * ox + oy * oy - r * r);
-                if disc >= 0.0 {
-                    let t = (-b - disc.sqrt()) / a;
-                    let z = o.z + t * d.z;
-                    if t > 0.0 && z >= 0.0 && z <= top {
-                        let band = if z <= bands[0].0 {
-                            0
-                        } else if z <= bands[1].0 {
-                            1
-                        } else {
-                            2
-                        };
-                        best = Some((t, bands[band].1, band as u8));
-                    }
-                }
-            }
-            if d.z < 0.0 && o.z > top {
-                let t = (top - o.z) / d.z;
-                let (px, py) = (ox + t * d.x, oy + t * d.y);
-                if px * px + py * py <= r * r && best.is_none_or(|(bt, _, _)| t < bt) {
-                    best = Some((t, cap, 3));
-                }
-            }
-            best
+            let cc = splat(ox * ox + oy * oy - r * r);
+            let a = (d.x * d.x + d.y * d.y).max(splat(1e-12));
+            let b = splat(ox) * d.x + splat(oy) * d.y;
+            let disc = b * b - a * cc;
+            let side = (-b - disc.max(zero).sqrt()) / a;
+            let z = splat(o.z) + side * d.z;
+            let on_side = disc.cmp_ge(zero) & side.cmp_gt(zero) & z.cmp_ge(zero) & z.cmp_le(splat(top));
+            let (upper, middle) = (z.cmp_gt(splat(bands[1].0)), z.cmp_gt(splat(bands[0].0)));
+            let m = |m: Material| splat(f32::from(m as u8));
+            let band_material = upper.blend(m(bands[2].1), middle.blend(m(bands[1].1), m(bands[0].1)));
+            let part = (upper & splat(1.0)) + (middle & splat(1.0));
+            let (t, hit, material, surface) = if o.z > top {
+                // The top cap, seen from above.
+                let tc = splat(top - o.z) / d.z.min(splat(-1e-12));
+                let (px, py) = (splat(ox) + tc * d.x, splat(oy) + tc * d.y);
+                let in_front = on_side.blend(tc.cmp_lt(side), f32x8::splat(f32::from_bits(u32::MAX)));
+                let on_cap = d.z.cmp_lt(zero) & (px * px + py * py).cmp_le(splat(r * r)) & in_front;
+                (
+                    on_cap.blend(tc, side),
+                    on_cap | on_side,
+                    on_cap.blend(m(cap), band_material),
+                    id + on_cap.blend(splat(3.0), part),
+                )
+            } else {
+                (side, on_side, band_material, id + part)
+            };
+            seen.keep(t, hit, material, surface);
         }
         Shape::Bar { x, z, r, half } => {
             let (ox, oz) = (o.x - x, o.z - z);
-            let a = d.x * d.x + d.z * d.z;
-            if a <= 1e-12 {
-                return None;
-            }
-            let b = ox * d.x + oz * d.z;
-            let disc = b * b - a * (ox * ox + oz * oz - r * r);
-            if disc < 0.0 {
-                return None;
-            }
-            let t = (-b - disc.sqrt()) / a;
-            (t > 0.0 && (o.y + t * d.y).abs() <= half).then_some((t, prim.material, 0))
+            let cc = splat(ox * ox + oz * oz - r * r);
+            let a = (d.x * d.x + d.z * d.z).max(splat(1e-12));
+            let b = splat(ox) * d.x + splat(oz) * d.z;
+            let disc = b * b - a * cc;
+            let t = (-b - disc.max(zero).sqrt()) / a;
+            let y = splat(o.y) + t * d.y;
+            seen.keep(t, disc.cmp_ge(zero) & t.cmp_gt(zero) & y.abs().cmp_le(splat(half)), material, id);
         }
         Shape::WallX { x, y0, y1, top } => {
-            if d.x.abs() < 1e-12 {
-                return None;
-            }
-            let t = (x - o.x) / d.x;
-            let (y, z) = (o.y + t * d.y, o.z + t * d.z);
-            (t > 0.0 && y >= y0 && y <= y1 && z >= 0.0 && z <= top).then_some((t, prim.material, 0))
+            let t = splat(x - o.x) / d.x;
+            let (y, z) = (splat(o.y) + t * d.y, splat(o.z) + t * d.z);
+            let inside = y.cmp_ge(splat(y0)) & y.cmp_le(splat(y1)) & z.cmp_ge(zero) & z.cmp_le(splat(top));
+            seen.keep(t, t.cmp_gt(zero) & t.is_finite() & inside, material, id);
         }
         Shape::WallY { y, x0, x1, top } => {
-            if d.y.abs() < 1e-12 {
-                return None;
-            }
-            let t = (y - o.y) / d.y;
-            let (x, z) = (o.x + t * d.x, o.z + t * d.z);
-            (t > 0.0 && x >= x0 && x <= x1 && z >= 0.0 && z <= top).then_some((t, prim.material, 0))
+            let t = splat(y - o.y) / d.y;
+            let (x, z) = (splat(o.x) + t * d.x, splat(o.z) + t * d.z);
+            let inside = x.cmp_ge(splat(x0)) & x.cmp_le(splat(x1)) & z.cmp_ge(zero) & z.cmp_le(splat(top));
+            seen.keep(t, t.cmp_gt(zero) & t.is_finite() & inside, material, id);
         }
     }
 }
 
-/// What a ray met: its material and which surface it is (0: the ground or nothing; else
-/// `1 + 4 · primitive + part`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Seen {
-    pub material: Material,
-    pub surface: u16,
+impl Ground {
+    /// What each ray sees of the ground: the distance (infinite above the horizon) and the
+    /// material, testing only the features of `mask` (and the carpet's edge only if `edge`).
+    #[inline]
+    pub fn seen(&self, o: V3, d: &Rays, mask: u32, edge: bool) -> Seen {
+        let zero = f32x8::ZERO;
+        let down = d.z.cmp_lt(zero);
+        let s = splat(-o.z) / d.z.min(splat(-1e-12));
+        let t = down.blend(s, splat(f32::INFINITY));
+        let s = down.blend(s, zero);
+        let (gx, gy) = (splat(o.x) + s * d.x, splat(o.y) + s * d.y);
+        let mut line = zero;
+        if mask & RING != 0 {
+            let r2 = gx * gx + gy * gy;
+            line = line | (r2.cmp_ge(splat(self.ring[0])) & r2.cmp_le(splat(self.ring[1])));
+        }
+        let mut bits = mask & !RING;
+        while bits != 0 {
+            let r = self.rects[bits.trailing_zeros() as usize];
+            bits &= bits - 1;
+            line = line
+                | (gx.cmp_ge(splat(r[0])) & gx.cmp_le(splat(r[1])) & gy.cmp_ge(splat(r[2])) & gy.cmp_le(splat(r[3])));
+        }
+        let m = |m: Material| splat(f32::from(m as u8));
+        let on = line.blend(m(Material::Line), m(Material::Carpet));
+        let on = if edge {
+            let outside = gx.abs().cmp_gt(splat(self.half_x)) | gy.abs().cmp_gt(splat(self.half_y));
+            outside.blend(m(Material::Background), on)
+        } else {
+            on
+        };
+        Seen { t, material: down.blend(on, m(Material::Background)), surface: zero }
+    }
 }
 
-/// What the ray `o + t·d` meets first, among the primitives whose bit is set in `prims_mask`,
+/// What the rays `o + t·d` meet first, among the primitives whose bit is set in `prims_mask`,
 /// the ground features of `features_mask` and the carpet (its edge tested only if `edge`).
 #[inline]
-pub fn trace(prims: &Prims, prims_mask: u64, ground: &Ground, features_mask: u32, edge: bool, o: V3, d: V3) -> Seen {
-    let ground_t = if d.z < 0.0 { -o.z / d.z } else { f32::INFINITY };
-    let mut best_t = ground_t;
-    let mut best = Seen { material: Material::Background, surface: 0 };
+pub fn trace(prims: &Prims, prims_mask: u64, ground: &Ground, features_mask: u32, edge: bool, o: V3, d: &Rays) -> Seen {
+    let mut seen = ground.seen(o, d, features_mask, edge);
     let mut bits = prims_mask;
     while bits != 0 {
         let k = bits.trailing_zeros() as usize;
         bits &= bits - 1;
-        if let Some((t, material, part)) = hit(&prims.list.as_slice()[k], o, d)
-            && t < best_t
-        {
-            best_t = t;
-            best = Seen { material, surface: 1 + 4 * k as u16 + u16::from(part) };
-        }
+        hit(&prims.list.as_slice()[k], k, o, d, &mut seen);
     }
-    if best.surface == 0 && ground_t.is_finite() {
-        best.material = ground.material(o.x + ground_t * d.x, o.y + ground_t * d.y, features_mask, edge);
-    }
-    best
+    seen
 }
 
-/// The field point a ground ray meets, for tests: `None` at or above the horizon.
-pub fn ground_point(o: V3, d: V3) -> Option<Vector2<f64>> {
-    (d.z < 0.0).then(|| {
-        let t = -o.z / d.z;
-        Vector2::new((o.x + t * d.x) as f64, (o.y + t * d.y) as f64)
-    })
+/// The material of a value of [`Seen::materials`].
+pub fn material(value: u8) -> Material {
+    Material::ALL.get(usize::from(value)).copied().unwrap_or(Material::Background)
 }
