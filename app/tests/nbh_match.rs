@@ -130,7 +130,7 @@ fn bad_arguments_exit_2() {
         &["match", "--half-minutes", "-1"],
         &["match", "--config", "/nonexistent.toml"],
         &["match", "--bus", "can"],
-        &["match", "--vision", "pixels"],
+        &["match", "--vision", "photons"],
         &["penalty", "--away", "nosuchteam"],
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_nbh")).args(args).output().unwrap();

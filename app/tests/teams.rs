@@ -12,7 +12,7 @@ fn options(seed: u64) -> MatchOptions {
         replay_every: 0,
         verbose: false,
         realtime: false,
-        record: false,
+        record: None,
         bus: BusMode::Direct,
         vision: VisionMode::Simulated,
     }

@@ -21,9 +21,11 @@
 //! seen: at that post's distance along the goal's bearing; none: not seen); posts left/right as
 //! the goal's defender sees them (the robot's right post is the defender's left, as the robot
 //! looks at the goal from the field); landmark poles by colour order into field order; the
-//! obstacle is the nearest fused obstacle. Penalty and centre marks and corner poles are not
-//! identified (that needs localization): their percepts stay unseen. A robot that is not upright
-//! sees nothing, as in the camera model.
+//! obstacle is the nearest fused obstacle. A goal much lower in the image than a post at its
+//! distance is dropped first (a landmark pole that the fisheye slants near the image's sides is
+//! not recognised as a pole, and one of its segments may look like a goal). Penalty and centre
+//! marks and corner poles are not identified (that needs localization): their percepts stay
+//! unseen. A robot that is not upright sees nothing, as in the camera model.
 //!
 //! Guarantees: deterministic for the match seed and the sequence of calls; after a robot's first
 //! frames nothing is allocated per frame.
@@ -351,6 +353,7 @@ impl PixelVision {
         seen.time = time;
         seen.odometry = eyes.odometry;
         seen.detections.clone_from(detections);
+        drop_implausible_goals(&mut seen.detections, &v.measured, world.field().goal_height);
     }
 }
 
@@ -399,6 +402,24 @@ impl Vision for PixelVision {
         let (then, at) = eyes.track_at;
         let track = eyes.track.predict(time - then, at.to(eyes.odometry), &self.params);
         percepts(&*world, state.team, &fused, track)
+    }
+}
+
+/// Drops goals much lower in the image than a goal's post at their post's distance would be:
+/// near the image's sides the fisheye slants a landmark pole so much that the pipeline does not
+/// recognise it as a pole, and it may take one of its segments for a goal. (A goal cut by the
+/// image's top edge is kept.)
+fn drop_implausible_goals(d: &mut Detections, camera: &Camera, goal_height: f64) {
+    for slot in &mut d.goals {
+        let Some(goal) = slot else { continue };
+        let Some(post) = goal.left.or(goal.right) else { continue };
+        let at = |z: f64| camera.project_unclipped(nalgebra::Vector3::new(post.pos.x, post.pos.y, z));
+        if let (Some(foot), Some(top)) = (at(0.0), at(goal_height)) {
+            let expected = (foot - top).norm();
+            if goal.bbox.y0 > 0 && f64::from(goal.bbox.height()) < 0.5 * expected {
+                *slot = None;
+            }
+        }
     }
 }
 

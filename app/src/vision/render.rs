@@ -85,7 +85,7 @@ pub(super) fn render(a: &RenderArgs) -> Result<(), Failure> {
         Some(path) => SimConfig::load(path).map_err(|e| Failure::Input(e.to_string()))?,
         None => SimConfig::kid_size(),
     };
-    let mut file = AtomicFile::create(&a.output).map_err(|e| Failure::Input(e.to_string()))?;
+    let mut file = AtomicFile::create(&a.output).map_err(|e| Failure::Output(e.to_string()))?;
     let world = play_to(&config, a)?;
     let index = (world.time() * nbh_app::teams::pixels::FPS).floor() as u64;
     let frame = nbh_app::teams::pixels::render_frame(&world, a.robot, usize::from(a.camera), a.seed, index)

@@ -284,7 +284,8 @@ impl Renderer {
         if !c.iter().all(|d| d.z < 0.0) {
             return Footprint { features: self.ground.all(), on_carpet: false, beyond: false };
         }
-        let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY);
+        let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) =
+            (f32::INFINITY, f32::NEG_INFINITY, f32::INFINITY, f32::NEG_INFINITY);
         for d in c {
             let t = -o.z / d.z;
             let (x, y) = (o.x + t * d.x, o.y + t * d.y);
@@ -309,11 +310,7 @@ impl Renderer {
             return Some(Material::Background);
         }
         let f = self.footprint(c, o);
-        if f.beyond {
-            Some(Material::Background)
-        } else {
-            (f.on_carpet && f.features == 0).then_some(Material::Carpet)
-        }
+        if f.beyond { Some(Material::Background) } else { (f.on_carpet && f.features == 0).then_some(Material::Carpet) }
     }
 
     /// Draws block (bx, by) into the band: filled with one material when its rays see one
@@ -454,7 +451,9 @@ impl Renderer {
             let row = &mut self.band[(r0 + r) * 2 * w + 2 * x0..(r0 + r) * 2 * w + 2 * x1];
             let materials = seen.materials();
             for (p, pair) in row.chunks_exact_mut(4).zip(materials.chunks_exact(2)) {
-                p.copy_from_slice(&self.pairs[(usize::from(pair[0]) * MATERIALS + usize::from(pair[1])) % (MATERIALS * MATERIALS)]);
+                p.copy_from_slice(
+                    &self.pairs[(usize::from(pair[0]) * MATERIALS + usize::from(pair[1])) % (MATERIALS * MATERIALS)],
+                );
             }
         }
     }

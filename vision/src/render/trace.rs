@@ -295,9 +295,7 @@ pub fn compile(scene: &Scene, out: &mut Prims) {
             });
             let (x0, x1) = (x.min(bx), x.max(bx));
             for y in [-hw, hw] {
-                push(Shape::WallY { y, x0, x1, top }, side, &|s| {
-                    box_spheres(s, [x0, y, 0.0], [x1, y, top])
-                });
+                push(Shape::WallY { y, x0, x1, top }, side, &|s| box_spheres(s, [x0, y, 0.0], [x1, y, top]));
             }
         }
     }
@@ -356,9 +354,8 @@ impl Rays {
 
     /// The given rays (at most [`LANES`]), the last repeated in the lanes left over.
     pub fn of(rays: &[V3]) -> Rays {
-        let lane = |f: fn(&V3) -> f32| {
-            f32x8::new(std::array::from_fn(|k| f(&rays[k.min(rays.len().saturating_sub(1))])))
-        };
+        let lane =
+            |f: fn(&V3) -> f32| f32x8::new(std::array::from_fn(|k| f(&rays[k.min(rays.len().saturating_sub(1))])));
         Rays { x: lane(|d| d.x), y: lane(|d| d.y), z: lane(|d| d.z) }
     }
 }
