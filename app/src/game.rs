@@ -285,6 +285,10 @@ pub fn play(
         field.length = f.length;
         field.width = f.width;
         field.goal_width = f.goal_width;
+        field.goal_depth = f.goal_depth;
+        field.penalty_mark = f.penalty_mark_distance;
+        field.center_circle_diameter = f.centre_circle_diameter;
+        field.border = f.border;
         Replay {
             title: format!("{} vs {} (seed {})", names[0], names[1], options.seed),
             teams: [names[0].into(), names[1].into()],

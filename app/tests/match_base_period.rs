@@ -6,6 +6,10 @@ use std::process::Command;
 use nbh_app::game::{BusMode, MatchOptions, TeamName, VisionMode, penalty, play};
 use nbh_sim::SimConfig;
 
+fn team(name: &str) -> TeamName {
+    TeamName::parse(name).expect("a team of behaviors/programs/")
+}
+
 fn options() -> MatchOptions {
     MatchOptions {
         players: 1,
@@ -25,18 +29,16 @@ fn a_match_with_another_step_than_12_ms_is_refused() {
     let mut config = SimConfig::kid_size();
     config.dt = 0.01;
     config.validate().unwrap(); // a valid simulator step, just not the programs'
-    for (home, away, named) in
-        [(TeamName::Nimbro, TeamName::Chaser, "nimbro"), (TeamName::Osaka, TeamName::Nimbro, "osaka")]
-    {
+    for (home, away, named) in [(team("nimbro"), team("chaser"), "nimbro"), (team("osaka"), team("nimbro"), "osaka")] {
         let e = play(&config, home, away, &options()).err().expect("refused");
         assert!(e.contains("`dt` = 0.01 s") && e.contains(&format!("team `{named}`")), "{e}");
         assert!(e.contains("(12 ms)") && e.contains("set `dt = 0.012`"), "{e}");
     }
-    let e = penalty(&config, TeamName::Chaser, TeamName::Nimbro, 1, BusMode::Direct).expect_err("refused");
+    let e = penalty(&config, team("chaser"), team("nimbro"), 1, BusMode::Direct).expect_err("refused");
     assert!(e.contains("`dt` = 0.01 s") && e.contains("team `chaser`"), "{e}");
     // The programs' own period passes.
     config.dt = 0.012;
-    assert!(penalty(&config, TeamName::Chaser, TeamName::Nimbro, 1, BusMode::Direct).is_ok());
+    assert!(penalty(&config, team("chaser"), team("nimbro"), 1, BusMode::Direct).is_ok());
 }
 
 #[test]

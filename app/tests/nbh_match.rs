@@ -95,7 +95,8 @@ fn match_traces_read_back_exactly_as_recorded() {
         bus: BusMode::Direct,
         vision: VisionMode::default(),
     };
-    let outcome = play(&nbh_sim::SimConfig::kid_size(), TeamName::Nimbro, TeamName::Chaser, &options).unwrap();
+    let team = |name| TeamName::parse(name).expect("a team");
+    let outcome = play(&nbh_sim::SimConfig::kid_size(), team("nimbro"), team("chaser"), &options).unwrap();
     let (mcap, memory) = stream.finish(outcome.traces.unwrap().recorders).unwrap();
     let (back, kept) = (read_mcap(&mcap.into_inner().into_inner()).unwrap(), memory.into_trace());
     assert_eq!(back.program, "nimbro vs chaser");

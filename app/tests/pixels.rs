@@ -57,15 +57,19 @@ fn agrees(what: &str, seen: Percept, truth: Percept, base: f64, per_m: f64) -> b
 }
 
 /// Every pixel percept of `robot` agrees with the truth; returns how many objects were seen.
-fn all_agree(w: &mut World, robot: usize) -> usize {
+/// Posts within 0.06 m + 4 % of their distance (the golden tests' tolerance), goal centres
+/// within 0.15 m + 6 %; or, with `oblique`, 0.3 m + 15 %: a goal seen from the side shows its
+/// side wall's foot beside the post's, which the post detector can take for it.
+fn all_agree(w: &mut World, robot: usize, oblique: bool) -> usize {
     let (p, t) = look(w, robot);
+    let (base, per_m) = if oblique { (0.3, 0.15) } else { (0.06, 0.04) };
     let mut seen = 0;
     seen += usize::from(agrees("ball", p.ball, t.ball, 0.03, 0.03));
-    seen += usize::from(agrees("own goal", p.own_goal, t.own_goal, 0.15, 0.06));
-    seen += usize::from(agrees("opponent goal", p.opponent_goal, t.opponent_goal, 0.15, 0.06));
+    seen += usize::from(agrees("own goal", p.own_goal, t.own_goal, base + 0.09, per_m + 0.02));
+    seen += usize::from(agrees("opponent goal", p.opponent_goal, t.opponent_goal, base + 0.09, per_m + 0.02));
     for (k, name) in ["own left post", "own right post", "opponent left post", "opponent right post"].iter().enumerate()
     {
-        seen += usize::from(agrees(name, p.goalposts[k], t.goalposts[k], 0.06, 0.04));
+        seen += usize::from(agrees(name, p.goalposts[k], t.goalposts[k], base, per_m));
     }
     for (k, name) in ["pole at -y", "pole at +y"].iter().enumerate() {
         seen += usize::from(agrees(name, p.landmark_poles[k], t.landmark_poles[k], 0.06, 0.04));
@@ -88,10 +92,10 @@ fn what_the_pixels_report_is_where_the_simulator_has_it() {
     assert!(p.ball.conf > 0.0 && p.opponent_goal.conf > 0.0 && p.goalposts[2].conf > 0.0, "{p:?}");
     assert!(p.goalposts[2].pos.y < p.goalposts[3].pos.y || p.goalposts[3].conf == 0.0);
     assert!(t.goalposts[2].pos.y < 0.0);
-    total += all_agree(&mut w, 0);
+    total += all_agree(&mut w, 0, false);
     // The home goalkeeper turned to its own (yellow, −x) goal.
-    let mut w = world(&c, [(-1.2, -0.2, 3.14), (-2.5, 1.5, 0.0), (2.0, 1.4, 3.1), (2.6, -1.5, 3.1)], (1.0, 1.0));
-    total += all_agree(&mut w, 0);
+    let mut w = world(&c, [(-1.2, -0.2, 3.0), (-2.5, 1.5, 0.0), (2.0, 1.4, 3.1), (2.6, -1.5, 3.1)], (1.0, 1.0));
+    total += all_agree(&mut w, 0, false);
     let (p, _) = look(&mut w, 0);
     assert!(p.own_goal.conf > 0.0 && p.goalposts[0].conf > 0.0 && p.goalposts[1].conf > 0.0, "{p:?}");
     // Facing the own goal from the field, its defender's left post is on the robot's right.
@@ -100,13 +104,17 @@ fn what_the_pixels_report_is_where_the_simulator_has_it() {
     let mut w = world(&c, [(-2.6, 1.5, 0.0), (-2.5, -1.6, 0.0), (1.2, 0.3, 3.1), (2.6, 1.5, 3.1)], (0.0, 0.0));
     let (p, _) = look(&mut w, 2);
     assert!(p.opponent_goal.conf > 0.0 && p.opponent_goal.pos.x > 2.0, "ahead: {p:?}");
-    total += all_agree(&mut w, 2);
+    total += all_agree(&mut w, 2, false);
     // Facing the pole at +y, and another robot close in front.
     let mut w = world(&c, [(-1.0, 0.5, 1.0), (-0.2, 0.7, 0.0), (2.0, -1.4, 3.1), (2.6, 1.5, 3.1)], (2.0, -1.0));
     let (p, _) = look(&mut w, 0);
     assert!(p.landmark_poles[1].conf > 0.0 && p.obstacle.conf > 0.0, "{p:?}");
-    total += all_agree(&mut w, 0);
-    assert!(total >= 16, "{total} objects seen in the four views");
+    total += all_agree(&mut w, 0, false);
+    // A landmark pole 1 m away near the image's side (slanted by the fisheye): not a goal (the
+    // goals are seen from the side).
+    let mut w = world(&c, [(-0.45, -1.5, 0.0), (-2.5, 1.5, 0.0), (2.0, 1.4, 3.1), (2.6, 1.5, 3.1)], (1.5, 0.0));
+    total += all_agree(&mut w, 0, true);
+    assert!(total >= 16, "{total} objects seen in the five views");
 }
 
 #[test]

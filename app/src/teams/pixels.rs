@@ -21,11 +21,11 @@
 //! seen: at that post's distance along the goal's bearing; none: not seen); posts left/right as
 //! the goal's defender sees them (the robot's right post is the defender's left, as the robot
 //! looks at the goal from the field); landmark poles by colour order into field order; the
-//! obstacle is the nearest fused obstacle. A goal much lower in the image than a post at its
-//! distance is dropped first (a landmark pole that the fisheye slants near the image's sides is
-//! not recognised as a pole, and one of its segments may look like a goal). Penalty and centre
-//! marks and corner poles are not identified (that needs localization): their percepts stay
-//! unseen. A robot that is not upright sees nothing, as in the camera model.
+//! obstacle is the nearest fused obstacle. A goal that does not reach up to a crossbar at its
+//! post's distance is dropped first (a landmark pole that the fisheye slants near the image's
+//! sides is not recognised as a pole, and one of its segments may look like a goal). Penalty
+//! and centre marks and corner poles are not identified (that needs localization): their
+//! percepts stay unseen. A robot that is not upright sees nothing, as in the camera model.
 //!
 //! Guarantees: deterministic for the match seed and the sequence of calls; after a robot's first
 //! frames nothing is allocated per frame.
@@ -392,11 +392,9 @@ impl Vision for PixelVision {
         }
         let mut list: [&Detections; 3] = [&eyes.scratch[0]; 3];
         let mut n = 0;
-        for k in 0..3 {
-            if fresh[k] {
-                list[n] = &eyes.scratch[k];
-                n += 1;
-            }
+        for (scratch, _) in eyes.scratch.iter().zip(fresh).filter(|(_, f)| *f) {
+            list[n] = scratch;
+            n += 1;
         }
         let fused = fusion::fuse_cameras(&list[..n]);
         let (then, at) = eyes.track_at;
@@ -405,10 +403,10 @@ impl Vision for PixelVision {
     }
 }
 
-/// Drops goals much lower in the image than a goal's post at their post's distance would be:
-/// near the image's sides the fisheye slants a landmark pole so much that the pipeline does not
-/// recognise it as a pole, and it may take one of its segments for a goal. (A goal cut by the
-/// image's top edge is kept.)
+/// Drops goals that do not reach up to where the crossbar of a goal at their post's distance
+/// would be, or that are much shorter than its posts: near the image's sides the fisheye slants
+/// a landmark pole so much that the pipeline does not recognise it as a pole, and it may take
+/// one of its segments (at most 0.6 m high) for a goal. A goal cut by the image's top is kept.
 fn drop_implausible_goals(d: &mut Detections, camera: &Camera, goal_height: f64) {
     for slot in &mut d.goals {
         let Some(goal) = slot else { continue };
@@ -416,7 +414,9 @@ fn drop_implausible_goals(d: &mut Detections, camera: &Camera, goal_height: f64)
         let at = |z: f64| camera.project_unclipped(nalgebra::Vector3::new(post.pos.x, post.pos.y, z));
         if let (Some(foot), Some(top)) = (at(0.0), at(goal_height)) {
             let expected = (foot - top).norm();
-            if goal.bbox.y0 > 0 && f64::from(goal.bbox.height()) < 0.5 * expected {
+            let too_low = f64::from(goal.bbox.y0) > top.y + 0.25 * expected;
+            let too_short = f64::from(goal.bbox.height()) < 0.5 * expected;
+            if goal.bbox.y0 > 0 && (too_low || too_short) {
                 *slot = None;
             }
         }

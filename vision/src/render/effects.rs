@@ -135,7 +135,7 @@ impl RowOffsets {
         RowOffsets(SplitMix::new(seed))
     }
 
-    pub fn next(&mut self) -> usize {
+    pub fn next_offset(&mut self) -> usize {
         (self.0.next_u64() >> 40) as usize
     }
 }

@@ -198,7 +198,7 @@ impl Renderer {
                 let clean = &self.band[r * 2 * w..(r + 1) * 2 * w];
                 let out = &mut frame.data_mut()[(top + r) * 2 * w..(top + r + 1) * 2 * w];
                 if effects.noisy {
-                    self.noise.add(clean, out, rows.next());
+                    self.noise.add(clean, out, rows.next_offset());
                 } else {
                     out.copy_from_slice(clean);
                 }

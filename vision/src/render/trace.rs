@@ -480,14 +480,13 @@ impl Ground {
         let mut line = zero;
         if mask & RING != 0 {
             let r2 = gx * gx + gy * gy;
-            line = line | (r2.cmp_ge(splat(self.ring[0])) & r2.cmp_le(splat(self.ring[1])));
+            line |= r2.cmp_ge(splat(self.ring[0])) & r2.cmp_le(splat(self.ring[1]));
         }
         let mut bits = mask & !RING;
         while bits != 0 {
             let r = self.rects[bits.trailing_zeros() as usize];
             bits &= bits - 1;
-            line = line
-                | (gx.cmp_ge(splat(r[0])) & gx.cmp_le(splat(r[1])) & gy.cmp_ge(splat(r[2])) & gy.cmp_le(splat(r[3])));
+            line |= gx.cmp_ge(splat(r[0])) & gx.cmp_le(splat(r[1])) & gy.cmp_ge(splat(r[2])) & gy.cmp_le(splat(r[3]));
         }
         let m = |m: Material| splat(f32::from(m as u8));
         let on = line.blend(m(Material::Line), m(Material::Carpet));
