@@ -1,5 +1,6 @@
-//! The pipeline allocates nothing per frame after warm-up: a counting global allocator around
-//! `Pipeline::process` on frames with every kind of object, Gaussian noise and salt.
+//! The pipeline and the renderer allocate nothing per frame after warm-up: a counting global
+//! allocator around `Pipeline::process` on frames with every kind of object, Gaussian noise and
+//! salt, and around `Renderer::render` of the paper's field with a ball and robots, noise and blur.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -10,7 +11,9 @@ use nbh_vision::colour::Calibration;
 use nbh_vision::detect::Marker;
 use nbh_vision::frame::{HEIGHT, WIDTH};
 use nbh_vision::pipeline::Pipeline;
-use nbh_vision::synth::{Noise, Pose, Scene, SceneRobot, render_clean};
+use nbh_vision::frame::Frame;
+use nbh_vision::render::{Effects, Renderer, SceneBall};
+use nbh_vision::synth::{Noise, Pose, Scene, SceneRobot, paper_scene, render_clean, robot};
 
 struct Counting;
 
@@ -62,4 +65,21 @@ fn processing_a_frame_allocates_nothing_after_warm_up() {
     COUNTING.store(false, Ordering::Relaxed);
     assert_eq!(ALLOCATIONS.load(Ordering::Relaxed), 0, "allocations while processing 8 frames");
     assert_eq!(seen, 8 * 3, "each frame shows the ball, the blue goal and the robot");
+
+    // The renderer, after its construction.
+    let mut scene = paper_scene();
+    scene.ball = Some(SceneBall { pos: Vector2::new(1.0, 0.2), radius: 0.075 });
+    scene.robots.push(robot(Vector2::new(2.0, -0.5), Marker::Cyan));
+    let mut renderer = Renderer::new(Lens::nimbro());
+    let mut frame = Frame::new(WIDTH, HEIGHT);
+    let effects = |seed: u64| Effects { lighting: 0.97, blur: 3.0 * (seed % 2) as f64, noisy: true, noise_seed: seed };
+    renderer.render(&scene, Pose { x: -1.0, y: 0.0, theta: 0.0 }, &camera, &effects(0), &mut frame);
+    ALLOCATIONS.store(0, Ordering::Relaxed);
+    COUNTING.store(true, Ordering::Relaxed);
+    for seed in 0..6 {
+        let pose = Pose { x: -1.5 + 0.3 * seed as f64, y: 0.2, theta: 0.4 * seed as f64 };
+        renderer.render(&scene, pose, &camera, &effects(seed), &mut frame);
+    }
+    COUNTING.store(false, Ordering::Relaxed);
+    assert_eq!(ALLOCATIONS.load(Ordering::Relaxed), 0, "allocations while rendering 6 frames");
 }
