@@ -58,8 +58,8 @@ pub struct MatchArgs {
     /// Best with `--realtime`.
     #[arg(long, value_name = "ADDR")]
     monitor: Option<SocketAddr>,
-    /// Percepts from the simulator's camera model (`simulated`), or rendered images through the
-    /// vision pipeline (`pixels`, not available yet).
+    /// Percepts from the simulator's camera model (`simulated`), or camera images rendered from
+    /// the world and run through the vision pipeline (`pixels`, 32 frames per second per robot).
     #[arg(long, default_value = "simulated", value_parser = VisionMode::parse)]
     vision: VisionMode,
 }

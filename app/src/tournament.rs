@@ -74,6 +74,10 @@ struct PlayArgs {
     /// Write one JSON line per game to this file (for `nbh tournament merge`).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Percepts from the simulator's camera model (`simulated`), or camera images rendered from
+    /// the world and run through the vision pipeline (`pixels`).
+    #[arg(long, default_value = "simulated", value_parser = VisionMode::parse)]
+    vision: VisionMode,
 }
 
 /// `K/N` with 1 ≤ K ≤ N ≤ 100,000.
@@ -195,7 +199,7 @@ fn play_games(args: PlayArgs) -> ExitCode {
         realtime: false,
         record: None,
         bus,
-        vision: VisionMode::Simulated,
+        vision: args.vision,
     };
     let results: Vec<Result<GameLine, String>> = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..args.jobs.min(mine.len()))

@@ -6,6 +6,10 @@ use std::process::Command;
 use nbh_app::game::{BusMode, MatchOptions, TeamName, VisionMode, penalty, play};
 use nbh_sim::SimConfig;
 
+fn team(name: &str) -> TeamName {
+    TeamName::parse(name).expect("a team of behaviors/programs/")
+}
+
 fn options() -> MatchOptions {
     MatchOptions {
         players: 1,
