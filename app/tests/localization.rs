@@ -164,8 +164,9 @@ fn time_to_recover(world: &mut World, robots: &mut Robots, bound: f64, min_conf:
 #[test]
 fn a_robot_carried_elsewhere_is_found_again_within_a_second() {
     let mut worst: f64 = 0.0;
+    // Places on the paper's 6 m × 4 m field (the default), far from where the robot stood.
     for (seed, to) in
-        [(1, Pose2::new(-3.0, 2.0, -1.5)), (2, Pose2::new(3.5, -2.5, 2.8)), (3, Pose2::new(0.5, 0.0, 3.1))]
+        [(1, Pose2::new(-2.0, 1.5, -1.5)), (2, Pose2::new(2.5, -1.6, 2.8)), (3, Pose2::new(0.5, 0.0, 3.1))]
     {
         let (mut world, mut robots) = striker_alone(seed);
         world.place_robot(1, Pose2::new(-1.0, -1.0, 0.5));

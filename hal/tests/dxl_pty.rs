@@ -103,6 +103,12 @@ fn a_length_beyond_the_longest_packet_is_resynchronised_at_once() {
 fn a_client_that_does_not_read_its_replies_loses_them_but_not_the_emulator() {
     let mut config = ChainConfig::uniform(Protocol::V1, Model::Rx64, 2, 2_000_000);
     config.return_delay = Some(0);
+    // The flood reaches the emulator in pty-sized pieces, and a piece can end inside a ping. On
+    // a loaded machine the writer can sleep for more than the servos' 100 ms packet timeout
+    // between two pieces, and the servos then rightly drop the partial ping (one request in
+    // 43,692 went unheard so). This test is about unread replies, not about gaps: a timeout
+    // of a minute keeps every ping whole however long the writer sleeps.
+    config.packet_timeout_us = 60_000_000;
     let emulator = PtyEmulator::spawn(&config).expect("emulator");
     // 256 KB of pings to servo 1, none of the replies read. A pty holds some tens of KB each
     // way (20 KB measured), so when the write returns the emulator has read and answered at

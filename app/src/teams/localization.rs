@@ -26,34 +26,56 @@ use nbh_localize::{GoalColour, Landmark, Localizer, MAX_LANDMARKS, Map, Observat
 use nbh_runtime::builtins::wrap_angle;
 use nbh_runtime::robot::Localization;
 use nbh_runtime::{Pose2, Vec2};
-use nbh_sim::field::{End, Field};
+use nbh_sim::field::{End, Field, GoalColour as SimGoalColour};
 use nbh_sim::{Percept, Percepts, World};
 use nbh_vision::bounded::Bounded;
 
 /// The landmarks of a field, by identity.
 pub type Landmarks = Bounded<(Landmark, Vec2), MAX_LANDMARKS>;
 
-/// The colour of the goal at `end` (yellow at −x, as in `nbh_vision::synth`).
-pub fn goal_colour(end: End) -> GoalColour {
-    match end {
-        End::NegativeX => GoalColour::Yellow,
-        End::PositiveX => GoalColour::Blue,
+/// The colour of the goal at `end` of `field` (`field.yellow_goal`: the goals stay where they
+/// are when the teams switch sides).
+pub fn goal_colour(field: &Field, end: End) -> GoalColour {
+    match field.goal_colour(end) {
+        SimGoalColour::Yellow => GoalColour::Yellow,
+        SimGoalColour::Blue => GoalColour::Blue,
     }
 }
 
-/// The identity of corner pole `k` in the simulator's field order (−x−y, −x+y, +x−y, +x+y): the
-/// colours of the goal at its end, numbered from −y.
-fn corner_pole(k: usize) -> Landmark {
-    let end = if k < 2 { End::NegativeX } else { End::PositiveX };
-    Landmark::Pole { outer: goal_colour(end), index: (k % 2) as u8 }
+/// The identities of `field`'s poles in the percepts' order: the corner poles (field order
+/// −x−y, −x+y, +x−y, +x+y; outer colour of the goal at their end) and the landmark poles (−y,
+/// then +y; their own colour order). A pole is numbered after the poles of the same outer
+/// colour before it, so the two corner poles at the yellow end are yellow 0 and 1, and a
+/// landmark pole with yellow outer segments on a field with corner poles is yellow 2.
+pub fn pole_identities(field: &Field) -> ([Option<Landmark>; 4], [Option<Landmark>; 2]) {
+    let mut counts = [0u8; 2];
+    let mut next = |outer: GoalColour| {
+        let n = &mut counts[outer as usize];
+        *n += 1;
+        Landmark::Pole { outer, index: *n - 1 }
+    };
+    let mut corners = [None; 4];
+    for (k, pole) in field.corner_poles().iter().enumerate().take(4) {
+        let end = if pole.pos.x < 0.0 { End::NegativeX } else { End::PositiveX };
+        corners[k] = Some(next(goal_colour(field, end)));
+    }
+    let mut landmark_poles = [None; 2];
+    for (k, pole) in field.landmarks.iter().enumerate().take(2) {
+        let outer = match pole.outer {
+            SimGoalColour::Yellow => GoalColour::Yellow,
+            SimGoalColour::Blue => GoalColour::Blue,
+        };
+        landmark_poles[k] = Some(next(outer));
+    }
+    (corners, landmark_poles)
 }
 
-/// The landmarks of `field`: goals, posts, marks, the four corner poles when `corner_poles`, and
-/// `landmark_poles` (outer colour, field position; numbered by colour in the order given).
-pub fn field_landmarks(field: &Field, corner_poles: bool, landmark_poles: &[(GoalColour, Vec2)]) -> Landmarks {
+/// The landmarks of `field`: goals, posts, marks, its corner poles and its landmark poles
+/// (identities from [`pole_identities`]).
+pub fn field_landmarks(field: &Field) -> Landmarks {
     let mut out = Landmarks::default();
     for end in [End::NegativeX, End::PositiveX] {
-        let colour = goal_colour(end);
+        let colour = goal_colour(field, end);
         let [left, right] = field.goal_posts(end);
         out.push((Landmark::GoalCentre(colour), field.goal_centre(end)));
         out.push((Landmark::Post(colour, PostSide::Left), left.pos));
@@ -61,28 +83,30 @@ pub fn field_landmarks(field: &Field, corner_poles: bool, landmark_poles: &[(Goa
         out.push((Landmark::PenaltyMark(colour), field.penalty_mark(end)));
     }
     out.push((Landmark::CentreMark, Vec2::zeros()));
-    if corner_poles {
-        for (k, pole) in field.poles.iter().take(4).enumerate() {
-            out.push((corner_pole(k), pole.pos));
+    let (corners, landmark_poles) = pole_identities(field);
+    for (id, pole) in corners.iter().zip(field.corner_poles()) {
+        if let Some(id) = *id {
+            out.push((id, pole.pos));
         }
     }
-    for &(outer, pos) in landmark_poles {
-        // Numbered after the poles of the same colours already listed (corner poles first).
-        let taken = out.iter().filter(|(l, _)| l.pole_colour() == Some(outer)).count();
-        out.push((Landmark::Pole { outer, index: taken as u8 }, pos));
+    for (id, pole) in landmark_poles.iter().zip(&field.landmarks) {
+        if let Some(id) = *id {
+            out.push((id, pole.pole.pos));
+        }
     }
     out
 }
 
-/// The landmarks among the simulator's `percepts` of a robot whose team defends `own`.
-pub fn observations(percepts: &Percepts, own: End, out: &mut Observations) {
+/// The landmarks among the simulator's `percepts` of a robot whose team defends `own` on
+/// `field`.
+pub fn observations(percepts: &Percepts, field: &Field, own: End, out: &mut Observations) {
     out.clear();
     let mut push = |landmark: Landmark, p: Percept| {
         if let Some(o) = Observation::from_robot_frame(landmark, p.pos, p.conf) {
             out.push(o);
         }
     };
-    let (ours, theirs) = (goal_colour(own), goal_colour(own.other()));
+    let (ours, theirs) = (goal_colour(field, own), goal_colour(field, own.other()));
     push(Landmark::GoalCentre(ours), percepts.own_goal);
     push(Landmark::GoalCentre(theirs), percepts.opponent_goal);
     let posts = [(ours, PostSide::Left), (ours, PostSide::Right), (theirs, PostSide::Left), (theirs, PostSide::Right)];
@@ -93,8 +117,11 @@ pub fn observations(percepts: &Percepts, own: End, out: &mut Observations) {
     for (&mark, &p) in marks.iter().zip(&percepts.markers) {
         push(mark, p);
     }
-    for (k, &p) in percepts.corner_poles.iter().enumerate() {
-        push(corner_pole(k), p);
+    let (corners, landmark_poles) = pole_identities(field);
+    for (id, &p) in corners.iter().zip(&percepts.corner_poles).chain(landmark_poles.iter().zip(&percepts.landmark_poles)) {
+        if let Some(id) = *id {
+            push(id, p);
+        }
     }
 }
 
@@ -121,7 +148,7 @@ pub struct SelfLocalization {
 impl SelfLocalization {
     /// The localization of a robot in `world` (its field's map, default parameters).
     pub fn new(world: &World) -> SelfLocalization {
-        let landmarks = field_landmarks(world.field(), world.config().field.corner_poles, &[]);
+        let landmarks = field_landmarks(world.field());
         // Unique identities, at most `MAX_LANDMARKS`, finite positions of a validated
         // configuration: the map cannot be refused; were it ever, the robot stays unlocalised.
         let map = Map::new(landmarks.as_slice()).unwrap_or_default();
@@ -171,7 +198,7 @@ impl SelfLocalization {
         }
         self.last = Some((odometry, tick));
         if let Some(percepts) = percepts {
-            observations(percepts, End::defended(negative_x), &mut self.observations);
+            observations(percepts, world.field(), End::defended(negative_x), &mut self.observations);
             self.localizer.update(&self.map, self.observations.as_slice());
         }
         self.newest = match self.localizer.estimate() {
@@ -189,19 +216,27 @@ mod tests {
     use super::*;
 
     #[test]
-    fn todays_field_has_thirteen_landmarks_and_centre_line_poles_can_be_added() {
-        let config = SimConfig::kid_size();
-        let field = Field::new(&config.field);
-        let landmarks = field_landmarks(&field, true, &[]);
+    fn the_papers_field_has_eleven_landmarks_and_the_hl_field_thirteen() {
+        // The paper's field: no corner poles, a pole of each colour order on the centre line.
+        let paper = Field::new(&SimConfig::kid_size().field);
+        let landmarks = field_landmarks(&paper);
+        assert_eq!(landmarks.len(), 11);
+        let map = Map::new(landmarks.as_slice()).unwrap();
+        let (corners, poles) = pole_identities(&paper);
+        assert_eq!(corners, [None; 4]);
+        for (id, pole) in poles.iter().zip(&paper.landmarks) {
+            assert_eq!(map.position(id.unwrap()), Some(pole.pole.pos));
+        }
+        assert_eq!(map.single_pole(GoalColour::Yellow), Some(Landmark::Pole { outer: GoalColour::Yellow, index: 0 }));
+        assert_eq!(map.single_pole(GoalColour::Blue), Some(Landmark::Pole { outer: GoalColour::Blue, index: 0 }));
+
+        let hl = Field::new(&SimConfig::hl9x6().field);
+        let landmarks = field_landmarks(&hl);
         assert_eq!(landmarks.len(), 13);
         let map = Map::new(landmarks.as_slice()).unwrap();
-        assert_eq!(map.position(Landmark::Post(GoalColour::Blue, PostSide::Left)), Some(Vec2::new(4.5, -1.35)));
-        assert_eq!(map.position(Landmark::Pole { outer: GoalColour::Yellow, index: 1 }), Some(Vec2::new(-4.5, 3.0)));
-        // The paper's field: no corner poles, a pole of each colour order on the centre line.
-        let poles = [(GoalColour::Yellow, Vec2::new(0.0, 3.4)), (GoalColour::Blue, Vec2::new(0.0, -3.4))];
-        let paper = Map::new(field_landmarks(&field, false, &poles).as_slice()).unwrap();
-        assert_eq!(paper.entries().len(), 11);
-        assert_eq!(paper.single_pole(GoalColour::Yellow), Some(Landmark::Pole { outer: GoalColour::Yellow, index: 0 }));
+        let blue = goal_colour(&hl, End::PositiveX);
+        assert_eq!(map.position(Landmark::Post(blue, PostSide::Left)), Some(Vec2::new(4.5, -1.35)));
+        assert_eq!(map.position(Landmark::Pole { outer: goal_colour(&hl, End::NegativeX), index: 1 }), Some(Vec2::new(-4.5, 3.0)));
     }
 
     #[test]
@@ -209,8 +244,10 @@ mod tests {
         let mut p = Percepts { own_goal: Percept { pos: Vec2::new(-1.0, 0.0), conf: 0.9 }, ..Percepts::default() };
         p.goalposts[2] = Percept { pos: Vec2::new(3.0, 1.0), conf: 0.8 };
         p.corner_poles[3] = Percept { pos: Vec2::new(2.0, 2.0), conf: 0.7 };
+        p.landmark_poles[1] = Percept { pos: Vec2::new(1.0, 2.0), conf: 0.6 };
         let mut out = Observations::default();
-        observations(&p, End::PositiveX, &mut out);
+        let hl = Field::new(&SimConfig::hl9x6().field);
+        observations(&p, &hl, End::PositiveX, &mut out);
         let names: Vec<Landmark> = out.iter().map(|o| o.landmark).collect();
         assert_eq!(
             names,
@@ -221,6 +258,12 @@ mod tests {
             ]
         );
         assert!((out.as_slice()[0].bearing.abs() - std::f64::consts::PI).abs() < 1e-12);
+        // The paper's field has no corner poles and names its landmark poles.
+        let paper = Field::new(&SimConfig::kid_size().field);
+        observations(&p, &paper, End::PositiveX, &mut out);
+        let last = out.iter().last().map(|o| o.landmark);
+        assert_eq!(last, pole_identities(&paper).1[1]);
+        assert_eq!(out.iter().count(), 3);
     }
 
     #[test]
