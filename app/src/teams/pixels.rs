@@ -22,8 +22,9 @@
 //! the goal's defender sees them (the robot's right post is the defender's left, as the robot
 //! looks at the goal from the field); landmark poles by colour order into field order; the
 //! obstacle is the nearest fused obstacle. A goal that does not reach up to a crossbar at its
-//! post's distance is dropped first (a landmark pole that the fisheye slants near the image's
-//! sides is not recognised as a pole, and one of its segments may look like a goal). Penalty
+//! post's distance, whose posts are not a goal's width apart, or that is farther than the
+//! field is long, is dropped first (a landmark pole that the fisheye slants near the image's
+//! sides is not recognised as a pole, and its segments may look like a goal). Penalty
 //! and centre marks and corner poles are not identified (that needs localization): their
 //! percepts stay unseen. A robot that is not upright sees nothing, as in the camera model.
 //!
@@ -353,7 +354,7 @@ impl PixelVision {
         seen.time = time;
         seen.odometry = eyes.odometry;
         seen.detections.clone_from(detections);
-        drop_implausible_goals(&mut seen.detections, &v.measured, world.field().goal_height);
+        drop_implausible_goals(&mut seen.detections, &v.measured, world.field());
     }
 }
 
@@ -404,13 +405,31 @@ impl Vision for PixelVision {
 }
 
 /// Drops goals that do not reach up to where the crossbar of a goal at their post's distance
-/// would be, or that are much shorter than its posts: near the image's sides the fisheye slants
-/// a landmark pole so much that the pipeline does not recognise it as a pole, and it may take
-/// one of its segments (at most 0.6 m high) for a goal. A goal cut by the image's top is kept.
-fn drop_implausible_goals(d: &mut Detections, camera: &Camera, goal_height: f64) {
+/// would be, that are much shorter than its posts, or whose two posts stand much closer together
+/// or farther apart than a goal's width: near the image's sides the fisheye slants a landmark
+/// pole so much that the pipeline does not recognise it as a pole, and it may take one of its
+/// segments (at most 0.6 m high), or its two outer segments, for a goal; and goals farther away
+/// than anything on the field can be (the field's diagonal with its borders). A goal cut by the
+/// image's top is kept from the height checks.
+fn drop_implausible_goals(d: &mut Detections, camera: &Camera, field: &nbh_sim::field::Field) {
+    let (goal_height, goal_width) = (field.goal_height, 2.0 * field.half_goal_width);
+    let farthest = 2.0 * (field.half_length + field.border).hypot(field.half_width + field.border);
     for slot in &mut d.goals {
         let Some(goal) = slot else { continue };
         let Some(post) = goal.left.or(goal.right) else { continue };
+        if [goal.left, goal.right].iter().flatten().any(|p| p.pos.norm() > farthest) {
+            *slot = None;
+            continue;
+        }
+        if let (Some(l), Some(r)) = (goal.left, goal.right) {
+            // Ground projection errs by a few per cent of the distance: allow that on top of a
+            // third of the width.
+            let allowed = goal_width / 3.0 + 0.05 * post.pos.norm();
+            if ((l.pos - r.pos).norm() - goal_width).abs() > allowed {
+                *slot = None;
+                continue;
+            }
+        }
         let at = |z: f64| camera.project_unclipped(nalgebra::Vector3::new(post.pos.x, post.pos.y, z));
         if let (Some(foot), Some(top)) = (at(0.0), at(goal_height)) {
             let expected = (foot - top).norm();

@@ -27,6 +27,10 @@ use crate::camera::Camera;
 use crate::colour::ColourClass;
 use crate::segment::Segmenter;
 
+/// How far a post's runs may step sideways from one row to the next while its foot is followed
+/// down, pixels.
+const POST_SLANT: u16 = 2;
+
 /// Height above the ground at which the free part of a goal is measured, m.
 pub const FREE_SCAN_HEIGHT: f64 = 0.2;
 
@@ -121,17 +125,27 @@ pub(super) fn goal(seg: &Segmenter, camera: &Camera, th: &Thresholds, colour: Go
     Some(Goal { colour, bbox, left, right, centre, bearing, free, conf })
 }
 
-/// The foot (bottom centre) of the lowest run of `class` inside `bbox` that overlaps columns
-/// `x0..=x1`.
+/// The foot (bottom centre) of a post: the lowest run of `class` inside `bbox` that overlaps
+/// columns `x0..=x1`, followed down through the runs below it that overlap it (within
+/// [`POST_SLANT`] pixels), because the fisheye slants posts near the image's sides: the foot of
+/// a post seen 60° off the axis lies 15 pixels inward of its top, outside the band the search
+/// starts in, and the band's lowest run is then the post's middle (4.2 m read as 6.3 m).
 fn lowest_run(seg: &Segmenter, class: u8, bbox: BBox, x0: u16, x1: u16) -> Option<Vector2<f64>> {
-    for y in (bbox.y0..=bbox.y1).rev() {
+    let (mut y, mut span) = (bbox.y0..=bbox.y1).rev().find_map(|y| {
         let (runs, _) = seg.row(y as usize);
-        if let Some(r) = runs.iter().find(|r| r.class == class && r.x0 <= x1 && x0 < r.x1) {
-            let (a, b) = (r.x0.max(x0), r.x1.min(x1 + 1));
-            return Some(pixel((a as f64 + b as f64) / 2.0, y as f64 + 1.0));
-        }
+        let r = runs.iter().find(|r| r.class == class && r.x0 <= x1 && x0 < r.x1)?;
+        Some((y, (r.x0.max(x0), r.x1.min(x1 + 1))))
+    })?;
+    while (y as usize) + 1 < seg.height() {
+        let (runs, _) = seg.row(y as usize + 1);
+        let (lo, hi) = (span.0.saturating_sub(POST_SLANT), span.1.saturating_add(POST_SLANT));
+        let Some(r) = runs.iter().find(|r| r.class == class && r.x0 < hi && lo < r.x1) else { break };
+        // Only the part of the run beside the span above: a goal's bottom bar or side wall
+        // joining the post must not pull its foot sideways.
+        span = (r.x0.max(lo), r.x1.min(hi));
+        y += 1;
     }
-    None
+    Some(pixel((span.0 as f64 + span.1 as f64) / 2.0, y as f64 + 1.0))
 }
 
 fn free_area(
