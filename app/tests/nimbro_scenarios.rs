@@ -110,9 +110,10 @@ fn a_ball_behind_the_robot_is_walked_around_and_kicked_toward_the_goal() {
 #[test]
 fn a_lost_ball_starts_the_search_sequence() {
     let (config, mut world, mut robots) = striker_alone(4);
-    world.place_robot(1, Pose2::new(0.0, 0.0, 0.0));
-    // Far behind the robot: outside every camera's range.
-    world.place_ball(Vec2::new(-4.0, 2.5), Vec2::zeros());
+    world.place_robot(1, Pose2::new(2.0, -1.2, 0.0));
+    // Far behind the robot across the paper's 6 m × 4 m field: 5.7 m, outside every camera's
+    // range (4.5 m).
+    world.place_ball(Vec2::new(-2.8, 1.8), Vec2::zeros());
     let mut gaze = (0.0f64, 0.0f64);
     let mut standing_while_sweeping = true;
     let mut t = 0.0;
@@ -166,17 +167,19 @@ fn an_obstacle_between_robot_and_ball_is_avoided_without_contact() {
 
 #[test]
 fn a_shot_at_the_goal_makes_the_goalie_dive_to_the_correct_side() {
-    for (side, y) in [(Dive::Left, 0.75), (Dive::Right, -0.75)] {
+    // Inside the posts of the paper's goal (1.5 m wide).
+    for (side, y) in [(Dive::Left, 0.5), (Dive::Right, -0.5)] {
         // A team of two (a lone robot plays without a goalie); the field player is off the field.
         let (_, mut world, mut robots) = setup(6, 2, 0);
         world.remove_robot(1);
         robots.record(0, 20_000).expect("trace");
-        world.place_robot(0, Pose2::new(-4.1, 0.0, 0.0));
+        // 0.4 m in front of its goal line (x = −3 m).
+        world.place_robot(0, Pose2::new(-2.6, 0.0, 0.0));
         // Let the goalie settle and see the ball, then shoot.
-        world.place_ball(Vec2::new(-2.0, 0.0), Vec2::zeros());
+        world.place_ball(Vec2::new(-0.5, 0.0), Vec2::zeros());
         run(&mut world, &mut robots, 3.0, |_, _| false);
-        let from = Vec2::new(-2.0, 0.0);
-        let to = Vec2::new(-4.5, y);
+        let from = Vec2::new(-0.5, 0.0);
+        let to = Vec2::new(-3.0, y);
         world.place_ball(from, (to - from).normalize() * 3.0);
         let mut dive = None;
         run(&mut world, &mut robots, 3.0, |_, events| {
