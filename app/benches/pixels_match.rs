@@ -31,6 +31,7 @@ fn main() {
     for vision in [VisionMode::Simulated, VisionMode::Pixels] {
         let options = MatchOptions {
             players: 2,
+            solo: [false; 2],
             seed,
             half_minutes: Some(halves),
             replay_every: 0,

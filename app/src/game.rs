@@ -15,6 +15,10 @@ pub use crate::teams::{BusMode, TeamName};
 
 pub struct MatchOptions {
     pub players: usize,
+    /// Per side (home, away): the team plays without its team level's messages. Every copy its
+    /// robots send is lost (`SimNetwork::silence`), so each robot decides alone (the `solo`
+    /// variant of `nbh tournament`).
+    pub solo: [bool; 2],
     pub seed: u64,
     /// Length of a half in minutes; `None` keeps the configuration's.
     pub half_minutes: Option<f64>,
@@ -47,10 +51,34 @@ pub struct MatchOutcome {
     pub first_touch: [Option<f64>; 2],
     /// Servo bus cycles that failed, per team (`--bus emulated`).
     pub bus_failures: [u64; 2],
+    /// Playing seconds in stretches of at least `nbh_sim::STALL_REPORT_SECONDS` without a touch.
+    pub stalled_seconds: f64,
+    /// Balls the referee dropped because nobody touched the ball for `game.stall_time`.
+    pub drop_balls: u32,
+    /// Goals that did not count (straight from the kick-off shot), per team.
+    pub disallowed: [u32; 2],
+    /// Every goal that counted, in order.
+    pub goals: Vec<GoalRecord>,
     /// The recorders of the world and every robot, when recorded: hand them to the stream's
     /// `finish`.
     pub traces: Option<MatchTraces>,
     pub replay: Option<Replay>,
+}
+
+/// One goal, for the per-goal statistics of `nbh tournament`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GoalRecord {
+    /// 0: home scored, 1: away.
+    pub team: u8,
+    /// Seconds of playing time into the game.
+    pub time: f64,
+    /// From the ball at the last kick before the goal (by anyone) to the goal line it crossed, m;
+    /// `None` when no kick met the ball since the kick-off.
+    pub shot_distance: Option<f64>,
+    /// Seconds of playing time since the last kick-off.
+    pub after_kick_off: f64,
+    /// The scoring team took that kick-off.
+    pub own_kick_off: bool,
 }
 
 /// One robot's brain and its trace when the match records one.
@@ -173,6 +201,9 @@ pub fn play(
     let teams: Vec<TeamName> = (0..2 * n).map(|i| if i < n { home } else { away }).collect();
     let mut robots = Robots::new(&config, &teams, options.seed, options.bus, n)?;
     robots.set_vision(options.vision, options.seed);
+    for i in (0..2 * n).filter(|&i| options.solo[usize::from(i >= n)]) {
+        robots.network.silence(i);
+    }
     let names = [home.name(), away.name()];
     let mut world_trace = None;
     if let Some(tap) = &options.record {
@@ -189,6 +220,10 @@ pub fn play(
     let mut possession = [0u64; 2];
     let mut first_touch: [Option<f64>; 2] = [None, None];
     let mut played = 0u64;
+    let mut goals = Vec::new();
+    // The ball's x where the last kick met it, and the last kick-off: (playing tick, team).
+    let mut last_kick_x: Option<f64> = None;
+    let mut kick_off = (0u64, Team::Home);
     let mut commands = vec![RobotCommand::default(); 2 * n];
     // A generous bound: two halves, the break and stoppages many times over.
     let limit = ((config.game.half_duration * 2.0 + config.game.half_time_break) / config.dt * 4.0) as u64 + 100_000;
@@ -219,14 +254,34 @@ pub fn play(
             let text = match event {
                 Event::Goal { team } => {
                     let s = world.game().score();
+                    let goal_line = world.attack_sign(*team) * world.field().half_length;
+                    goals.push(GoalRecord {
+                        team: u8::from(*team == Team::Away),
+                        time: played as f64 * config.dt,
+                        shot_distance: last_kick_x.map(|x| (goal_line - x).abs()),
+                        after_kick_off: played.saturating_sub(kick_off.0) as f64 * config.dt,
+                        own_kick_off: kick_off.1 == *team,
+                    });
                     Some(format!("goal: {} ({}:{})", names[usize::from(*team == Team::Away)], s[0], s[1]))
                 }
+                Event::NoGoal { team, .. } => Some(format!(
+                    "no goal: {} scored straight from the kick-off shot (goal kick)",
+                    names[usize::from(*team == Team::Away)]
+                )),
+                Event::DropBall => Some(format!(
+                    "drop ball: nobody touched the ball for {} s, it is placed on the centre mark",
+                    config.game.stall_time
+                )),
                 Event::Fall { robot } => {
                     let team = usize::from(*robot >= n);
                     falls[team] += 1;
                     Some(format!("fall: {} robot {}", names[team], robot % n + 1))
                 }
                 Event::State(t) => {
+                    if t.from == GameState::Set && t.to == GameState::Playing {
+                        kick_off = (played, world.game().kick_off());
+                        last_kick_x = None;
+                    }
                     let change = format!("{:?} → {:?}", t.from, t.to).to_uppercase();
                     // FINISHED ends each half; only the second one ends the game.
                     Some(match (t.to, world.game().first_half()) {
@@ -240,6 +295,7 @@ pub fn play(
                 }
                 Event::Kick { robot, .. } => {
                     kicks[usize::from(*robot >= n)] += 1;
+                    last_kick_x = Some(world.ball().pos.x);
                     None
                 }
                 Event::KickMissed { robot } => {
@@ -312,6 +368,10 @@ pub fn play(
     });
     Ok(MatchOutcome {
         bus_failures,
+        stalled_seconds: world.stalled_time(),
+        drop_balls: world.drop_balls(),
+        disallowed: world.disallowed_goals(),
+        goals,
         traces,
         score: [u32::from(s[0]), u32::from(s[1])],
         ticks: world.tick(),

@@ -135,6 +135,7 @@ pub fn run(args: MatchArgs) -> ExitCode {
     }
     let options = MatchOptions {
         players: args.players,
+        solo: [false; 2],
         seed: args.seed,
         half_minutes: args.half_minutes,
         replay_every: if args.replay.is_some() { 4 } else { 0 },
@@ -199,6 +200,14 @@ pub fn run(args: MatchArgs) -> ExitCode {
     if let Some(m) = &monitor {
         println!("monitor: answered {} requests", m.served());
     }
+    println!(
+        "referee: {:.1} s stalled (stretches of {} s or more without a touch), {} drop balls, {} goals disallowed \
+         (straight from the kick-off shot)",
+        outcome.stalled_seconds,
+        nbh_sim::STALL_REPORT_SECONDS,
+        outcome.drop_balls,
+        outcome.disallowed[0] + outcome.disallowed[1]
+    );
     println!("result: {} {}:{} {}", home.name(), outcome.score[0], outcome.score[1], away.name());
     ExitCode::SUCCESS
 }

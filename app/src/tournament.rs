@@ -7,6 +7,14 @@
 //! (written atomically: the file appears whole or not at all). `nbh tournament merge FILES...`
 //! checks that the files are shards of one tournament (same setup, every game exactly once) and
 //! prints the text one run would have printed.
+//!
+//! Measurement: `--config FILE` plays with a simulator config; a team argument may name a
+//! variant, `TEAM:solo` (the team without its team level: its robots' team messages never
+//! arrive, so each decides alone, `MatchOptions::solo`); `--paired TEAM_B` plays TEAM_B against
+//! the same `--away` on the same seeds and sides and reports the difference per seed of the goal
+//! difference, its mean and 95 % CI. The report adds per-goal statistics (shot distance, goals
+//! soon after a kick-off, time after the kick-off) and the referee's stalled time and drop balls
+//! (`report.rs`); shard files carry all of it.
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -15,10 +23,14 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use clap::{Args, Subcommand};
-use nbh_app::game::{BusMode, MatchOptions, VisionMode, play};
+use nbh_app::game::{BusMode, GoalRecord, MatchOptions, MatchOutcome, VisionMode, play};
+use nbh_app::teams::TeamName;
 use nbh_runtime::output::AtomicFile;
 use nbh_sim::SimConfig;
 use serde::{Deserialize, Serialize};
+
+mod report;
+use report::report;
 
 #[derive(Args)]
 #[command(args_conflicts_with_subcommands = true)]
@@ -78,6 +90,45 @@ struct PlayArgs {
     /// the world and run through the vision pipeline (`pixels`).
     #[arg(long, default_value = "simulated", value_parser = VisionMode::parse)]
     vision: VisionMode,
+    /// Simulator configuration (TOML, every key optional; see docs/sim.md).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Also play this team (or variant, e.g. `nimbro:solo`) against the same `--away` on the same
+    /// seeds and sides, and report the difference per seed of the goal difference (paired).
+    #[arg(long, value_name = "TEAM")]
+    paired: Option<String>,
+}
+
+/// A team argument with its variant: `TEAM` or `TEAM:solo` (`solo`: the team level's messages
+/// never arrive, so each robot decides alone).
+#[derive(Clone, Copy)]
+struct Entry {
+    team: TeamName,
+    solo: bool,
+}
+
+impl Entry {
+    fn parse(arg: &str, side: &str) -> Result<Entry, ExitCode> {
+        let (base, solo) = match arg.strip_suffix(":solo") {
+            Some(base) if !base.is_empty() => (base, true),
+            _ => (arg, false),
+        };
+        Ok(Entry { team: nbh_app::cli::team(base, side)?, solo })
+    }
+
+    /// The name the report shows: the team's, with `:solo` for that variant.
+    fn label(&self) -> String {
+        format!("{}{}", self.team.name(), if self.solo { ":solo" } else { "" })
+    }
+}
+
+/// FNV-1a of a config's TOML: shards of one tournament must have played with the same config.
+fn config_id(config: &SimConfig) -> String {
+    let hash = config
+        .to_toml()
+        .bytes()
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3));
+    format!("{hash:016x}")
 }
 
 /// `K/N` with 1 ≤ K ≤ N ≤ 100,000.
@@ -94,41 +145,77 @@ fn parse_shard(text: &str) -> Result<(usize, usize), String> {
 /// What makes two runs the same tournament (every shard's lines carry it).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct Setup {
-    home: String,
-    away: String,
-    games: usize,
-    seed: u64,
-    players: usize,
-    half_minutes: Option<f64>,
-    bus: String,
+pub(crate) struct Setup {
+    pub home: String,
+    pub away: String,
+    pub games: usize,
+    pub seed: u64,
+    pub players: usize,
+    pub half_minutes: Option<f64>,
+    pub bus: String,
+    /// The length of a half the games had, s.
+    pub half_seconds: f64,
+    /// [`config_id`] of the simulator config.
+    pub config: String,
+    /// The team (or variant) played against `away` on the same seeds (`--paired`).
+    pub paired: Option<String>,
 }
 
 /// One game's line of a shard file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct GameLine {
+pub(crate) struct GameLine {
     /// [`FORMAT`].
-    format: String,
-    setup: Setup,
+    pub format: String,
+    pub setup: Setup,
     /// The game's index, 0-based.
-    game: usize,
-    seed: u64,
+    pub game: usize,
+    pub seed: u64,
     /// Team A played home.
-    a_home: bool,
-    /// Goals, possession ticks, falls and seconds to the first touch of (home, away).
-    score: [u32; 2],
-    possession: [u64; 2],
-    falls: [u32; 2],
-    first_touch: [Option<f64>; 2],
+    pub a_home: bool,
+    /// Team A's game.
+    pub result: GameResult,
+    /// The paired team's game on the same seed and sides (`--paired`).
+    pub paired: Option<GameResult>,
 }
 
-const FORMAT: &str = "nbh-tournament-game/1";
+/// What the statistics need of one game; pairs are (home, away).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct GameResult {
+    /// Goals, possession ticks, falls and seconds to the first touch of (home, away).
+    pub score: [u32; 2],
+    pub possession: [u64; 2],
+    pub falls: [u32; 2],
+    pub first_touch: [Option<f64>; 2],
+    /// The referee: stalled playing seconds, drop balls, goals disallowed (home, away).
+    pub stalled_seconds: f64,
+    pub drop_balls: u32,
+    pub disallowed: [u32; 2],
+    pub goals: Vec<GoalRecord>,
+}
+
+impl GameResult {
+    fn of(o: MatchOutcome) -> GameResult {
+        GameResult {
+            score: o.score,
+            possession: o.possession,
+            falls: o.falls,
+            first_touch: o.first_touch,
+            stalled_seconds: o.stalled_seconds,
+            drop_balls: o.drop_balls,
+            disallowed: o.disallowed,
+            goals: o.goals,
+        }
+    }
+}
+
+const FORMAT: &str = "nbh-tournament-game/2";
 /// The largest shard file `merge` reads.
 const MAX_FILE: u64 = 256 << 20;
 
 /// Student's t quantile for a two-sided 95 % interval (normal beyond 30 degrees of freedom).
-fn t95(df: usize) -> f64 {
+pub(crate) fn t95(df: usize) -> f64 {
     const T: [f64; 30] = [
         12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
         2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042,
@@ -151,12 +238,16 @@ fn bus_name(bus: BusMode) -> &'static str {
 }
 
 fn play_games(args: PlayArgs) -> ExitCode {
-    let a = match nbh_app::cli::team(&args.home, "home") {
+    let a = match Entry::parse(&args.home, "home") {
         Ok(t) => t,
         Err(code) => return code,
     };
-    let b = match nbh_app::cli::team(&args.away, "away") {
+    let b = match Entry::parse(&args.away, "away") {
         Ok(t) => t,
+        Err(code) => return code,
+    };
+    let paired = match args.paired.as_deref().map(|p| Entry::parse(p, "paired")).transpose() {
+        Ok(p) => p,
         Err(code) => return code,
     };
     let bus = args.bus;
@@ -169,6 +260,22 @@ fn play_games(args: PlayArgs) -> ExitCode {
         eprintln!("error: --shard needs --out FILE.jsonl (the shard's games, for `nbh tournament merge`)");
         return ExitCode::from(2);
     }
+    let config = match &args.config {
+        Some(path) => match SimConfig::load(path) {
+            Ok(c) => c,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        None => SimConfig::kid_size(),
+    };
+    if let Some(minutes) = args.half_minutes
+        && !(minutes.is_finite() && minutes > 0.0 && minutes <= 60.0)
+    {
+        eprintln!("error: --half-minutes must be above 0 and at most 60, not {minutes}");
+        return ExitCode::from(2);
+    }
     // Opened before the first game, so a bad path fails at once.
     let mut out = match args.out.as_deref().map(AtomicFile::create).transpose() {
         Ok(out) => out,
@@ -178,20 +285,23 @@ fn play_games(args: PlayArgs) -> ExitCode {
         }
     };
     let setup = Setup {
-        home: a.name().into(),
-        away: b.name().into(),
+        home: a.label(),
+        away: b.label(),
         games: args.games,
         seed: args.seed,
         players: args.players,
         half_minutes: args.half_minutes,
         bus: bus_name(bus).into(),
+        half_seconds: args.half_minutes.map_or(config.game.half_duration, |m| m * 60.0),
+        config: config_id(&config),
+        paired: paired.map(|p| p.label()),
     };
     let mine: Vec<usize> = (0..args.games).filter(|k| k % of == shard - 1).collect();
-    let config = SimConfig::kid_size();
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let options = |k: usize| MatchOptions {
+    let options = |k: usize, solo: [bool; 2]| MatchOptions {
         players: args.players,
+        solo,
         seed: args.seed.wrapping_add(k as u64),
         half_minutes: args.half_minutes,
         replay_every: 0,
@@ -201,27 +311,30 @@ fn play_games(args: PlayArgs) -> ExitCode {
         bus,
         vision: args.vision,
     };
+    // Game k of `team` against B, sides swapped every other game.
+    let game = |k: usize, team: Entry| {
+        let (home, away) = if k.is_multiple_of(2) { (team, b) } else { (b, team) };
+        play(&config, home.team, away.team, &options(k, [home.solo, away.solo])).map(GameResult::of)
+    };
     let results: Vec<Result<GameLine, String>> = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..args.jobs.min(mine.len()))
             .map(|_| {
                 scope.spawn(|| {
                     let mut lines = Vec::new();
                     while let Some(&k) = mine.get(next.fetch_add(1, Ordering::Relaxed)) {
-                        // Sides swap every other game.
-                        let a_home = k.is_multiple_of(2);
-                        let (home, away) = if a_home { (a, b) } else { (b, a) };
-                        let options = options(k);
-                        lines.push(play(&config, home, away, &options).map(|o| GameLine {
-                            format: FORMAT.into(),
-                            setup: setup.clone(),
-                            game: k,
-                            seed: options.seed,
-                            a_home,
-                            score: o.score,
-                            possession: o.possession,
-                            falls: o.falls,
-                            first_touch: o.first_touch,
-                        }));
+                        let line = game(k, a).and_then(|result| {
+                            let paired = paired.map(|p| game(k, p)).transpose()?;
+                            Ok(GameLine {
+                                format: FORMAT.into(),
+                                setup: setup.clone(),
+                                game: k,
+                                seed: args.seed.wrapping_add(k as u64),
+                                a_home: k.is_multiple_of(2),
+                                result,
+                                paired,
+                            })
+                        });
+                        lines.push(line);
                         let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                         eprint!("\rgames {d}/{}", mine.len());
                     }
@@ -342,59 +455,6 @@ fn merged(files: &[PathBuf]) -> Result<(Setup, Vec<GameLine>), String> {
     Ok((setup, games.into_values().map(|(g, _)| g).collect()))
 }
 
-/// The statistics of `games` (sorted by index), as one run prints them.
-fn report(setup: &Setup, games: &[GameLine]) -> String {
-    let (mut wins, mut draws, mut losses) = (0, 0, 0);
-    let (mut goals_a, mut goals_b) = (0u64, 0u64);
-    let mut diffs = Vec::new();
-    let (mut poss_a, mut poss_all) = (0u64, 0u64);
-    let (mut falls_a, mut falls_b) = (0u64, 0u64);
-    let (mut touch_a, mut touch_b) = (Vec::new(), Vec::new());
-    // Home minus away goals, whoever plays home: shows a side bias (e.g. in same-team runs).
-    let mut home_minus_away = 0i64;
-    for g in games {
-        home_minus_away += i64::from(g.score[0]) - i64::from(g.score[1]);
-        let (ia, ib) = if g.a_home { (0, 1) } else { (1, 0) };
-        let (ga, gb) = (g.score[ia], g.score[ib]);
-        goals_a += u64::from(ga);
-        goals_b += u64::from(gb);
-        diffs.push(f64::from(ga) - f64::from(gb));
-        match ga.cmp(&gb) {
-            std::cmp::Ordering::Greater => wins += 1,
-            std::cmp::Ordering::Equal => draws += 1,
-            std::cmp::Ordering::Less => losses += 1,
-        }
-        poss_a += g.possession[ia];
-        poss_all += g.possession[0] + g.possession[1];
-        falls_a += u64::from(g.falls[ia]);
-        falls_b += u64::from(g.falls[ib]);
-        touch_a.extend(g.first_touch[ia]);
-        touch_b.extend(g.first_touch[ib]);
-    }
-    let n = diffs.len() as f64;
-    let mean = diffs.iter().sum::<f64>() / n;
-    let var = diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
-    let half = t95(diffs.len().saturating_sub(1)) * (var / n).sqrt();
-    let avg = |v: &[f64]| if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
-    let (a, b) = (&setup.home, &setup.away);
-    let possession = if poss_all == 0 { 0.0 } else { 100.0 * poss_a as f64 / poss_all as f64 };
-    let last_seed = setup.seed.wrapping_add((games.len() as u64).saturating_sub(1));
-    let p = setup.players;
-    [
-        format!("tournament: {a} vs {b}, {} games, {p} v {p}, seeds {}..{last_seed}", games.len(), setup.seed),
-        format!("{a}: {wins} wins, {draws} draws, {losses} losses"),
-        format!("goals: {a} {goals_a}, {b} {goals_b}"),
-        format!("goal difference: mean {mean:+.2}, 95% CI [{:+.2}, {:+.2}]", mean - half, mean + half),
-        format!("possession ({a} touched the ball last): {possession:.1} %"),
-        format!("falls per game: {a} {:.2}, {b} {:.2}", falls_a as f64 / n, falls_b as f64 / n),
-        format!("time to first touch: {a} {:.1} s, {b} {:.1} s", avg(&touch_a), avg(&touch_b)),
-        format!("by side: home − away goals, mean {:+.2} per game", home_minus_away as f64 / n),
-    ]
-    .iter()
-    .map(|line| format!("{line}\n"))
-    .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -419,14 +479,24 @@ mod tests {
                 players: 2,
                 half_minutes: Some(0.5),
                 bus: "direct".into(),
+                half_seconds: 30.0,
+                config: config_id(&SimConfig::kid_size()),
+                paired: None,
             },
             game,
             seed: 10 + game as u64,
             a_home: game.is_multiple_of(2),
-            score: [game as u32, 1],
-            possession: [3, 4],
-            falls: [1, 0],
-            first_touch: [Some(1.25), None],
+            result: GameResult {
+                score: [game as u32, 1],
+                possession: [3, 4],
+                falls: [1, 0],
+                first_touch: [Some(1.25), None],
+                stalled_seconds: 12.0,
+                drop_balls: 1,
+                disallowed: [0, 1],
+                goals: Vec::new(),
+            },
+            paired: None,
         }
     }
 

@@ -12,6 +12,7 @@ fn recorded_match(home: TeamName, away: TeamName) -> (nbh_app::game::MatchOutcom
     let stream = TraceStream::new(sink).expect("stream");
     let options = MatchOptions {
         players: 2,
+        solo: [false; 2],
         seed: 11,
         half_minutes: Some(0.5),
         replay_every: 0,

@@ -13,6 +13,7 @@ fn team(name: &str) -> TeamName {
 fn options() -> MatchOptions {
     MatchOptions {
         players: 1,
+        solo: [false; 2],
         seed: 1,
         half_minutes: Some(0.1),
         replay_every: 0,

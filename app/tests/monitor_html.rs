@@ -79,6 +79,7 @@ fn monitor_shows_a_match(browser: &str) {
     let stream = TraceStream::with_slab_ticks(sink, 4).unwrap();
     let options = MatchOptions {
         players: 1,
+        solo: [false; 2],
         seed: 3,
         half_minutes: Some(0.1),
         replay_every: 0,

@@ -86,6 +86,7 @@ fn match_traces_read_back_exactly_as_recorded() {
     let stream = TraceStream::new(sink).unwrap();
     let options = MatchOptions {
         players: 1,
+        solo: [false; 2],
         seed: 5,
         half_minutes: Some(0.1),
         replay_every: 0,

@@ -137,6 +137,7 @@ fn short() -> SimConfig {
 fn options(seed: u64) -> MatchOptions {
     MatchOptions {
         players: 2,
+        solo: [false; 2],
         seed,
         half_minutes: Some(0.25),
         replay_every: 0,

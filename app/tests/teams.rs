@@ -7,6 +7,7 @@ use nbh_sim::SimConfig;
 fn options(seed: u64) -> MatchOptions {
     MatchOptions {
         players: 2,
+        solo: [false; 2],
         seed,
         half_minutes: Some(0.25),
         replay_every: 0,

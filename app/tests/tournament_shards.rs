@@ -22,6 +22,8 @@ fn shards_merged_print_what_one_run_prints() {
     let (code, one_run, err) = nbh(&[&TOURNAMENT[..], &["--seed", "5", "--jobs", "1"]].concat());
     assert_eq!(code, 0, "{err}");
     assert!(one_run.starts_with("tournament: chaser vs nimbro, 3 games, 1 v 1, seeds 5..7"), "{one_run}");
+    // The referee's and the per-goal statistics are in the shards' lines too (compared below).
+    assert!(one_run.contains("\nreferee: stalled ") && one_run.contains("\ngoals of nimbro: "), "{one_run}");
     let files: Vec<PathBuf> = (1..=2).map(shard_file).collect();
     for (k, file) in files.iter().enumerate() {
         let shard = format!("{}/2", k + 1);

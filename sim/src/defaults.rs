@@ -106,7 +106,7 @@ impl Default for KickConfig {
             duration: 2.8,
             contact_time: 1.5,
             min_speed: 0.5,
-            max_speed: 3.5,
+            max_speed: 2.2,
             speed_noise: 0.1,
             angle_noise: 0.08,
             reach: 0.32,
@@ -185,6 +185,7 @@ impl Default for GameConfig {
             leave_margin: 0.5,
             removal_time: 30.0,
             kick_off_time: 10.0,
+            stall_time: 45.0,
         }
     }
 }

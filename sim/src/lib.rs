@@ -25,5 +25,6 @@ pub use gamecontroller::{Game, GameState, Packet, StatusMessage, Team};
 pub use network::SimNetwork;
 pub use sensors::{ImuReading, Percept, Percepts};
 pub use world::{
-    Activity, BallState, Dive, Event, Events, Kick, MAX_ROBOTS, RobotCommand, RobotState, Snapshot, World, WorldError,
+    Activity, BallState, Dive, Event, Events, Kick, MAX_ROBOTS, RobotCommand, RobotState, STALL_REPORT_SECONDS,
+    Snapshot, World, WorldError,
 };

@@ -83,6 +83,8 @@ pub struct SimNetwork {
     /// (receiver, delivery tick, sequence) → message.
     queue: BTreeMap<(usize, u64, u64), Message>,
     stats: NetworkStats,
+    /// Bit i: robot i's messages never arrive (a team variant without its team level).
+    silenced: u32,
 }
 
 impl SimNetwork {
@@ -98,7 +100,19 @@ impl SimNetwork {
             seq: 0,
             queue: BTreeMap::new(),
             stats: NetworkStats::default(),
+            silenced: 0,
         }
+    }
+
+    /// From now on every copy robot `robot` sends is lost (counted in `lost`), as if its radio
+    /// were off: its teammates decide without it. The random draws are made as before, so the
+    /// other robots' network is unchanged. False for an unknown robot.
+    pub fn silence(&mut self, robot: usize) -> bool {
+        let known = robot < self.teams.len() && robot < 32;
+        if known {
+            self.silenced |= 1 << robot;
+        }
+        known
     }
 
     /// Broadcasts `bytes` from robot `from` at tick `now` to its teammates.
@@ -122,7 +136,7 @@ impl SimNetwork {
                 continue;
             }
             // Draw both numbers for every copy, so the stream does not depend on the outcome.
-            let lost = self.rng.chance(self.config.loss);
+            let lost = self.rng.chance(self.config.loss) || self.silenced & (1 << from) != 0;
             let delay = self.config.latency + self.config.jitter * self.rng.uniform();
             if lost {
                 self.stats.lost += 1;
@@ -206,5 +220,39 @@ mod tests {
         assert_ne!(run(6).0, a);
         let rate = stats.lost as f64 / 1000.0;
         assert!((rate - 0.3).abs() < 0.05, "{rate}");
+    }
+
+    #[test]
+    fn a_silenced_robot_reaches_nobody_and_the_others_are_unchanged() {
+        let run = |silence: bool| {
+            let config = NetworkConfig { latency: 0.05, jitter: 0.0, loss: 0.0, max_message: 16, capacity: 64 };
+            let mut n = SimNetwork::new(&config, 0.01, 7, 2, 2);
+            if silence {
+                assert!(n.silence(2));
+            }
+            let mut got = [0, 0];
+            for t in 0..50 {
+                n.send(2, t, b"a").unwrap();
+                n.send(3, t, b"b").unwrap();
+                while let Some(m) = n.receive(2, t) {
+                    got[0] += usize::from(m.from == 3);
+                }
+                while let Some(m) = n.receive(3, t) {
+                    got[1] += usize::from(m.from == 2);
+                }
+            }
+            for t in 50..100 {
+                while let Some(m) = n.receive(2, t) {
+                    got[0] += usize::from(m.from == 3);
+                }
+                while let Some(m) = n.receive(3, t) {
+                    got[1] += usize::from(m.from == 2);
+                }
+            }
+            got
+        };
+        assert_eq!(run(false), [50, 50]);
+        assert_eq!(run(true), [50, 0], "robot 2's messages never arrive; robot 3's still do");
+        assert!(!net(0.0, 1).silence(4));
     }
 }

@@ -38,7 +38,7 @@ fn same_pose(a: Pose2, b: Pose2) -> bool {
 }
 
 #[test]
-fn after_half_time_the_teams_line_up_mirrored_on_the_other_side() {
+fn after_half_time_the_robots_walk_over_and_are_placed_mirrored_only_when_illegal_at_set() {
     let c = short_game();
     let mut w = World::new(&c, 1, 3, 3).unwrap();
     let first: Vec<Pose2> = (0..6).map(|i| w.robot(i).unwrap().pose).collect();
@@ -48,11 +48,29 @@ fn after_half_time_the_teams_line_up_mirrored_on_the_other_side() {
     for k in 0..3 {
         assert!(same_pose(first[3 + k], mirrored(first[k])), "robot {k}: {:?} {:?}", first[k], first[3 + k]);
     }
-    // Robots walk around in the first half, so the line-up after the break is a placement.
+    // Robots walk around in the first half; nobody is placed at the side switch itself.
     let walk = RobotCommand { walk: Vec3::new(0.2, 0.05, 0.3), ..Default::default() };
-    to_second_half(&mut w, &[walk; 6]);
+    let mut before = Vec::new();
+    for _ in 0..5000 {
+        if w.game().state() == GameState::Finished {
+            before = (0..6).map(|i| w.robot(i).unwrap().pose).collect();
+        }
+        if !w.game().first_half() {
+            break;
+        }
+        w.step(&[walk; 6]);
+    }
     assert!(!w.defends_negative_x(Team::Home) && w.defends_negative_x(Team::Away));
     assert_eq!((w.attack_sign(Team::Home), w.attack_sign(Team::Away)), (-1.0, 1.0));
+    for (i, p) in before.iter().enumerate() {
+        assert!(same_pose(w.robot(i).unwrap().pose, *p), "robot {i} was moved at the side switch");
+    }
+    // They stand through ready, still in their first-half halves: illegal for the new side, so
+    // the referee places each at its start pose of the new side at set.
+    assert!(before[..3].iter().all(|p| p.x < 0.0) && before[3..].iter().all(|p| p.x > 0.0), "{before:?}");
+    while w.game().state() != GameState::Set {
+        w.step(&[]);
+    }
     for (i, p) in first.iter().enumerate() {
         let now = w.robot(i).unwrap().pose;
         assert!(same_pose(now, mirrored(*p)), "robot {i}: {now:?}, first half {p:?}");

@@ -179,6 +179,7 @@ pub const BOUNDS: &[Bound] = bounds! {
     game.leave_margin: 0.0 ..= 5.0, "m";
     game.removal_time: 0.0 ..= 600.0, "s";
     game.kick_off_time: 0.0 ..= 60.0, "s";
+    game.stall_time: 5.0 ..= 3600.0, "s";
     network.latency: 0.0 ..= 5.0, "s";
     network.jitter: 0.0 ..= 5.0, "s";
     network.loss: 0.0 ..= 1.0, "–";

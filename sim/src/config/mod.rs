@@ -314,6 +314,9 @@ pub struct GameConfig {
     /// After a kick-off, the team that does not kick off stays out of the centre circle until
     /// the ball is touched or this much playing time has passed, s (rules: 10 s).
     pub kick_off_time: f64,
+    /// When nobody has touched the ball for this much playing time, the referee drops it on the
+    /// centre mark, s.
+    pub stall_time: f64,
 }
 
 /// The simulated WLAN between teammates.

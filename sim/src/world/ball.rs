@@ -34,16 +34,23 @@ impl World {
             bounce(&mut ball, pole.pos, Vec2::zeros(), pole.radius + b.radius, b.post_restitution);
         }
         let radius = self.config.robot.radius + b.radius;
+        // Bit i: robot i touched the ball in this step (at most 22 robots).
+        let mut touches = 0u32;
         for (i, r) in self.robots.iter().enumerate() {
             if !r.state.activity.upright() {
                 continue;
             }
             let v = Vec2::new(r.state.velocity.x, r.state.velocity.y);
             if bounce(&mut ball, r.state.pose.position(), v, radius, b.robot_restitution) {
-                self.last_touch = Some(i);
+                touches |= 1 << i;
             }
         }
         self.ball = ball;
+        for i in 0..self.robots.len() {
+            if touches & (1 << i) != 0 {
+                self.touched(i);
+            }
+        }
         self.judge(events);
     }
 
@@ -51,6 +58,7 @@ impl World {
     fn blocks(&mut self, events: &mut Events) {
         let d = self.config.dive.clone();
         let r = self.config.ball.radius;
+        let mut blocked = 0u32;
         for (i, robot) in self.robots.iter().enumerate() {
             let Activity::Diving { elapsed, dive } = robot.state.activity else { continue };
             if elapsed < self.timing.cover {
@@ -70,8 +78,13 @@ impl World {
                 let front = Vec2::new(d.half_depth + r, rel.y);
                 self.ball =
                     BallState { pos: pose.position() + to_field(front, pose.theta), vel: to_field(vel, pose.theta) };
-                self.last_touch = Some(i);
+                blocked |= 1 << i;
                 events.push(Event::Blocked { robot: i });
+            }
+        }
+        for i in 0..self.robots.len() {
+            if blocked & (1 << i) != 0 {
+                self.touched(i);
             }
         }
     }
@@ -95,6 +108,10 @@ impl World {
             Crossing::Goal(end) => {
                 // A goal for the team attacking that end (which one depends on the half).
                 let team = self.defender(end).other();
+                if self.goal_disallowed() {
+                    self.disallow_goal(team, end, at, events);
+                    return;
+                }
                 events.push(Event::Goal { team });
                 if let Some(t) = self.game.goal(team) {
                     self.on_transition(t, events);
@@ -113,10 +130,7 @@ impl World {
                     Vec2::new(x, at.y.signum() * (f.half_width - inset))
                 } else {
                     // Goal kick: in front of the goal, on the side the ball left.
-                    Vec2::new(
-                        at.x.signum() * (f.half_length - 1.0),
-                        at.y.signum() * f.half_goal_width.min(f.half_width - inset),
-                    )
+                    self.goal_kick_spot(end, at)
                 }
             }
             Crossing::InPlay => return,

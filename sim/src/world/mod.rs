@@ -4,11 +4,11 @@
 //! Order within a step: (1) the GameController's clock and timed transitions, (2) each robot in
 //! index order applies its command (gait, kick, dive) or continues its motion (fall, get-up,
 //! removal), (3) robot–robot and robot–pole contacts, (4) the ball: goalie blocks, friction,
-//! bounces, then goal and out detection.
+//! bounces, then goal and out detection, (5) the stall rule (`referee.rs`: the kick-off shot
+//! that may not score, the dropped ball).
 //!
 //! Sides: home defends −x in the first half and +x in the second ([`World::defends_negative_x`]).
-//! At the start of the second half every robot on the field is put at its start pose for its new
-//! side; at each switch to set, a robot in an illegal kick-off position (not in its own half, or
+//! Nobody is placed at the side switch: the robots walk in ready; at each switch to set, a robot in an illegal kick-off position (not in its own half, or
 //! of the defending team inside the centre circle) is placed at its start pose, as referees do
 //! (manual placement). After the kick-off, the team that does not kick off is kept out of the
 //! centre circle until the ball is touched or `game.kick_off_time` has passed.
@@ -18,6 +18,7 @@
 //! changes the physics); the same seed and commands give bit-identical states.
 
 mod ball;
+mod referee;
 mod robot;
 pub mod types;
 
@@ -32,6 +33,7 @@ use crate::field::{End, Field};
 use crate::gamecontroller::state::to_ticks;
 use crate::gamecontroller::{Game, GameState, Packet, RobotInfo, Team, TeamInfo, Transition};
 use crate::rng::Rng;
+pub use referee::STALL_REPORT_SECONDS;
 pub use types::{Activity, BallState, Dive, Event, Events, Kick, MAX_EVENTS, RobotCommand, RobotState};
 
 /// Largest team (the packet's records hold more, but the event capacity is sized for this).
@@ -79,6 +81,8 @@ pub(crate) struct Timing {
     pub removal: u32,
     pub kick_off: u64,
     pub broadcast: u64,
+    pub stall: u64,
+    pub stall_report: u64,
 }
 
 /// The gait engine of one robot. Its state is private to `nbh_hal` and has no `PartialEq`; it is
@@ -132,8 +136,10 @@ pub struct World {
     pub(crate) gait_template: Gait,
     pub(crate) broadcasts: u8,
     pub(crate) last_touch: Option<usize>,
-    /// While a kick-off is not yet in play: the tick at which it is in play anyway.
+    /// While a kick-off (or a dropped ball) is not yet in play: the tick at which it is in play
+    /// anyway.
     pub(crate) kick_off_until: Option<u64>,
+    pub(crate) referee: referee::Referee,
 }
 
 /// Everything observable about the world at one tick (for replays and determinism checks).
@@ -169,6 +175,8 @@ impl World {
             removal: t(config.game.removal_time),
             kick_off: to_ticks(config.game.kick_off_time, dt),
             broadcast: to_ticks(config.game.broadcast_period, dt).max(1),
+            stall: to_ticks(config.game.stall_time, dt).max(1),
+            stall_report: to_ticks(referee::STALL_REPORT_SECONDS, dt).max(1),
         };
         let field = Field::new(&config.field);
         let gait = Gait(GaitEngine::new(dt));
@@ -218,6 +226,7 @@ impl World {
             broadcasts: 0,
             last_touch: None,
             kick_off_until: None,
+            referee: referee::Referee::default(),
         })
     }
 
@@ -234,6 +243,9 @@ impl World {
         }
         self.robot_contacts(&mut events);
         self.step_ball(&mut events);
+        if self.game.state() == GameState::Playing {
+            self.stall_rule(&mut events);
+        }
         self.tick += 1;
         events
     }
@@ -244,19 +256,16 @@ impl World {
             self.ball = BallState::default();
             self.last_touch = None;
         }
-        if t.from == GameState::Finished && t.to == GameState::Initial && !self.game.first_half() {
-            // Half time: the teams have switched sides and line up again.
-            for i in 0..self.robots.len() {
-                if self.robots[i].state.activity.on_field() {
-                    let pose = self.start_pose_of(i);
-                    self.place_robot(i, pose);
-                }
-            }
-        }
         // A kick-off (playing after set) is in play once the ball is touched or after
-        // `kick_off_time`; until then the other team keeps out of the centre circle.
-        self.kick_off_until =
-            (t.from == GameState::Set && t.to == GameState::Playing).then_some(self.tick + self.timing.kick_off);
+        // `kick_off_time`; until then the other team keeps out of the centre circle. At half time
+        // nobody is placed: the robots walk to their new side in ready, and those that stand
+        // illegally at set are placed below.
+        let kick_off = t.from == GameState::Set && t.to == GameState::Playing;
+        self.kick_off_until = kick_off.then_some(self.tick + self.timing.kick_off);
+        self.referee.keep_out_both = false;
+        if kick_off {
+            self.kick_off_starts();
+        }
         if t.to == GameState::Set {
             for i in 0..self.robots.len() {
                 if self.robots[i].state.activity.on_field() && !self.legal_kick_off_position(i) {

@@ -200,7 +200,7 @@ impl World {
         let direction = pose.theta + kick.yaw + offset * k.max_deflection + self.rng.gauss(k.angle_noise);
         let speed = speed.min(self.config.ball.max_speed);
         self.ball.vel = Vec2::new(direction.cos(), direction.sin()) * speed;
-        self.last_touch = Some(i);
+        self.touched(i);
         events.push(Event::Kick { robot: i, speed });
     }
 
@@ -284,8 +284,10 @@ impl World {
                     p = pole.pos + normal * min;
                 }
             }
-            if let Some(keep_out) = keep_out.filter(|_| self.robots[i].state.team != self.game.kick_off()) {
-                // The team that does not kick off waits at the centre circle's edge.
+            let kept_out = self.referee.keep_out_both || self.robots[i].state.team != self.game.kick_off();
+            if let Some(keep_out) = keep_out.filter(|_| kept_out) {
+                // The team that does not kick off (both teams at a dropped ball) waits at the
+                // centre circle's edge.
                 let d = p.norm();
                 if d < keep_out {
                     let own_half = Vec2::new(-self.game.attack_sign(self.robots[i].state.team), 0.0);

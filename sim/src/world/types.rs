@@ -154,6 +154,14 @@ pub enum Event {
     Goal {
         team: Team,
     },
+    /// The ball went into the goal straight from the kick-off shot: no goal for `team`, a goal
+    /// kick for the defenders at `placed`.
+    NoGoal {
+        team: Team,
+        placed: Vec2,
+    },
+    /// Nobody touched the ball for `game.stall_time`: the referee dropped it on the centre mark.
+    DropBall,
     /// The ball left the field at `at` and was placed back at `placed`.
     BallOut {
         at: Vec2,
@@ -197,7 +205,7 @@ pub enum Event {
 
 /// Capacity of an [`Events`] list: per robot at most one event of its own activity (dive started,
 /// kick or miss, got up, re-entered), one fall, one removal and one block; per tick at most two
-/// state changes, a goal or a ball out.
+/// state changes, a goal (or a goal that does not count) or a ball out, and a dropped ball.
 pub const MAX_EVENTS: usize = 4 * 2 * crate::world::MAX_ROBOTS + 4;
 
 /// The events of one tick, in the order they happened.
