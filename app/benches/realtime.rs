@@ -24,6 +24,7 @@ fn measure(config: &SimConfig, players: usize, bus: BusMode, games: u64, half_mi
     for seed in 0..games {
         let options = MatchOptions {
             players,
+            solo: [false; 2],
             seed,
             half_minutes: Some(half_minutes),
             replay_every: 0,
