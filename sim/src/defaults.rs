@@ -140,6 +140,9 @@ impl Default for ContactConfig {
             fall_time: 0.6,
             down_time: 1.0,
             getup_time: 3.2,
+            walk_falls_per_minute: 0.1,
+            turn_falls_per_minute: 0.1,
+            kick_fall_chance: 0.02,
         }
     }
 }
@@ -163,11 +166,14 @@ impl Default for CameraConfig {
             landmark_range: 9.0,
             obstacle_range: 4.0,
             noise_base: 0.02,
-            noise_per_m: 0.05,
+            noise_per_m: 0.02,
             bearing_noise: 0.02,
             miss_base: 0.05,
             miss_per_m: 0.05,
             velocity_noise: 0.1,
+            elevation_noise: 0.005,
+            false_ball: 0.005,
+            false_obstacle: 0.005,
         }
     }
 }

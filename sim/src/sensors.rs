@@ -9,9 +9,12 @@
 //! ground distance the vertical field of view allows (`height / tan(tilt + vfov/2)`), within its
 //! range (the ball's is shorter while walking: motion blur), is not hidden behind another robot,
 //! and survives the false-negative draw (`miss_base + miss_per_m · range`). A seen object gets
-//! range noise `noise_base + noise_per_m · range` and bearing noise; its confidence is
-//! `1 − 0.5 · range / max_range` (in (0.5, 1]); an unseen one has `conf = 0` and `pos = 0`.
-//! A robot that is not upright sees nothing.
+//! range noise `noise_base + noise_per_m · range + elevation_noise · (range² + height²) /
+//! height` (ground projection: an error in the elevation angle grows with the square of the
+//! distance) and bearing noise; its confidence is `1 − 0.5 · range / max_range` (in (0.5, 1]);
+//! an unseen one has `conf = 0` and `pos = 0`. False positives: in a frame without a ball (an
+//! obstacle), with probability `false_ball` (`false_obstacle`) there is one at a random place
+//! in the front camera's view. A robot that is not upright sees nothing.
 //!
 //! IMU (the `nbh_hal` attitude conventions): accelerometer in g, `a_x = −sin p + ẍ/g`,
 //! `a_y = cos p · sin r + ÿ/g`; gyro in rad/s (roll rate, pitch rate); both with white noise
@@ -101,6 +104,7 @@ impl World {
         let team = r.state.team;
         let walking = r.gait_out.walking;
         let ball_range = if walking { cam.ball_range_walking } else { cam.ball_range };
+        let (false_ball, false_obstacle) = (cam.false_ball, cam.false_obstacle);
         let (landmark, obstacle_range) = (cam.landmark_range, cam.obstacle_range);
 
         out.ball = self.sense(robot, &view, self.ball.pos, ball_range);
@@ -147,7 +151,32 @@ impl World {
         if let Some((_, p)) = nearest {
             out.obstacle = self.sense(robot, &view, p, obstacle_range);
         }
+        // False positives last, their numbers drawn in every frame, so they shift nothing else.
+        let ghost = self.false_positive(&view, false_ball, ball_range);
+        if out.ball.conf == 0.0 {
+            out.ball = ghost;
+        }
+        let ghost = self.false_positive(&view, false_obstacle, obstacle_range);
+        if out.obstacle.conf == 0.0 {
+            out.obstacle = ghost;
+        }
         out
+    }
+
+    /// With probability `p`, a false detection at a uniformly random range (between the nearest
+    /// visible ground and `max_range`) and bearing within the front camera's view; else nothing.
+    /// Always draws three numbers.
+    fn false_positive(&mut self, view: &View, p: f64, max_range: f64) -> Percept {
+        let (seen, u_range, u_bearing) =
+            (self.sensor_rng.chance(p), self.sensor_rng.uniform(), self.sensor_rng.uniform());
+        let near = view.min_range.min(max_range);
+        if !seen {
+            return Percept::default();
+        }
+        let range = near + u_range * (max_range - near);
+        let fov = self.config.camera.horizontal_fov;
+        let bearing = view.gaze + self.config.camera.yaws[0] + (u_bearing - 0.5) * fov;
+        Percept { pos: Vec2::new(range * bearing.cos(), range * bearing.sin()), conf: 1.0 - 0.5 * range / max_range }
     }
 
     /// One object at field position `p`, seen from `view` by robot `robot`.
@@ -175,7 +204,9 @@ impl World {
         if !in_fov || self.occluded(robot, view.pos, p) {
             return Percept::default();
         }
-        let sigma = cam.noise_base + cam.noise_per_m * range;
+        // Ground projection: an elevation error δ moves the point by δ · (d² + h²) / h.
+        let h = cam.height;
+        let sigma = cam.noise_base + cam.noise_per_m * range + cam.elevation_noise * (range * range + h * h) / h;
         let r = (range + sigma * range_noise.value()).max(0.0);
         let b = bearing + bearing_noise.value();
         Percept { pos: Vec2::new(r * b.cos(), r * b.sin()), conf: 1.0 - 0.5 * range / max_range }

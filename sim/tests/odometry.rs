@@ -33,7 +33,8 @@ fn odometry_is_the_motion_without_slip_and_ignores_placements() {
     let noisy = walk(&SimConfig::kid_size());
     assert_eq!(noisy.odometry(0), Some(odometry), "the gait measured the same steps");
     let slipped = (noisy.robot(0).unwrap().pose.position() - truth.position()).norm();
-    assert!(slipped > 0.005, "the noisy world moved the robot elsewhere ({slipped} m)");
+    // A few millimetres over this walk (how many depends on the seeded draws).
+    assert!(slipped > 0.002, "the noisy world moved the robot elsewhere ({slipped} m)");
 
     let mut placed = noisy.clone();
     assert!(placed.place_robot(0, Pose2::new(-2.0, 1.0, 1.0)));

@@ -18,6 +18,9 @@ fn quiet() -> SimConfig {
     c.robot.heading_noise = 0.0;
     c.kick.speed_noise = 0.0;
     c.kick.angle_noise = 0.0;
+    c.contact.walk_falls_per_minute = 0.0;
+    c.contact.turn_falls_per_minute = 0.0;
+    c.contact.kick_fall_chance = 0.0;
     c
 }
 

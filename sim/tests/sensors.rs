@@ -1,5 +1,6 @@
 //! Simulated sensors: camera coverage, range limits (shorter while walking), occlusion, false
-//! negatives, noise growing with range, confidences, and an IMU that shows a fall.
+//! negatives and false positives, noise growing with range (linearly, and with its square by
+//! ground projection), confidences, and an IMU that shows a fall.
 
 use nbh_runtime::{Pose2, Vec2, Vec3};
 use nbh_sim::{GameState, RobotCommand, SimConfig, World};
@@ -12,6 +13,9 @@ fn exact() -> SimConfig {
     c.camera.miss_base = 0.0;
     c.camera.miss_per_m = 0.0;
     c.camera.velocity_noise = 0.0;
+    c.camera.elevation_noise = 0.0;
+    c.camera.false_ball = 0.0;
+    c.camera.false_obstacle = 0.0;
     c
 }
 
@@ -135,6 +139,50 @@ fn noise_and_misses_are_as_configured() {
     assert!((rate - 0.8).abs() < 0.03, "{rate}");
     let sd = err.map(|e| (e / (0.8 * n as f64)).sqrt());
     assert!((sd[0] - 0.1).abs() < 0.01 && (sd[1] - 0.3).abs() < 0.03, "{sd:?}");
+}
+
+#[test]
+fn ground_projection_noise_grows_with_the_square_of_the_range() {
+    let mut c = exact();
+    c.camera.elevation_noise = 0.01;
+    let mut w = world(&c, 1);
+    let n = 4000;
+    let h = c.camera.height;
+    for d in [1.0, 2.0, 4.0] {
+        w.place_ball(Vec2::new(d, 0.0), Vec2::zeros());
+        let err: f64 = (0..n).map(|_| (w.percepts(0).ball.pos.x - d).powi(2)).sum();
+        let sd = (err / n as f64).sqrt();
+        let expected = 0.01 * (d * d + h * h) / h;
+        assert!((sd / expected - 1.0).abs() < 0.06, "at {d} m: σ {sd} vs {expected}");
+    }
+}
+
+#[test]
+fn false_balls_and_obstacles_appear_at_their_rate_in_the_front_cameras_view() {
+    let mut c = exact();
+    c.camera.false_ball = 0.2;
+    c.camera.false_obstacle = 0.1;
+    let mut w = world(&c, 1);
+    // The real ball is out of range: every ball percept is a false one.
+    w.place_ball(Vec2::new(0.0, 0.0) + Vec2::new(-9.0, 0.0), Vec2::zeros());
+    let n = 5000;
+    let (mut balls, mut obstacles) = (0, 0);
+    let half_fov = 0.5 * c.camera.horizontal_fov;
+    for _ in 0..n {
+        let p = w.percepts(0);
+        if p.ball.conf > 0.0 {
+            balls += 1;
+            let (range, bearing) = (p.ball.pos.norm(), p.ball.pos.y.atan2(p.ball.pos.x));
+            assert!(range <= c.camera.ball_range + 1e-9 && bearing.abs() <= half_fov + 1e-9, "{:?}", p.ball);
+            assert!((p.ball.conf - (1.0 - 0.5 * range / c.camera.ball_range)).abs() < 1e-9);
+        }
+        obstacles += usize::from(p.obstacle.conf > 0.0);
+    }
+    let (ball_rate, obstacle_rate) = (balls as f64 / n as f64, obstacles as f64 / n as f64);
+    assert!((ball_rate - 0.2).abs() < 0.02 && (obstacle_rate - 0.1).abs() < 0.015, "{ball_rate} {obstacle_rate}");
+    // A real ball in view is never replaced by a false one.
+    w.place_ball(Vec2::new(1.0, 0.0), Vec2::zeros());
+    assert!((0..200).all(|_| (w.percepts(0).ball.pos - Vec2::new(1.0, 0.0)).norm() < 1e-9));
 }
 
 #[test]

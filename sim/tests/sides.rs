@@ -106,6 +106,7 @@ fn own_and_opponent_goal_percepts_flip_at_half_time() {
     c.camera.bearing_noise = 0.0;
     c.camera.miss_base = 0.0;
     c.camera.miss_per_m = 0.0;
+    c.camera.elevation_noise = 0.0;
     let mut w = World::new(&c, 3, 1, 0).unwrap();
     let look = |w: &mut World| {
         w.place_robot(0, Pose2::new(0.0, 0.0, 0.0));

@@ -236,6 +236,13 @@ pub struct ContactConfig {
     pub down_time: f64,
     /// Duration of the get-up motion (the `nbh_hal` get-up from prone: 3.2 s), s.
     pub getup_time: f64,
+    /// Falls per minute of walking at the gait's full speed, without any contact; the rate
+    /// scales with the square of the speed's share of the gait's limit.
+    pub walk_falls_per_minute: f64,
+    /// Falls per minute of turning at the gait's full turn rate; scales with its square.
+    pub turn_falls_per_minute: f64,
+    /// Probability that a kick makes the kicker fall (drawn at the foot's contact).
+    pub kick_fall_chance: f64,
 }
 
 /// The inertial sensors.
@@ -287,6 +294,15 @@ pub struct CameraConfig {
     pub miss_per_m: f64,
     /// Ball velocity estimate noise (σ), m/s.
     pub velocity_noise: f64,
+    /// Error (σ) of an object's elevation angle below the horizon, rad. Ground projection turns
+    /// it into a range error of `elevation_noise · (range² + height²) / height`: the range
+    /// noise grows with the square of the distance.
+    pub elevation_noise: f64,
+    /// Probability per frame of a false ball (when no ball is seen): a ball percept at a random
+    /// place in the front camera's view.
+    pub false_ball: f64,
+    /// Probability per frame of a false obstacle (when none is seen), alike.
+    pub false_obstacle: f64,
 }
 
 /// The GameController's timing and rules.

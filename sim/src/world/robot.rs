@@ -46,6 +46,8 @@ impl World {
         let activity = self.robots[i].state.activity;
         let mut next = activity;
         let mut moved = false;
+        // Set when the robot loses balance by itself (walking, turning, kicking): towards where.
+        let mut falls: Option<Vec2> = None;
         match activity {
             Activity::Walking => {
                 if !state.may_walk() {
@@ -66,7 +68,7 @@ impl World {
                 } else if let Some(kick) = command.kick.filter(|_| state.may_kick()) {
                     if self.robots[i].gait_out.walking {
                         self.robots[i].state.kicks_refused += 1;
-                        self.walk(i, command);
+                        falls = self.walk(i, command);
                         moved = true;
                     } else {
                         let kick = Kick {
@@ -77,7 +79,7 @@ impl World {
                         next = Activity::Kicking { elapsed: 0, kick, struck: false };
                     }
                 } else {
-                    self.walk(i, command);
+                    falls = self.walk(i, command);
                     moved = true;
                 }
             }
@@ -86,6 +88,11 @@ impl World {
                 if !struck && elapsed + 1 >= timing.kick_contact {
                     self.strike(i, kick, events);
                     struck = true;
+                    // Drawn for every kick, whatever the outcome; it falls forward, after the foot.
+                    if self.rng.chance(self.config.contact.kick_fall_chance) {
+                        let theta = self.robots[i].state.pose.theta;
+                        falls = Some(Vec2::new(theta.cos(), theta.sin()));
+                    }
                 }
                 next = if elapsed + 1 >= timing.kick {
                     Activity::Walking
@@ -152,15 +159,23 @@ impl World {
             }
         }
         r.state.activity = next;
+        if let Some(towards) = falls {
+            // The robot falls forward along `towards`: as if pushed from behind.
+            self.fall(i, -towards, events);
+        }
+        let r = &mut self.robots[i];
         let dv = r.state.velocity - old_velocity;
         r.accel = to_local(Vec2::new(dv.x, dv.y) / dt, r.state.pose.theta);
         r.tilt_rate = (r.state.tilt - old_tilt) / dt;
     }
 
-    /// One gait step and the robot's resulting motion.
-    fn walk(&mut self, i: usize, command: &RobotCommand) {
+    /// One gait step and the robot's resulting motion. Returns the direction (field frame) the
+    /// robot falls towards when the step made it lose balance (walking fast or turning).
+    fn walk(&mut self, i: usize, command: &RobotCommand) -> Option<Vec2> {
         let dt = self.config.dt;
         let (odometry_noise, heading_noise) = (self.config.robot.odometry_noise, self.config.robot.heading_noise);
+        let (walk_rate, turn_rate) =
+            (self.config.contact.walk_falls_per_minute, self.config.contact.turn_falls_per_minute);
         let rng = &mut self.rng;
         let r = &mut self.robots[i];
         let p = *r.gait.0.params();
@@ -173,12 +188,25 @@ impl World {
         // Draw every number on every step, so the stream does not depend on the motion.
         let noise = [rng.gauss(odometry_noise), rng.gauss(odometry_noise), rng.gauss(odometry_noise)];
         let heading = rng.gauss(heading_noise) * f64::from(u8::from(out.walking));
+        let lose_balance = rng.uniform();
         let d = Vec2::new(o.x * (1.0 + noise[0]), o.y * (1.0 + noise[1]));
         let dtheta = o.theta * (1.0 + noise[2]) + heading;
         let pose = r.state.pose;
         let step = to_field(d, pose.theta);
         r.state.pose = Pose2::new(pose.x + step.x, pose.y + step.y, wrap(pose.theta + dtheta));
         r.state.velocity = Vec3::new(step.x / dt, step.y / dt, dtheta / dt);
+        // Falls without a contact: the rate grows with the square of the speed's and the turn
+        // rate's shares of the gait's limits.
+        let v = out.velocity;
+        let speed = (v.x.abs() / p.max_vx).max(v.y.abs() / p.max_vy).min(1.0);
+        let turn = (v.z.abs() / p.max_vtheta).min(1.0);
+        let chance = dt / 60.0 * (walk_rate * speed * speed + turn_rate * turn * turn);
+        (lose_balance < chance).then(|| {
+            // Walking it falls the way it walks; turning, to the side it turns away from.
+            let towards = if speed >= turn { Vec2::new(v.x, v.y) } else { Vec2::new(0.0, -v.z) };
+            let towards = if towards.norm() > 0.0 { towards } else { Vec2::new(1.0, 0.0) };
+            to_field(towards, pose.theta)
+        })
     }
 
     /// The kick's foot meets (or misses) the ball.
