@@ -10,12 +10,20 @@ kicks=${2:-100}
 extra=${NBH_FIGURE_ARGS:-}
 cargo build --release -q -p nbh
 nbh=target/release/nbh
+# One table row: the command and what it printed (a tournament's report without its first
+# line; the last line of anything else), joined with `; `.
 row() {
     local command=$1
     shift
     local out
     # shellcheck disable=SC2086
-    out=$("$nbh" "$@" $extra 2>&1 | tail -n 6 | tr '\n' ' ' | sed 's/  */ /g')
+    out=$("$nbh" "$@" $extra 2>/dev/null)
+    if [[ $1 == tournament ]]; then
+        out=$(echo "$out" | sed 1d)
+    else
+        out=$(echo "$out" | tail -n 1)
+    fi
+    out=$(echo "$out" | sed 's/^ *//' | paste -sd ';' | sed 's/;/; /g; s/  */ /g')
     echo "| \`nbh $command $extra\` | $out |"
 }
 echo "| command | result |"
@@ -24,6 +32,15 @@ row "tournament --home nimbro --away chaser --games $games" tournament --home ni
 row "tournament --home nimbro --away osaka --games $games" tournament --home nimbro --away osaka --games "$games"
 row "tournament --home osaka --away chaser --games $games" tournament --home osaka --away chaser --games "$games"
 row "tournament --home nimbro --away nimbro --games $games" tournament --home nimbro --away nimbro --games "$games"
+# The team level's worth: nimbro against osaka with and without it, on the same seeds.
+row "tournament --home nimbro --away osaka --paired nimbro:solo --games $games" tournament --home nimbro --away osaka --paired nimbro:solo --games "$games"
 for seed in 1 1000 5000; do
     row "penalty --home nimbro --away osaka --kicks $kicks --seed $seed" penalty --home nimbro --away osaka --kicks "$kicks" --seed "$seed"
+done
+# The challenges take no vision or bus arguments.
+extra=""
+for challenge in obstacles slalom passing; do
+    for seed in 1 2 3; do
+        row "challenge $challenge --seed $seed" challenge "$challenge" --seed "$seed"
+    done
 done

@@ -336,6 +336,8 @@ pub fn play(
                 state: format!("{:?}", world.game().state()).to_uppercase(),
                 events: std::mem::take(&mut pending_events),
                 home_left: world.defends_negative_x(Team::Home),
+                half: if world.game().first_half() { 1 } else { 2 },
+                clock: world.game().secs_remaining(),
             });
         }
     }
@@ -350,6 +352,9 @@ pub fn play(
         field.penalty_mark = f.penalty_mark_distance;
         field.center_circle_diameter = f.centre_circle_diameter;
         field.border = f.border;
+        field.robot_radius = config.robot.radius;
+        field.ball_radius = config.ball.radius;
+        field.yellow_negative_x = f.yellow_goal == nbh_sim::field::End::NegativeX;
         Replay {
             title: format!("{} vs {} (seed {})", names[0], names[1], options.seed),
             teams: [names[0].into(), names[1].into()],

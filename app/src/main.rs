@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod challenge;
 mod dxl;
 mod gamecontroller;
 mod matches;
@@ -22,6 +23,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// A technical challenge in the simulator: obstacles, slalom or passing.
+    Challenge(challenge::ChallengeArgs),
     /// Dynamixel tools: emulate a servo chain, scan a bus, read, write and ping servos.
     Dxl(dxl::DxlArgs),
     /// A headless GameController on UDP: game states on a clock, referee commands on stdin.
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         }
     };
     match cli.command {
+        Command::Challenge(args) => challenge::run(args),
         Command::Dxl(args) => dxl::run(args),
         Command::Gamecontroller(args) => gamecontroller::run(args),
         Command::Match(args) => matches::run(args),

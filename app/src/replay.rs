@@ -1,6 +1,9 @@
 //! Replays people can watch: a game as a self-contained HTML file (no network access needed)
-//! that animates the field from the top: robots with heading, number and role, the ball, the
-//! score, the clock and the game state, with play, pause, seek and speed.
+//! that animates the field from the top: robots (discs of their true radius) with heading,
+//! number and role, the ball (its true radius), the goals (filled in their yellow or blue, their
+//! outline in the colour of the team that defends them, so it follows the side switch), the
+//! score, the game clock (the half and the playing time left in it, as the GameController
+//! shows it) and the game state, with play, pause, seek and speed.
 //!
 //! Guarantees: the file contains everything (data as JSON, drawing code); the output is
 //! deterministic (same replay, same bytes); text from the replay cannot break out of the page
@@ -20,6 +23,11 @@ pub struct Field {
     pub goal_area_length: f64,
     pub goal_area_width: f64,
     pub border: f64,
+    /// Radius of a robot's footprint disc, m (`robot.radius`).
+    pub robot_radius: f64,
+    pub ball_radius: f64,
+    /// The yellow goal is the one at −x (the other one is blue).
+    pub yellow_negative_x: bool,
 }
 
 impl Field {
@@ -35,6 +43,9 @@ impl Field {
             goal_area_length: 1.0,
             goal_area_width: 3.0,
             border: 1.0,
+            robot_radius: 0.12,
+            ball_radius: 0.075,
+            yellow_negative_x: true,
         }
     }
 }
@@ -56,8 +67,12 @@ pub struct RobotFrame {
 /// The world at one instant.
 #[derive(Clone, Debug, Serialize)]
 pub struct Frame {
-    /// Game time in seconds.
+    /// Simulated time in seconds (playback runs on it).
     pub t: f64,
+    /// The half (1 or 2).
+    pub half: u8,
+    /// The game clock: playing time left in the half, s (it stands outside playing).
+    pub clock: f64,
     pub ball: [f64; 2],
     pub robots: Vec<RobotFrame>,
     pub score: [u32; 2],
@@ -123,7 +138,7 @@ const px = x => (x + W / 2) * scale, py = y => (H / 2 - y) * scale;
 const colors = ["#4da3ff", "#ff5c5c"];
 function line(x1, y1, x2, y2) { g.beginPath(); g.moveTo(px(x1), py(y1)); g.lineTo(px(x2), py(y2)); g.stroke(); }
 function rect(x1, y1, x2, y2) { g.strokeRect(px(x1), py(y2), (x2 - x1) * scale, (y2 - y1) * scale); }
-function field() {
+function field(homeLeft) {
   g.fillStyle = "#2e7d32"; g.fillRect(0, 0, cv.width, cv.height);
   g.strokeStyle = "#fff"; g.lineWidth = Math.max(1, 0.05 * scale);
   const L = F.length / 2, Wd = F.width / 2;
@@ -132,38 +147,45 @@ function field() {
   for (const s of [-1, 1]) {
     rect(Math.min(s * L, s * (L - F.goal_area_length)), -F.goal_area_width / 2, Math.max(s * L, s * (L - F.goal_area_length)), F.goal_area_width / 2);
     g.fillStyle = "#fff"; g.fillRect(px(s * (L - F.penalty_mark)) - 3, py(0) - 3, 6, 6);
-    g.strokeStyle = s < 0 ? colors[0] : colors[1];
-    rect(Math.min(s * L, s * (L + F.goal_depth)), -F.goal_width / 2, Math.max(s * L, s * (L + F.goal_depth)), F.goal_width / 2);
-    g.strokeStyle = "#fff";
+    // The goal in its own colour; its outline in the colour of the team defending it now.
+    const x1 = Math.min(s * L, s * (L + F.goal_depth)), x2 = Math.max(s * L, s * (L + F.goal_depth));
+    g.fillStyle = (s < 0) === F.yellow_negative_x ? "#fdd835" : "#1e88e5";
+    g.fillRect(px(x1), py(F.goal_width / 2), (x2 - x1) * scale, F.goal_width * scale);
+    const defender = (s < 0) === homeLeft ? 0 : 1;
+    g.strokeStyle = colors[defender]; g.lineWidth = Math.max(2, 0.06 * scale);
+    rect(x1, -F.goal_width / 2, x2, F.goal_width / 2);
+    document.body.dataset[s < 0 ? "leftGoal" : "rightGoal"] = String(defender);
+    g.strokeStyle = "#fff"; g.lineWidth = Math.max(1, 0.05 * scale);
   }
 }
 function robot(r) {
-  const x = px(r.x), y = py(r.y), rad = 0.2 * scale;
+  const x = px(r.x), y = py(r.y), rad = F.robot_radius * scale;
+  document.body.dataset.robotRadius = rad.toFixed(1);
   g.fillStyle = r.fallen ? "#777" : colors[r.team]; g.strokeStyle = r.fallen ? colors[r.team] : "#111"; g.lineWidth = r.fallen ? 4 : 2;
   g.beginPath(); g.arc(x, y, rad, 0, 2 * Math.PI); g.fill(); g.stroke();
   g.strokeStyle = "#fff"; g.beginPath(); g.moveTo(x, y); g.lineTo(x + Math.cos(r.theta) * rad * 1.6, y - Math.sin(r.theta) * rad * 1.6); g.stroke();
-  g.fillStyle = "#fff"; g.font = "bold " + Math.round(rad) + "px sans-serif"; g.textAlign = "center"; g.textBaseline = "middle";
+  g.fillStyle = "#fff"; g.font = "bold " + Math.max(9, Math.round(rad * 1.2)) + "px sans-serif"; g.textAlign = "center"; g.textBaseline = "middle";
   g.fillText(String(r.number), x, y);
-  g.font = Math.round(rad * 0.8) + "px sans-serif"; g.fillText(r.role + (r.fallen ? " (down)" : ""), x, y + rad * 1.7);
+  g.font = Math.max(9, Math.round(rad * 0.9)) + "px sans-serif"; g.fillText(r.role + (r.fallen ? " (down)" : ""), x, y + rad * 1.9);
 }
 let index = 0, playing = false, speed = 1, last = null, acc = 0;
 const seek = document.getElementById("seek");
 seek.max = Math.max(0, frames.length - 1);
-function clock(t) { const m = Math.floor(t / 60), s = t - 60 * m; return m + ":" + s.toFixed(1).padStart(4, "0"); }
+function gameClock(f) { const s = Math.ceil(f.clock); return (f.half === 2 ? "2nd" : "1st") + " half " + Math.floor(s / 60) + ":" + String(s % 60).padStart(2, "0"); }
 function draw() {
-  field();
   const f = frames[index];
+  field(f ? f.home_left : true);
   if (f) {
     f.robots.forEach(robot);
-    g.fillStyle = "#ff9800"; g.strokeStyle = "#111"; g.beginPath(); g.arc(px(f.ball[0]), py(f.ball[1]), Math.max(4, 0.08 * scale), 0, 2 * Math.PI); g.fill(); g.stroke();
+    g.fillStyle = "#ff9800"; g.strokeStyle = "#111"; g.lineWidth = 1; g.beginPath(); g.arc(px(f.ball[0]), py(f.ball[1]), Math.max(2, F.ball_radius * scale), 0, 2 * Math.PI); g.fill(); g.stroke();
     // The team that defends the left goal is named on the left (sides switch at half time).
     const L = f.home_left ? 0 : 1, cls = ["home", "away"];
     document.getElementById("score").innerHTML = '<span class="' + cls[L] + '"></span> ' + f.score[L] + " : " + f.score[1 - L] + ' <span class="' + cls[1 - L] + '"></span>';
     document.querySelector("#score ." + cls[L]).textContent = R.teams[L];
     document.querySelector("#score ." + cls[1 - L]).textContent = R.teams[1 - L];
     document.getElementById("state").textContent = f.state;
-    document.getElementById("clock").textContent = clock(f.t);
-    if (f.events.length) document.getElementById("events").textContent = clock(f.t) + "  " + f.events.join(", ");
+    document.getElementById("clock").textContent = gameClock(f);
+    if (f.events.length) document.getElementById("events").textContent = gameClock(f) + "  " + f.events.join(", ");
   }
   seek.value = index;
   document.body.dataset.frame = String(index);
@@ -226,6 +248,8 @@ mod tests {
                     state: "PLAYING".into(),
                     events: if i == 31 { vec!["goal home".into()] } else { Vec::new() },
                     home_left: true,
+                    half: 1,
+                    clock: 600.0 - t,
                 }
             })
             .collect();

@@ -30,10 +30,16 @@ fn replay(frames: usize) -> Replay {
             score: [1, 2],
             state: "PLAYING".into(),
             events: Vec::new(),
-            home_left: true,
+            // The second half: home defends +x.
+            home_left: false,
+            half: 2,
+            clock: 299.2 - i as f64 * 0.048,
         })
         .collect();
-    Replay { title: "test replay".into(), teams: ["chaser".into(), "osaka".into()], field: Field::kid_size(), frames }
+    let mut field = Field::kid_size();
+    // The paper's field, as `nbh match` writes it.
+    (field.length, field.width, field.border) = (6.0, 4.0, 0.7);
+    Replay { title: "test replay".into(), teams: ["chaser".into(), "osaka".into()], field, frames }
 }
 
 fn main() {
@@ -62,4 +68,14 @@ fn replay_loads_and_draws(browser: &str) {
     assert!(dom.contains("data-frame=\"0\""));
     assert!(dom.contains("(120 frames)"), "title shows the frame count");
     assert!(dom.contains("chaser") && dom.contains("osaka") && dom.contains("PLAYING"));
+    // The game clock (the half and the time left in it), not the simulated time.
+    assert!(dom.contains(">2nd half 5:00<"), "{}", &dom[..dom.len().min(3000)]);
+    // After the side switch the left goal is away's (1), the right one home's (0).
+    assert!(
+        dom.contains("data-left-goal=\"1\"") && dom.contains("data-right-goal=\"0\""),
+        "goal colours follow the sides"
+    );
+    // Robots are discs of their true radius: 0.12 m at the canvas's scale (1100 × 800 px for 7.4 m × 5.4 m).
+    let scale = (1100.0f64 / (6.0 + 2.0 * 0.7)).min(800.0 / (4.0 + 2.0 * 0.7));
+    assert!(dom.contains(&format!("data-robot-radius=\"{:.1}\"", 0.12 * scale)), "robot radius");
 }

@@ -215,7 +215,7 @@ fn a_touch_resets_the_stall_count_and_short_stretches_are_not_stalled() {
     let mut w = World::new(&c, 5, 1, 0).unwrap();
     w.set_game_state(GameState::Playing);
     let report = (STALL_REPORT_SECONDS / c.dt).round() as usize;
-    // Touches every 8 s for 60 s: never 10 s without a touch, never a drop.
+    // Touches every 8 s for 60 s: never 20 s without a touch, never a drop.
     for _ in 0..7 {
         let ball = Vec2::new(-1.0, 0.0);
         w.place_ball(ball, Vec2::zeros());
@@ -225,10 +225,10 @@ fn a_touch_resets_the_stall_count_and_short_stretches_are_not_stalled() {
     }
     assert_eq!(w.drop_balls(), 0);
     assert_eq!(w.stalled_time(), 0.0);
-    // Then 12 s more without a touch: the whole stretch since the last kick is stalled.
-    for _ in 0..(12.0 / c.dt).round() as usize {
+    // Then 20 s more without a touch: the whole stretch since the last kick is stalled.
+    for _ in 0..(20.0 / c.dt).round() as usize {
         w.step(&[]);
     }
-    assert!(w.untouched_time() > 12.0);
+    assert!(w.untouched_time() > STALL_REPORT_SECONDS);
     assert!((w.stalled_time() - w.untouched_time()).abs() < 1e-9, "{} vs {}", w.stalled_time(), w.untouched_time());
 }

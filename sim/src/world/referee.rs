@@ -27,7 +27,7 @@ use super::types::{BallState, Event, Events};
 use crate::field::End;
 
 /// A stretch without a touch counts as stalled once it lasts this long, s.
-pub const STALL_REPORT_SECONDS: f64 = 10.0;
+pub const STALL_REPORT_SECONDS: f64 = 20.0;
 
 /// The referee's counters and the state of the kick-off shot.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
