@@ -211,7 +211,7 @@ fn after_a_drop_ball_both_teams_wait_outside_the_centre_circle() {
 #[test]
 fn a_touch_resets_the_stall_count_and_short_stretches_are_not_stalled() {
     let mut c = quiet();
-    c.game.stall_time = 20.0;
+    c.game.stall_time = 60.0;
     let mut w = World::new(&c, 5, 1, 0).unwrap();
     w.set_game_state(GameState::Playing);
     let report = (STALL_REPORT_SECONDS / c.dt).round() as usize;
@@ -225,7 +225,7 @@ fn a_touch_resets_the_stall_count_and_short_stretches_are_not_stalled() {
     }
     assert_eq!(w.drop_balls(), 0);
     assert_eq!(w.stalled_time(), 0.0);
-    // Then 20 s more without a touch: the whole stretch since the last kick is stalled.
+    // Then 20 s more (below the stall time) without a touch: the whole stretch since the last kick is stalled.
     for _ in 0..(20.0 / c.dt).round() as usize {
         w.step(&[]);
     }
