@@ -106,7 +106,7 @@ impl Default for KickConfig {
             duration: 2.8,
             contact_time: 1.5,
             min_speed: 0.5,
-            max_speed: 3.5,
+            max_speed: 2.2,
             speed_noise: 0.1,
             angle_noise: 0.08,
             reach: 0.32,
@@ -140,6 +140,9 @@ impl Default for ContactConfig {
             fall_time: 0.6,
             down_time: 1.0,
             getup_time: 3.2,
+            walk_falls_per_minute: 0.1,
+            turn_falls_per_minute: 0.1,
+            kick_fall_chance: 0.02,
         }
     }
 }
@@ -163,11 +166,14 @@ impl Default for CameraConfig {
             landmark_range: 9.0,
             obstacle_range: 4.0,
             noise_base: 0.02,
-            noise_per_m: 0.05,
+            noise_per_m: 0.02,
             bearing_noise: 0.02,
             miss_base: 0.05,
             miss_per_m: 0.05,
             velocity_noise: 0.1,
+            elevation_noise: 0.005,
+            false_ball: 0.005,
+            false_obstacle: 0.005,
         }
     }
 }
@@ -185,6 +191,7 @@ impl Default for GameConfig {
             leave_margin: 0.5,
             removal_time: 30.0,
             kick_off_time: 10.0,
+            stall_time: 45.0,
         }
     }
 }
