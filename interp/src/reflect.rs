@@ -18,7 +18,8 @@ use nbh_hal::body::{
     Posture, Side, TrunkJoints,
 };
 use nbh_runtime::robot::{
-    Dive, Game, GameInfo, Imu, Inputs, KickLeg, Localization, Mate, Outputs, Percept, Role, ServoState,
+    Dive, FieldInfo, Game, GameInfo, Imu, Inputs, KickLeg, Lineup, Localization, Mate, Outputs, Percept, Role,
+    ServoState, TeamConfig,
 };
 use nbh_runtime::{Pose2, Vec2, Vec3};
 
@@ -278,6 +279,7 @@ reflect_enum! {
     KickLeg = "nbh_runtime::robot::KickLeg" { None, Left, Right }
     Dive = "nbh_runtime::robot::Dive" { None, Left, Right, Bend }
     Role = "nbh_runtime::robot::Role" { Striker, Defender, Goalie }
+    Lineup = "nbh_runtime::robot::Lineup" { Goalie, Field }
     Side = "nbh_hal::body::Side" { Left, Right }
     Posture = "nbh_hal::body::Posture" { Upright, Falling, Prone, Supine, Side }
     GoalieMotion = "nbh_hal::body::GoalieMotion" { Idle, DiveLeft, DiveRight, BendForward }
@@ -291,17 +293,19 @@ reflect_struct! {
     GameInfo = "nbh_runtime::robot::GameInfo" { state: Game, our_kickoff: bool, penalized: bool, players: i64, left_side: bool }
     Mate = "nbh_runtime::robot::Mate" {
         valid: bool, number: i64, role: Role, fallen: bool, ball: Vec2, ball_conf: f64, time_to_ball: f64,
-        pose: Pose2, age: f64,
+        pose: Pose2, age: f64, claim: bool, utility: f64,
     }
+    FieldInfo = "nbh_runtime::robot::FieldInfo" { half_length: f64, half_width: f64, goal_half_width: f64 }
+    TeamConfig = "nbh_runtime::robot::TeamConfig" { solo: bool, lineup: Lineup }
     Inputs = "nbh_runtime::robot::Inputs" {
         servo: [ServoState; 20], imu: Imu, ball: Percept, ball_velocity: Vec2, own_goal: Percept,
         opponent_goal: Percept, posts: [Percept; 4], obstacle: Percept, localization: Localization, game: GameInfo,
-        player_number: i64, mates: [Mate; 4],
+        player_number: i64, field: FieldInfo, config: TeamConfig, mates: [Mate; 4],
     }
     Outputs = "nbh_runtime::robot::Outputs" {
         goal: [f64; 20], stiffness: [f64; 20], walk: Vec3, gaze: f64, kick: KickLeg, kick_strength: f64,
         kick_yaw: f64, dive: Dive, role: Role, tell_fallen: bool, tell_ball: Vec2, tell_ball_conf: f64,
-        tell_time_to_ball: f64, tell_pose: Pose2, tell_pose_conf: f64,
+        tell_time_to_ball: f64, tell_pose: Pose2, tell_pose_conf: f64, tell_claim: bool, tell_utility: f64,
     }
     LegPose = "nbh_hal::body::LegPose" { roll: f64, pitch: f64, yaw: f64, foot_roll: f64, foot_pitch: f64, extension: f64 }
     LegJoints = "nbh_hal::body::LegJoints" {
@@ -363,6 +367,9 @@ const KNOWN: &[KnownType] = known![
     Localization,
     GameInfo,
     Mate,
+    Lineup,
+    FieldInfo,
+    TeamConfig,
     Inputs,
     Outputs,
     Side,

@@ -71,6 +71,33 @@ impl Role {
     }
 }
 
+/// Who keeps the goal: player 1, or nobody (every robot a field player).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Lineup {
+    #[default]
+    Goalie,
+    Field,
+}
+
+/// The field's size (the simulator's configuration, or the venue's on a real robot).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FieldInfo {
+    /// Half the touch line: the goal lines are at x = ±`half_length`, m.
+    pub half_length: f64,
+    /// Half the goal line: the touch lines are at y = ±`half_width`, m.
+    pub half_width: f64,
+    /// Half the inner distance between the posts, m.
+    pub goal_half_width: f64,
+}
+
+/// A team's variant, fixed for a game: the same program plays several ways with no Rust per team.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TeamConfig {
+    /// The team level is off: every player attacks alone.
+    pub solo: bool,
+    pub lineup: Lineup,
+}
+
 /// One servo's state as the bus reads it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ServoState {
@@ -140,6 +167,10 @@ pub struct Mate {
     pub pose: Pose2,
     /// Seconds since it sent the message.
     pub age: f64,
+    /// It claims ball control (it plays the ball).
+    pub claim: bool,
+    /// The utility of its claim (higher plays the ball).
+    pub utility: f64,
 }
 
 /// Every physical sensor of the interface (the `in` ports of `behaviors/lib/robot.nbh`).
@@ -157,6 +188,8 @@ pub struct Inputs {
     pub localization: Localization,
     pub game: GameInfo,
     pub player_number: i64,
+    pub field: FieldInfo,
+    pub config: TeamConfig,
     pub mates: [Mate; MATES],
 }
 
@@ -186,6 +219,8 @@ pub struct Outputs {
     pub tell_time_to_ball: f64,
     pub tell_pose: Pose2,
     pub tell_pose_conf: f64,
+    pub tell_claim: bool,
+    pub tell_utility: f64,
 }
 
 /// A program written against the interface, behind a pointer (so a driver can pick it by name).

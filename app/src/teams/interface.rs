@@ -7,7 +7,8 @@
 //! percepts (one frame from the [`Vision`](super::Vision) seam when any camera port or the
 //! localization is due); the self-localization fed by that frame and the gait's odometry
 //! ([`SelfLocalization`]); the GameController's newest packet and
-//! the player number; the teammates' newest [`TeamMessage`]s (the network is drained every tick,
+//! the player number; the field's size (the world's configuration) and the team's variant
+//! ([`TeamConfig`], fixed for the game); the teammates' newest [`TeamMessage`]s (the network is drained every tick,
 //! as a robot's receive thread would, each datagram checked by `nbh_net`'s [`Receiver`], and the
 //! port filled when due). Out: the `RobotCommand` (walk, kick with the program's strength, dive,
 //! gaze) every tick, and, for a program that writes any of the `tell_*` ports, a team message
@@ -22,7 +23,8 @@ use nbh_hal::body::Side;
 use nbh_net::team::{MAX_PLAYER, Receiver, TeamKey, TeamMessage};
 use nbh_runtime::ports::{PortDirection, PortSchema, find};
 use nbh_runtime::robot::{
-    Dive, Game, GameInfo, Inputs, KickLeg, Localization, MATES, Mate, Outputs, Percept, RobotProgram, Role, ServoState,
+    Dive, FieldInfo, Game, GameInfo, Inputs, KickLeg, Localization, MATES, Mate, Outputs, Percept, RobotProgram, Role,
+    ServoState, TeamConfig,
 };
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_runtime::{Pose2, Vec2};
@@ -49,6 +51,8 @@ struct Schedule {
     localization: Option<PortSchema>,
     game: Option<PortSchema>,
     player_number: Option<PortSchema>,
+    field: Option<PortSchema>,
+    config: Option<PortSchema>,
     mates: Option<PortSchema>,
     /// The program writes at least one `tell_*` port: it talks to its team.
     tells: bool,
@@ -71,6 +75,8 @@ impl Schedule {
             localization: input("localization"),
             game: input("game"),
             player_number: input("player_number"),
+            field: input("field"),
+            config: input("config"),
             mates: input("mates"),
             tells: ports.iter().any(|p| p.direction == PortDirection::Out && p.name.starts_with("tell_") && p.used()),
         }
@@ -151,6 +157,8 @@ impl MateTable {
                 time_to_ball: f64::from(m.time_to_ball),
                 pose: Pose2::new(f64::from(m.pose[0]), f64::from(m.pose[1]), f64::from(m.pose[2])),
                 age: tick.saturating_sub(*sent) as f64 * dt,
+                claim: m.claim,
+                utility: f64::from(m.utility),
             };
         }
     }
@@ -171,6 +179,8 @@ pub struct InterfaceBrain {
     sequence: u32,
     /// Bus cycles that failed (emulated bus only).
     bus_failures: u64,
+    /// The team's variant (the `config` port).
+    config: TeamConfig,
 }
 
 impl InterfaceBrain {
@@ -195,7 +205,14 @@ impl InterfaceBrain {
             mates: MateTable::default(),
             sequence: 0,
             bus_failures: 0,
+            config: TeamConfig::default(),
         })
+    }
+
+    /// The brain of a team variant: `config` is what the program reads on its `config` port.
+    pub fn configured(mut self, config: TeamConfig) -> InterfaceBrain {
+        self.config = config;
+        self
     }
 
     /// The inputs of the tick about to run, each refreshed only if its layer is due.
@@ -266,14 +283,21 @@ impl InterfaceBrain {
         if due(s.player_number, n) {
             inputs.player_number = i64::from(state.number);
         }
+        if due(s.field, n) {
+            let f = hw.world.field();
+            inputs.field =
+                FieldInfo { half_length: f.half_length, half_width: f.half_width, goal_half_width: f.half_goal_width };
+        }
+        if due(s.config, n) {
+            inputs.config = self.config;
+        }
         if due(s.mates, n) {
             self.mates.fill(state.number, hw.world.tick(), hw.world.config().dt, &mut inputs.mates);
         }
     }
 
     /// The team message of this tick, from the program's outputs. The interface has no ports yet
-    /// for the pose covariance, the ball velocity and the ball-control claim: they go out as 0
-    /// ("not given").
+    /// for the pose covariance and the ball velocity: they go out as 0 ("not given").
     fn message(&self, team: u8, number: u8, time_ms: u32) -> TeamMessage {
         let out = &*self.outputs;
         TeamMessage {
@@ -292,6 +316,9 @@ impl InterfaceBrain {
             ball: [out.tell_ball.x as f32, out.tell_ball.y as f32],
             ball_conf: out.tell_ball_conf as f32,
             time_to_ball: out.tell_time_to_ball.min(999.0) as f32,
+            claim: out.tell_claim,
+            // A finite number always (the receiver refuses messages with NaN or ∞).
+            utility: if out.tell_utility.is_finite() { out.tell_utility.clamp(-1e6, 1e6) as f32 } else { 0.0 },
             ..TeamMessage::default()
         }
     }

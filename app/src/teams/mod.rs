@@ -11,7 +11,7 @@ mod localization;
 pub mod pixels;
 mod servos;
 
-use nbh_runtime::robot::{Localization, RobotProgram};
+use nbh_runtime::robot::{Lineup, Localization, RobotProgram, TeamConfig};
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_sim::{Packet, Percepts, RobotCommand, SimNetwork, World};
 
@@ -24,9 +24,46 @@ pub use servos::{BusMode, ServoBank, ServoReading};
 
 /// A team that can play: a program directory of `behaviors/programs/` written against the robot
 /// interface, compiled (an index into `nbh_behaviors::TEAMS`, so adding a team is adding a
-/// directory), or `.nbh` files loaded from a path and run by the interpreter (`nbh_interp`).
+/// directory), or `.nbh` files loaded from a path and run by the interpreter (`nbh_interp`);
+/// with the variant its program reads on the `config` port (`nimbro+solo+field`).
 #[derive(Clone, Copy)]
-pub struct TeamName(TeamSource);
+pub struct TeamName(TeamSource, Variant);
+
+/// A team's variant: its `config` port, and its name with the suffixes (`nimbro+solo`).
+#[derive(Clone, Copy, Default, PartialEq, Eq)]
+struct Variant {
+    config: TeamConfig,
+    /// The name with its suffixes, when there are any (leaked once per parsed name).
+    label: Option<&'static str>,
+}
+
+/// The suffixes of a team name, each a switch of [`TeamConfig`].
+const VARIANTS: [(&str, &str); 2] = [
+    ("solo", "the team level off: every player attacks alone"),
+    ("field", "no goalkeeper: every robot is a field player (the 2007 final's lineup)"),
+];
+
+impl Variant {
+    /// The variant of the suffixes `+solo`, `+field` after a team's name.
+    fn parse(name: &str, suffixes: &str) -> Result<Variant, String> {
+        let mut config = TeamConfig::default();
+        for suffix in suffixes.split('+') {
+            match suffix {
+                "solo" => config.solo = true,
+                "field" => config.lineup = Lineup::Field,
+                other => {
+                    let known: Vec<String> = VARIANTS.iter().map(|(v, what)| format!("`+{v}` ({what})")).collect();
+                    return Err(format!(
+                        "unknown variant `+{other}` of team `{name}`; the variants are: {}",
+                        known.join(", ")
+                    ));
+                }
+            }
+        }
+        let label: &'static str = Box::leak(format!("{name}+{suffixes}").into_boxed_str());
+        Ok(Variant { config, label: Some(label) })
+    }
+}
 
 #[derive(Clone, Copy)]
 enum TeamSource {
@@ -44,11 +81,12 @@ pub struct InterpretedTeam {
 
 impl PartialEq for TeamName {
     fn eq(&self, other: &Self) -> bool {
-        match (self.0, other.0) {
-            (TeamSource::Compiled(a), TeamSource::Compiled(b)) => a == b,
-            (TeamSource::Interpreted(a), TeamSource::Interpreted(b)) => std::ptr::eq(a, b),
-            _ => false,
-        }
+        self.1.config == other.1.config
+            && match (self.0, other.0) {
+                (TeamSource::Compiled(a), TeamSource::Compiled(b)) => a == b,
+                (TeamSource::Interpreted(a), TeamSource::Interpreted(b)) => std::ptr::eq(a, b),
+                _ => false,
+            }
     }
 }
 
@@ -63,15 +101,25 @@ impl std::fmt::Debug for TeamName {
 impl TeamName {
     /// Every compiled team, in name order.
     pub fn all() -> impl Iterator<Item = TeamName> {
-        (0..nbh_behaviors::TEAMS.len()).map(|i| TeamName(TeamSource::Compiled(i)))
+        (0..nbh_behaviors::TEAMS.len()).map(|i| TeamName(TeamSource::Compiled(i), Variant::default()))
     }
 
-    /// A compiled team by name.
-    pub fn parse(name: &str) -> Result<TeamName, String> {
-        Self::all().find(|t| t.name() == name).ok_or_else(|| {
+    /// A compiled team by name, with optional variant suffixes (`nimbro+solo+field`).
+    pub fn parse(text: &str) -> Result<TeamName, String> {
+        let (name, suffixes) = text.split_once('+').unwrap_or((text, ""));
+        let team = Self::all().find(|t| t.name() == name).ok_or_else(|| {
             let known: Vec<&str> = Self::all().map(TeamName::name).collect();
             format!("unknown team `{name}`; the teams are: {}", known.join(", "))
-        })
+        })?;
+        if suffixes.is_empty() {
+            return Ok(team);
+        }
+        Ok(TeamName(team.0, Variant::parse(name, suffixes)?))
+    }
+
+    /// The variant the team's program reads on its `config` port.
+    pub fn config(self) -> TeamConfig {
+        self.1.config
     }
 
     /// A team from `.nbh` files: checked (errors are the compiler's diagnostics), its program
@@ -88,11 +136,14 @@ impl TeamName {
         let name = stem.map_or_else(|| loaded.program.clone(), |n| n.to_string_lossy().into_owned());
         let team: &'static InterpretedTeam =
             Box::leak(Box::new(InterpretedTeam { name, plan: std::sync::Arc::clone(&loaded.plan) }));
-        Ok((TeamName(TeamSource::Interpreted(team)), loaded))
+        Ok((TeamName(TeamSource::Interpreted(team), Variant::default()), loaded))
     }
 
     /// The team's name: its directory's.
     pub fn name(self) -> &'static str {
+        if let Some(label) = self.1.label {
+            return label;
+        }
         match self.0 {
             TeamSource::Compiled(i) => nbh_behaviors::TEAMS[i].name,
             TeamSource::Interpreted(t) => &t.name,
@@ -110,7 +161,7 @@ impl TeamName {
             TeamSource::Compiled(i) => (nbh_behaviors::TEAMS[i].new)(),
             TeamSource::Interpreted(t) => Box::new(nbh_interp::InterfaceProgram::new(std::sync::Arc::clone(&t.plan))?),
         };
-        Ok(Box::new(InterfaceBrain::new(program, setup)?))
+        Ok(Box::new(InterfaceBrain::new(program, setup)?.configured(self.1.config)))
     }
 }
 

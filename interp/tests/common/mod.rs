@@ -110,6 +110,8 @@ pub fn vary(rng: &mut Rng, inputs: &mut Inputs) {
                 time_to_ball: rng.real(0.0, 30.0),
                 pose: Pose2::new(rng.real(-4.5, 4.5), rng.real(-3.0, 3.0), rng.real(-3.2, 3.2)),
                 age: rng.real(0.0, 3.0),
+                claim: rng.chance(0.3),
+                utility: rng.real(-10.0, 10.0),
             };
         }
     }
