@@ -155,8 +155,10 @@ fn compile(unit: &Unit, out_dir: &Path) -> Result<Compiled, String> {
     let Some(code) = code else {
         return Err(format!("{rendered}{}", summary(&checked.diagnostics).unwrap_or_default()));
     };
-    if !checked.diagnostics.is_empty() {
-        // Warnings: show them in cargo's output without failing the build.
+    // Warnings of program directories: shown in cargo's output without failing the build. The
+    // codegen cases exercise overshooting blends and ties on purpose; their warnings are the
+    // compiler's snapshot tests' business, not news on every build.
+    if !checked.diagnostics.is_empty() && unit.team.is_some() {
         for line in rendered.lines() {
             println!("cargo::warning={line}");
         }
