@@ -51,7 +51,7 @@ pub struct GameControllerArgs {
     period_ms: u64,
 }
 
-fn parse_teams(text: &str) -> Result<[u8; 2], String> {
+pub(crate) fn parse_teams(text: &str) -> Result<[u8; 2], String> {
     let bad = || format!("`{text}`: give two different team numbers (0 to 255) separated by a comma, e.g. 12,34");
     let (a, b) = text.split_once(',').ok_or_else(bad)?;
     let (a, b) = (a.trim().parse::<u8>().map_err(|_| bad())?, b.trim().parse::<u8>().map_err(|_| bad())?);

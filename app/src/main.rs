@@ -9,7 +9,10 @@ mod dxl;
 mod gamecontroller;
 mod matches;
 mod penalty;
+mod robot;
 mod run;
+mod sim_link;
+mod sim_server;
 mod tournament;
 mod vision;
 
@@ -30,8 +33,12 @@ enum Command {
     Match(matches::MatchArgs),
     /// Penalty kicks of the home striker against the away goalie.
     Penalty(penalty::PenaltyArgs),
+    /// The simulator's world as the bodies of `nbh robot` processes (docs/robot.md).
+    SimServer(sim_server::SimServerArgs),
     /// Play seeded games between two teams (sides swapped every other game) and print statistics.
     Tournament(tournament::TournamentArgs),
+    /// One robot's program as its own process, on a simulated or a real body (docs/robot.md).
+    Robot(robot::RobotArgs),
     /// Run a program (compiled, or `.nbh` files in the interpreter) on the virtual clock and
     /// write its trace (MCAP, CSV, plot).
     Run(run::RunArgs),
@@ -53,7 +60,9 @@ fn main() -> ExitCode {
         Command::Gamecontroller(args) => gamecontroller::run(args),
         Command::Match(args) => matches::run(args),
         Command::Penalty(args) => penalty::run(args),
+        Command::Robot(args) => robot::run(args),
         Command::Run(args) => run::run(args),
+        Command::SimServer(args) => sim_server::run(args),
         Command::Tournament(args) => tournament::run(args),
         Command::Vision(args) => vision::run(args),
     }

@@ -12,148 +12,26 @@
 //! port filled when due). Out: the `RobotCommand` (walk, kick with the program's strength, dive,
 //! gaze) every tick, and, for a program that writes any of the `tell_*` ports, a team message
 //! every 96 ms with its `role` and `tell_*` outputs, encoded and signed by `nbh_net` (the same
-//! bytes a robot sends over UDP; key from [`SIM_TEAM_SECRET`]).
+//! bytes a robot sends over UDP; key from [`SIM_TEAM_SECRET`]). What does not depend on the
+//! simulator (the schedule, the packet, the mates, the camera ports, the message, the command) is
+//! in `ports.rs`, shared with the robot process (`crate::robot`).
 //!
 //! Guarantees: deterministic (seeded noise, logical time); calls the world's noisy sensors in a
 //! fixed order (IMU, then camera) and only when due, so a program's results depend only on what it
 //! reads; no allocation per tick.
 
-use nbh_hal::body::Side;
-use nbh_net::team::{MAX_PLAYER, Receiver, TeamKey, TeamMessage};
-use nbh_runtime::ports::{PortDirection, PortSchema, find};
-use nbh_runtime::robot::{
-    Dive, Game, GameInfo, Inputs, KickLeg, Localization, MATES, Mate, Outputs, Percept, RobotProgram, Role, ServoState,
-};
+use nbh_net::team::{Receiver, TeamKey};
+use nbh_runtime::robot::{Inputs, Localization, Outputs, RobotProgram, ServoState};
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
-use nbh_runtime::{Pose2, Vec2};
 use nbh_sim::network::SIM_TEAM_SECRET;
-use nbh_sim::{Kick, Packet, RobotCommand, RobotState};
+use nbh_sim::{RobotCommand, RobotState};
 
+use super::ports::{MESSAGE_TICKS, MateTable, Schedule, command, due, fill_camera, game_info, millis, team_message};
 use super::{Brain, BrainSetup, Hardware, SelfLocalization, ServoBank};
 
-/// A team message every this many ticks (96 ms, about 10 Hz as HL teams send).
-const MESSAGE_TICKS: u64 = 8;
-
-/// The interface's ports the adapter serves, each with the program's use of it (`None`: unused).
-#[derive(Clone, Copy, Debug, Default)]
-struct Schedule {
-    servo: Option<PortSchema>,
-    goal: Option<PortSchema>,
-    imu: Option<PortSchema>,
-    ball: Option<PortSchema>,
-    ball_velocity: Option<PortSchema>,
-    own_goal: Option<PortSchema>,
-    opponent_goal: Option<PortSchema>,
-    posts: Option<PortSchema>,
-    obstacle: Option<PortSchema>,
-    localization: Option<PortSchema>,
-    game: Option<PortSchema>,
-    player_number: Option<PortSchema>,
-    mates: Option<PortSchema>,
-    /// The program writes at least one `tell_*` port: it talks to its team.
-    tells: bool,
-}
-
-impl Schedule {
-    fn of(ports: &[PortSchema]) -> Schedule {
-        let used = |name: &str, direction| find(ports, name, direction).filter(PortSchema::used);
-        let input = |name: &str| used(name, PortDirection::In);
-        Schedule {
-            servo: input("servo"),
-            goal: used("goal", PortDirection::Out).or(used("stiffness", PortDirection::Out)),
-            imu: input("imu"),
-            ball: input("ball"),
-            ball_velocity: input("ball_velocity"),
-            own_goal: input("own_goal"),
-            opponent_goal: input("opponent_goal"),
-            posts: input("posts"),
-            obstacle: input("obstacle"),
-            localization: input("localization"),
-            game: input("game"),
-            player_number: input("player_number"),
-            mates: input("mates"),
-            tells: ports.iter().any(|p| p.direction == PortDirection::Out && p.name.starts_with("tell_") && p.used()),
-        }
-    }
-
-    /// The bus cycles: on the ticks the servo states are read, or, for a program that only
-    /// commands servos, written.
-    fn servo_cycle(&self) -> Option<PortSchema> {
-        self.servo.or(self.goal)
-    }
-
-    fn camera(&self) -> [Option<PortSchema>; 6] {
-        [self.ball, self.ball_velocity, self.own_goal, self.opponent_goal, self.posts, self.obstacle]
-    }
-}
-
-fn due(port: Option<PortSchema>, tick: u64) -> bool {
-    port.is_some_and(|p| p.due(tick))
-}
-
-/// A received team message is dropped when it arrived this much later than the sender's fastest
-/// delivery (far above the simulated network's latency and jitter).
-const MAX_MESSAGE_AGE_MS: u32 = 1_000;
-
-/// The team-message receiver of one robot and the newest message of each teammate (by player
-/// number − 1, with its sending tick).
-#[derive(Clone, Debug, Default)]
-struct MateTable {
-    /// Made on the first tick, when the robot's team and number are known.
-    receiver: Option<Receiver>,
-    newest: [Option<(u64, TeamMessage)>; MAX_PLAYER as usize],
-}
-
-/// Logical milliseconds of tick `tick` (the simulated robots' shared clock).
-fn millis(tick: u64, dt: f64) -> u32 {
-    (tick as f64 * dt * 1000.0).round() as u64 as u32
-}
-
-impl MateTable {
-    /// The receiver of player `number` of team `team` (the simulated network's key).
-    fn open(&mut self, team: u8, number: u8) -> &mut Receiver {
-        self.receiver.get_or_insert_with(|| {
-            let key = TeamKey::derive(SIM_TEAM_SECRET, team).expect("the simulator's team secret is long enough");
-            Receiver::new(team, number, key, MAX_MESSAGE_AGE_MS)
-        })
-    }
-
-    /// Keeps the newest accepted message of each player (its time orders them; whatever the
-    /// receiver drops is counted there).
-    fn receive(&mut self, now: u64, dt: f64, bytes: &[u8]) {
-        let Some(receiver) = self.receiver.as_mut() else { return };
-        let Ok(accepted) = receiver.accept(bytes, millis(now, dt)) else { return };
-        let m = accepted.message;
-        let sent = (f64::from(m.time_ms) / (dt * 1000.0)).round() as u64;
-        let slot = &mut self.newest[usize::from(m.player - 1)];
-        if slot.is_none_or(|(newest, _)| newest <= sent) {
-            *slot = Some((sent, m));
-        }
-    }
-
-    /// Up to [`MATES`] teammates other than `number`, lowest number first; the rest invalid.
-    fn fill(&self, number: u8, tick: u64, dt: f64, mates: &mut [Mate; MATES]) {
-        *mates = [Mate::default(); MATES];
-        let others = self.newest.iter().enumerate().filter(|(slot, _)| slot + 1 != usize::from(number));
-        let known = others.filter_map(|(_, m)| m.as_ref());
-        for (mate, (sent, m)) in mates.iter_mut().zip(known) {
-            *mate = Mate {
-                valid: true,
-                number: i64::from(m.player),
-                role: match m.role {
-                    0 => Role::Striker,
-                    1 => Role::Defender,
-                    _ => Role::Goalie,
-                },
-                fallen: m.fallen,
-                ball: Vec2::new(f64::from(m.ball[0]), f64::from(m.ball[1])),
-                ball_conf: f64::from(m.ball_conf),
-                time_to_ball: f64::from(m.time_to_ball),
-                pose: Pose2::new(f64::from(m.pose[0]), f64::from(m.pose[1]), f64::from(m.pose[2])),
-                age: tick.saturating_sub(*sent) as f64 * dt,
-            };
-        }
-    }
+/// The key of team `team` on the simulated network.
+fn sim_key(team: u8) -> TeamKey {
+    TeamKey::derive(SIM_TEAM_SECRET, team).expect("the simulator's team secret is long enough")
 }
 
 /// One robot's program written against the robot interface, on the simulated hardware.
@@ -228,7 +106,7 @@ impl InterfaceBrain {
             inputs.imu.gyro = imu.gyro;
         }
         let localization_due = due(s.localization, n);
-        if s.camera().iter().any(|&p| due(p, n)) || localization_due {
+        if s.frame_due(n) {
             let seen = hw.vision.frame(hw.world, robot);
             if s.localization.is_some() {
                 let localization = self.localization.get_or_insert_with(|| SelfLocalization::new(hw.world));
@@ -237,27 +115,7 @@ impl InterfaceBrain {
                     inputs.localization = estimate;
                 }
             }
-            let percept = |p: nbh_sim::Percept| Percept { pos: p.pos, conf: p.conf };
-            if due(s.ball, n) {
-                inputs.ball = percept(seen.ball);
-            }
-            if due(s.ball_velocity, n) {
-                inputs.ball_velocity = seen.ball_velocity;
-            }
-            if due(s.own_goal, n) {
-                inputs.own_goal = percept(seen.own_goal);
-            }
-            if due(s.opponent_goal, n) {
-                inputs.opponent_goal = percept(seen.opponent_goal);
-            }
-            if due(s.posts, n) {
-                for (slot, p) in inputs.posts.iter_mut().zip(seen.goalposts) {
-                    *slot = percept(p);
-                }
-            }
-            if due(s.obstacle, n) {
-                inputs.obstacle = percept(seen.obstacle);
-            }
+            fill_camera(&s, n, &seen, inputs);
         }
         if due(s.game, n) {
             let team_number = hw.world.config().game.team_numbers[state.team.index()];
@@ -270,75 +128,6 @@ impl InterfaceBrain {
             self.mates.fill(state.number, hw.world.tick(), hw.world.config().dt, &mut inputs.mates);
         }
     }
-
-    /// The team message of this tick, from the program's outputs. The interface has no ports yet
-    /// for the pose covariance, the ball velocity and the ball-control claim: they go out as 0
-    /// ("not given").
-    fn message(&self, team: u8, number: u8, time_ms: u32) -> TeamMessage {
-        let out = &*self.outputs;
-        TeamMessage {
-            team,
-            player: number,
-            sequence: self.sequence,
-            time_ms,
-            role: match out.role {
-                Role::Striker => 0,
-                Role::Defender => 1,
-                Role::Goalie => 2,
-            },
-            fallen: out.tell_fallen,
-            pose: [out.tell_pose.x as f32, out.tell_pose.y as f32, out.tell_pose.theta as f32],
-            pose_conf: out.tell_pose_conf as f32,
-            ball: [out.tell_ball.x as f32, out.tell_ball.y as f32],
-            ball_conf: out.tell_ball_conf as f32,
-            time_to_ball: out.tell_time_to_ball.min(999.0) as f32,
-            ..TeamMessage::default()
-        }
-    }
-}
-
-/// The GameController's newest packet as robot `number` of the team `team_number` reads it.
-fn game_info(packet: Option<&Packet>, team_number: u8, number: u8) -> GameInfo {
-    let Some(p) = packet else {
-        return GameInfo { players: 1, ..GameInfo::default() };
-    };
-    let ours = p.teams.iter().find(|t| t.team_number == team_number);
-    GameInfo {
-        state: match p.state {
-            nbh_sim::GameState::Initial => Game::Initial,
-            nbh_sim::GameState::Ready => Game::Ready,
-            nbh_sim::GameState::Set => Game::Set,
-            nbh_sim::GameState::Playing => Game::Playing,
-            nbh_sim::GameState::Finished => Game::Finished,
-        },
-        our_kickoff: p.kicking_team == team_number,
-        penalized: ours
-            .and_then(|t| t.players.get(usize::from(number.saturating_sub(1))))
-            .is_some_and(|r| r.penalty != 0),
-        players: i64::from(p.players_per_team),
-        // The packet lists the team that defends the −x goal first.
-        left_side: p.teams[0].team_number == team_number,
-    }
-}
-
-/// The program's outputs as the world's command.
-fn command(out: &Outputs) -> RobotCommand {
-    let leg = match out.kick {
-        KickLeg::None => None,
-        KickLeg::Left => Some(Side::Left),
-        KickLeg::Right => Some(Side::Right),
-    };
-    RobotCommand {
-        walk: out.walk,
-        kick: leg.map(|leg| Kick { leg, strength: out.kick_strength, yaw: out.kick_yaw }),
-        dive: match out.dive {
-            Dive::None => None,
-            Dive::Left => Some(nbh_sim::Dive::Left),
-            Dive::Right => Some(nbh_sim::Dive::Right),
-            Dive::Bend => Some(nbh_sim::Dive::Bend),
-        },
-        gaze: out.gaze,
-    }
 }
 
 impl Brain for InterfaceBrain {
@@ -348,7 +137,7 @@ impl Brain for InterfaceBrain {
         let dt = hw.world.config().dt;
         let team = hw.world.config().game.team_numbers[state.team.index()];
         // The network is drained every tick (a robot's receive thread); `mates` is filled when due.
-        self.mates.open(team, state.number);
+        self.mates.open(team, state.number, || sim_key(team));
         while let Some(message) = hw.network.receive(robot, tick) {
             self.mates.receive(tick, dt, &message.bytes);
         }
@@ -356,7 +145,9 @@ impl Brain for InterfaceBrain {
         self.program.step(&self.inputs, &mut self.outputs, trace);
         if self.schedule.tells && tick % MESSAGE_TICKS == robot as u64 % MESSAGE_TICKS {
             let key = self.mates.receiver.as_ref().map(Receiver::key);
-            let bytes = key.map(|key| self.message(team, state.number, millis(tick, dt)).encode(key));
+            let bytes = key.map(|key| {
+                team_message(&self.outputs, team, state.number, self.sequence, millis(tick, dt)).encode(key)
+            });
             // A refused send (queue full) is counted by the network; the next one follows.
             if let Some(bytes) = bytes {
                 let _ = hw.network.send(robot, tick, &bytes);
@@ -396,6 +187,9 @@ mod tests {
 
     use super::*;
     use crate::teams::{BusMode, Vision};
+    use nbh_hal::body::Side;
+    use nbh_runtime::ports::find;
+    use nbh_runtime::robot::{MATES, Mate};
 
     /// A camera that counts its frames and reports the count as the ball's x.
     #[derive(Default)]
@@ -555,7 +349,7 @@ mod tests {
         // Robot 0 sends on ticks 0 and 8 to its one teammate.
         assert_eq!(bench.network.stats().queued, 2);
         let mut mates = MateTable::default();
-        mates.open(1, 2);
+        mates.open(1, 2, || sim_key(1));
         while let Some(m) = bench.network.receive(1, 100) {
             mates.receive(100, 0.012, &m.bytes);
         }

@@ -121,7 +121,13 @@ pub struct SelfLocalization {
 impl SelfLocalization {
     /// The localization of a robot in `world` (its field's map, default parameters).
     pub fn new(world: &World) -> SelfLocalization {
-        let landmarks = field_landmarks(world.field(), world.config().field.corner_poles, &[]);
+        SelfLocalization::on_field(world.field(), world.config().field.corner_poles)
+    }
+
+    /// The localization of a robot on `field` (with its corner poles when `corner_poles`), for a
+    /// robot that is not in a simulator's world (the robot process).
+    pub fn on_field(field: &Field, corner_poles: bool) -> SelfLocalization {
+        let landmarks = field_landmarks(field, corner_poles, &[]);
         // Unique identities, at most `MAX_LANDMARKS`, finite positions of a validated
         // configuration: the map cannot be refused; were it ever, the robot stays unlocalised.
         let map = Map::new(landmarks.as_slice()).unwrap_or_default();
@@ -151,35 +157,64 @@ impl SelfLocalization {
     /// the estimate in the team's frame.
     pub fn update(&mut self, world: &World, robot: usize, percepts: Option<&Percepts>) -> Localization {
         let Some(state) = world.robot(robot) else { return Localization::default() };
-        let negative_x = world.defends_negative_x(state.team);
-        let removed = !state.activity.on_field();
+        let body = BodyState {
+            tick: world.tick(),
+            dt: world.config().dt,
+            odometry: world.odometry(robot).unwrap_or_default(),
+            defends_negative_x: world.defends_negative_x(state.team),
+            removed: !state.activity.on_field(),
+            upright: state.activity.upright(),
+        };
+        self.update_body(&body, percepts)
+    }
+
+    /// One update from what a robot knows of itself (`body`) and the camera frame `percepts`
+    /// (`None`: no frame this time); the estimate in the team's frame. The one update of the
+    /// simulator's robots and of the robot process.
+    pub fn update_body(&mut self, body: &BodyState, percepts: Option<&Percepts>) -> Localization {
+        let negative_x = body.defends_negative_x;
         let side_changed = self.defended_negative_x.is_some_and(|before| before != negative_x);
-        if side_changed || (self.was_removed && !removed) {
+        if side_changed || (self.was_removed && !body.removed) {
             self.localizer.reset();
         }
-        let upright = state.activity.upright();
-        if self.was_upright && !upright {
+        if self.was_upright && !body.upright {
             self.localizer.fell();
         }
-        (self.defended_negative_x, self.was_upright, self.was_removed) = (Some(negative_x), upright, removed);
+        (self.defended_negative_x, self.was_upright, self.was_removed) = (Some(negative_x), body.upright, body.removed);
 
-        let odometry = world.odometry(robot).unwrap_or_default();
-        let tick = world.tick();
         if let Some((before, at)) = self.last {
-            let dt = tick.saturating_sub(at) as f64 * world.config().dt;
-            self.localizer.predict(compose(inverse(before), odometry), dt);
+            let dt = body.tick.saturating_sub(at) as f64 * body.dt;
+            self.localizer.predict(compose(inverse(before), body.odometry), dt);
         }
-        self.last = Some((odometry, tick));
+        self.last = Some((body.odometry, body.tick));
         if let Some(percepts) = percepts {
             observations(percepts, End::defended(negative_x), &mut self.observations);
             self.localizer.update(&self.map, self.observations.as_slice());
         }
+        let attack_sign = if negative_x { 1.0 } else { -1.0 };
         self.newest = match self.localizer.estimate() {
-            Some(e) => Localization { pose: team_frame(e.pose, world.attack_sign(state.team)), conf: e.conf },
+            Some(e) => Localization { pose: team_frame(e.pose, attack_sign), conf: e.conf },
             None => Localization::default(),
         };
         self.newest
     }
+}
+
+/// What a robot knows of itself at one update: its logical time, its gait's odometry, its side
+/// (from the GameController) and whether it is off the field or down.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BodyState {
+    pub tick: u64,
+    /// Base period, s.
+    pub dt: f64,
+    /// The gait engine's odometry read-out (the pose it integrated, from an arbitrary origin).
+    pub odometry: Pose2,
+    /// The robot's team defends the goal at −x.
+    pub defends_negative_x: bool,
+    /// Taken off the field (penalized).
+    pub removed: bool,
+    /// Standing (not falling, down or getting up).
+    pub upright: bool,
 }
 
 #[cfg(test)]

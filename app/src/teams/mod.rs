@@ -9,6 +9,7 @@
 mod interface;
 mod localization;
 pub mod pixels;
+pub mod ports;
 mod servos;
 
 use nbh_runtime::robot::{Localization, RobotProgram};
@@ -16,7 +17,7 @@ use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_sim::{Packet, Percepts, RobotCommand, SimNetwork, World};
 
 pub use interface::InterfaceBrain;
-pub use localization::{SelfLocalization, field_landmarks, goal_colour, observations};
+pub use localization::{BodyState, SelfLocalization, field_landmarks, goal_colour, observations};
 /// The team message is `nbh_net`'s, the one codec of robots and the simulator.
 pub use nbh_net::team::{MESSAGE_SIZE, TeamMessage};
 pub use pixels::PixelVision;
@@ -106,11 +107,15 @@ impl TeamName {
 
     /// A new brain for robot `setup.robot` of the world (its team's program in its initial state).
     pub fn brain(self, setup: &BrainSetup) -> Result<Box<dyn Brain>, String> {
-        let program: RobotProgram = match self.0 {
+        Ok(Box::new(InterfaceBrain::new(self.program()?, setup)?))
+    }
+
+    /// A new instance of the team's program in its initial state (compiled, or interpreted).
+    pub fn program(self) -> Result<RobotProgram, String> {
+        Ok(match self.0 {
             TeamSource::Compiled(i) => (nbh_behaviors::TEAMS[i].new)(),
             TeamSource::Interpreted(t) => Box::new(nbh_interp::InterfaceProgram::new(std::sync::Arc::clone(&t.plan))?),
-        };
-        Ok(Box::new(InterfaceBrain::new(program, setup)?))
+        })
     }
 }
 

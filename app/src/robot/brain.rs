@@ -1,0 +1,280 @@
+//! One robot's program on its own body: the robot process's side of the one adapter. It fills
+//! the robot interface's ports with the shared code of `nbh_app::teams::ports` (the schedule, the
+//! GameController packet, the mates, the camera ports, the message, the command) and
+//! `SelfLocalization::update_body`, from what the body measured ([`BodyFrame`]) and what arrived
+//! over UDP: the GameController's control messages and the teammates' signed team messages.
+//!
+//! Time is the body's tick: a simulated body's ticks are the server's (all robots share them);
+//! a real one's are the wall-clock driver's. Team messages carry `tick × base period` in ms.
+//!
+//! Guarantees: each port is filled only when its layer is due, as in the simulator; at most
+//! [`GC_CAP`] control and [`TEAM_CAP`] team datagrams are read per tick (a flood costs bounded
+//! work); bad datagrams are counted, never fatal; no allocation per tick.
+
+use std::net::SocketAddr;
+
+use nbh_app::teams::ports::{
+    MESSAGE_TICKS, MateTable, Schedule, command, due, fill_camera, game_info, millis, role_of, team_message,
+};
+use nbh_app::teams::{BodyState, SelfLocalization};
+use nbh_net::gamecontroller::Packet;
+use nbh_net::team::{MAX_PLAYER, TeamKey, initial_sequence};
+use nbh_net::udp::Endpoint;
+use nbh_runtime::Pose2;
+use nbh_runtime::robot::{Imu, Inputs, Outputs, RobotProgram, Role, SERVOS, ServoState};
+use nbh_runtime::trace::TraceRecorder;
+use nbh_sim::{Percepts, RobotCommand};
+
+use crate::sim_link::{WANT_CAMERA, WANT_IMU, WANT_SERVOS};
+
+/// Control datagrams read per tick at most.
+pub const GC_CAP: usize = 16;
+/// Team datagrams read per tick at most (four teammates at 10 Hz send one every 25 ms).
+pub const TEAM_CAP: usize = 64;
+/// A teammate is reported silent once its newest message is this old, s.
+pub const SILENT_SECONDS: f64 = 2.0;
+
+/// What the body measured for one tick (`None`: not measured this tick).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BodyFrame {
+    pub tick: u64,
+    pub servos: Option<[ServoState; SERVOS]>,
+    pub imu: Option<Imu>,
+    pub percepts: Option<Percepts>,
+    /// The gait's odometry read-out (zero on a body that has none).
+    pub odometry: Pose2,
+    pub upright: bool,
+    /// `None`: the body does not know (the GameController's penalty decides).
+    pub on_field: Option<bool>,
+}
+
+/// Counters of what the robot heard and said.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Heard {
+    pub gc_packets: u64,
+    pub gc_malformed: u64,
+    pub messages_sent: u64,
+    pub send_errors: u64,
+}
+
+pub struct RobotBrain {
+    program: RobotProgram,
+    inputs: Box<Inputs>,
+    outputs: Box<Outputs>,
+    schedule: Schedule,
+    localization: Option<SelfLocalization>,
+    mates: MateTable,
+    key: TeamKey,
+    team: u8,
+    player: u8,
+    dt: f64,
+    sequence: u32,
+    packet: Option<Packet>,
+    gc: Endpoint,
+    net: Endpoint,
+    peers: Vec<SocketAddr>,
+    heard: Heard,
+    role: Option<Role>,
+    /// Per player number − 1: heard at all, and silent now.
+    known: [bool; MAX_PLAYER as usize],
+    silent: [bool; MAX_PLAYER as usize],
+    name: String,
+}
+
+impl RobotBrain {
+    /// `program` as player `player` of team `team` (GameController number), its team messages
+    /// signed with `key`; UDP on `gc` and `net`, messages to `peers`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        program: RobotProgram,
+        team: u8,
+        player: u8,
+        key: TeamKey,
+        gc: Endpoint,
+        net: Endpoint,
+        peers: Vec<SocketAddr>,
+    ) -> RobotBrain {
+        let schedule = Schedule::of(program.ports());
+        let dt = program.schema().base_period_us as f64 / 1e6;
+        RobotBrain {
+            program,
+            inputs: Box::default(),
+            outputs: Box::default(),
+            schedule,
+            localization: None,
+            mates: MateTable::default(),
+            key,
+            team,
+            player,
+            dt,
+            // Above every number sent before a restart (the receivers' replay windows).
+            sequence: initial_sequence(std::time::SystemTime::now()),
+            packet: None,
+            gc,
+            net,
+            peers,
+            heard: Heard::default(),
+            role: None,
+            known: [false; MAX_PLAYER as usize],
+            silent: [false; MAX_PLAYER as usize],
+            name: format!("robot {team}#{player}"),
+        }
+    }
+
+    /// The program's base period, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    pub fn program(&self) -> &RobotProgram {
+        &self.program
+    }
+
+    pub fn outputs(&self) -> &Outputs {
+        &self.outputs
+    }
+
+    pub fn heard(&self) -> Heard {
+        self.heard
+    }
+
+    pub fn mates(&self) -> &MateTable {
+        &self.mates
+    }
+
+    /// What the program reads at its next tick (`WANT_*` bits).
+    pub fn wants(&self) -> u8 {
+        let (s, n) = (&self.schedule, self.program.tick());
+        let mut wants = 0;
+        if due(s.imu, n) {
+            wants |= WANT_IMU;
+        }
+        if s.frame_due(n) {
+            wants |= WANT_CAMERA;
+        }
+        if due(s.servo_cycle(), n) {
+            wants |= WANT_SERVOS;
+        }
+        wants
+    }
+
+    /// Reads the network (bounded), fills the due ports from `frame`, runs one tick and sends the
+    /// team message when due; the command for the body.
+    pub fn tick(&mut self, frame: &BodyFrame, trace: Option<&mut TraceRecorder>) -> RobotCommand {
+        let tick = frame.tick;
+        self.receive(tick);
+        self.sense(frame);
+        self.program.step(&self.inputs, &mut self.outputs, trace);
+        if self.schedule.tells && tick % MESSAGE_TICKS == u64::from(self.player) % MESSAGE_TICKS {
+            self.tell(tick);
+        }
+        self.report(tick);
+        command(&self.outputs)
+    }
+
+    fn receive(&mut self, tick: u64) {
+        let (packet, heard) = (&mut self.packet, &mut self.heard);
+        self.gc.drain(GC_CAP, |bytes, _| match Packet::decode(bytes) {
+            Ok(p) => {
+                *packet = Some(p);
+                heard.gc_packets += 1;
+            }
+            Err(_) => heard.gc_malformed += 1,
+        });
+        let key = &self.key;
+        self.mates.open(self.team, self.player, || key.clone());
+        let (mates, dt) = (&mut self.mates, self.dt);
+        self.net.drain(TEAM_CAP, |bytes, _| mates.receive(tick, dt, bytes));
+    }
+
+    fn sense(&mut self, frame: &BodyFrame) {
+        let s = self.schedule;
+        let n = self.program.tick();
+        let inputs = &mut *self.inputs;
+        if let Some(servos) = frame.servos.filter(|_| due(s.servo_cycle(), n)) {
+            inputs.servo = servos;
+        }
+        if let Some(imu) = frame.imu.filter(|_| due(s.imu, n)) {
+            inputs.imu = imu;
+        }
+        let game = game_info(self.packet.as_ref(), self.team, self.player);
+        if s.frame_due(n) {
+            if s.localization.is_some() {
+                let body = BodyState {
+                    tick: frame.tick,
+                    dt: self.dt,
+                    odometry: frame.odometry,
+                    defends_negative_x: game.left_side,
+                    removed: !frame.on_field.unwrap_or(!game.penalized),
+                    upright: frame.upright,
+                };
+                let localization = self.localization.get_or_insert_with(|| {
+                    let config = nbh_sim::SimConfig::kid_size();
+                    SelfLocalization::on_field(&nbh_sim::field::Field::new(&config.field), config.field.corner_poles)
+                });
+                let estimate = localization.update_body(&body, frame.percepts.as_ref());
+                if due(s.localization, n) {
+                    inputs.localization = estimate;
+                }
+            }
+            if let Some(seen) = &frame.percepts {
+                fill_camera(&s, n, seen, inputs);
+            }
+        }
+        if due(s.game, n) {
+            inputs.game = game;
+        }
+        if due(s.player_number, n) {
+            inputs.player_number = i64::from(self.player);
+        }
+        if due(s.mates, n) {
+            self.mates.fill(self.player, frame.tick, self.dt, &mut inputs.mates);
+        }
+    }
+
+    fn tell(&mut self, tick: u64) {
+        let message = team_message(&self.outputs, self.team, self.player, self.sequence, millis(tick, self.dt));
+        let bytes = message.encode(&self.key);
+        for peer in &self.peers {
+            match self.net.send_to(&bytes, *peer) {
+                Ok(_) => self.heard.messages_sent += 1,
+                // A refused send (a full buffer, nobody listening yet) is UDP's loss.
+                Err(_) => self.heard.send_errors += 1,
+            }
+        }
+        self.sequence = self.sequence.wrapping_add(1);
+    }
+
+    /// Says when the role changes and when a teammate is first heard, goes silent, or is heard
+    /// again (what an operator watches for).
+    fn report(&mut self, tick: u64) {
+        let t = tick as f64 * self.dt;
+        if self.role != Some(self.outputs.role) {
+            self.role = Some(self.outputs.role);
+            println!("{}: [{t:7.2} s] plays {}", self.name, self.outputs.role.label());
+        }
+        for number in 1..=MAX_PLAYER {
+            let slot = usize::from(number - 1);
+            let Some((sent, m)) = self.mates.newest(number) else { continue };
+            if !self.known[slot] {
+                self.known[slot] = true;
+                println!("{}: [{t:7.2} s] hears mate {number} over UDP (plays {})", self.name, role_of(m.role).label());
+            }
+            let age = tick.saturating_sub(*sent) as f64 * self.dt;
+            if age > SILENT_SECONDS && !self.silent[slot] {
+                self.silent[slot] = true;
+                println!("{}: [{t:7.2} s] mate {number} is silent: its newest message is {age:.1} s old", self.name);
+            } else if age <= SILENT_SECONDS && self.silent[slot] {
+                self.silent[slot] = false;
+                println!("{}: [{t:7.2} s] hears mate {number} again", self.name);
+            }
+        }
+    }
+}
+
+impl RobotBrain {
+    /// The port the GameController socket is bound to.
+    pub fn gc_port(&self) -> std::io::Result<u16> {
+        self.gc.local_addr().map(|a| a.port())
+    }
+}

@@ -1,0 +1,125 @@
+//! `nbh robot` on `nbh sim-server`, end to end on loopback: a robot joins over TCP, hears the
+//! server's GameController over UDP, plays a short half in lock-step (one command per tick,
+//! none missing) and exits when the game ends; a config with errors is refused before anything
+//! is opened; a robot the server does not have is refused with the reason; a robot that stalls
+//! (SIGSTOP) is treated as standing still and picked up again (SIGCONT). Every process is killed
+//! by its guard if a test fails; ports are ephemeral.
+
+mod support;
+
+use std::time::Duration;
+
+use support::processes::{free_udp_port, listening_address, nbh, sim_robot_config, temp_dir};
+
+const LONG: Duration = Duration::from_secs(240);
+const SHORT: Duration = Duration::from_secs(30);
+
+fn ticks_of(result: &str) -> u64 {
+    result.split(" after ").nth(1).and_then(|r| r.split(' ').next()).and_then(|t| t.parse().ok()).expect("ticks")
+}
+
+#[test]
+fn a_robot_a_side_plays_a_half_on_the_sim_server_in_lock_step() {
+    let dir = temp_dir("one-robot");
+    let mut server =
+        nbh(&["sim-server", "--players", "1", "--half-minutes", "0.05", "--halves", "1", "--join-seconds", "60"]);
+    let address = listening_address(&server.line_with("listening on", SHORT));
+    let (home, away) = (free_udp_port(), free_udp_port());
+    let mut robot =
+        nbh(&["robot", "--config", sim_robot_config(&dir, 1, 1, home, &[away], &address).to_str().unwrap()]);
+    // One robot a side: the server waits for both seats before the kick-off.
+    let mut other =
+        nbh(&["robot", "--config", sim_robot_config(&dir, 2, 1, away, &[home], &address).to_str().unwrap()]);
+    let result = server.line_with("result: ", LONG);
+    assert!(server.wait(SHORT).success(), "{}", server.text());
+    assert!(robot.wait(SHORT).success(), "{}", robot.text());
+    assert!(other.wait(SHORT).success(), "{}", other.text());
+    let ticks = ticks_of(&result);
+    // Initial 1 s, ready 30 s, set 5 s, 3 s of play: 39 s of 12 ms ticks.
+    assert_eq!(ticks, 3250, "{result}");
+    let text = server.text();
+    for name in ["home1", "away1"] {
+        let line = text.lines().find(|l| l.starts_with(&format!("robot {name}:"))).expect("robot line");
+        assert!(line.contains(&format!("{ticks} commands, 0 ticks stalled, 0 ticks asking to move in set")), "{line}");
+    }
+    for (r, who) in [(&robot, "robot 1#1"), (&other, "robot 2#1")] {
+        let out = r.text();
+        assert!(out.contains(&format!("{who}: the game ended 0:0 after {ticks} ticks")), "{out}");
+        // The server broadcasts every 0.5 s: 78 packets in 39 s, all well formed.
+        let heard = out.lines().find(|l| l.contains("GameController packets")).expect("heard");
+        let packets: u64 = heard.split("packets ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+        assert!(packets >= 70 && heard.contains("(0 malformed)"), "{heard}");
+    }
+}
+
+#[test]
+fn a_config_with_errors_is_refused_before_anything_is_opened() {
+    let dir = temp_dir("bad-config");
+    let path = dir.join("bad.toml");
+    std::fs::write(
+        &path,
+        "team = 1\nplayer = 0\nprogram = \"nimbro\"\nteam_key = \"00\"\n[hardware]\nkind = \"sim-server\"\naddress = \"127.0.0.1:1\"\n",
+    )
+    .unwrap();
+    let mut robot = nbh(&["robot", "--config", path.to_str().unwrap()]);
+    let status = robot.wait(SHORT);
+    assert_eq!(status.code(), Some(2), "{}", robot.text());
+    let text = robot.text();
+    assert!(text.contains("`player` = 0: must be 1 to 20") && text.contains("`team_key` has 2 hex digits"), "{text}");
+    assert!(!text.contains("cannot reach"), "nothing was opened: {text}");
+    let mut unknown = nbh(&["robot", "--config", dir.join("missing.toml").to_str().unwrap()]);
+    assert_eq!(unknown.wait(SHORT).code(), Some(2));
+    assert!(unknown.text().contains("cannot read the robot config"), "{}", unknown.text());
+}
+
+#[test]
+fn the_server_refuses_a_robot_it_does_not_have_and_says_why() {
+    let dir = temp_dir("refused");
+    let mut server = nbh(&["sim-server", "--players", "1", "--join-seconds", "60"]);
+    let address = listening_address(&server.line_with("listening on", SHORT));
+    let mut robot =
+        nbh(&["robot", "--config", sim_robot_config(&dir, 1, 5, free_udp_port(), &[9], &address).to_str().unwrap()]);
+    assert_eq!(robot.wait(SHORT).code(), Some(1), "{}", robot.text());
+    assert!(robot.text().contains("refused this robot: no player 5 in team 1"), "{}", robot.text());
+    server.line_with("refused a robot: no player 5", SHORT);
+}
+
+#[test]
+fn a_robot_that_stalls_stands_and_is_picked_up_again() {
+    let dir = temp_dir("stall");
+    let mut server = nbh(&[
+        "sim-server",
+        "--players",
+        "1",
+        "--half-minutes",
+        "0.05",
+        "--halves",
+        "1",
+        "--join-seconds",
+        "1",
+        "--wait-ms",
+        "100",
+    ]);
+    let address = listening_address(&server.line_with("listening on", SHORT));
+    let mut robot =
+        nbh(&["robot", "--config", sim_robot_config(&dir, 1, 1, free_udp_port(), &[9], &address).to_str().unwrap()]);
+    server.line_with("without away1", SHORT);
+    server.line_with("initial -> ready", LONG);
+    let pid = robot.child.id() as libc::pid_t;
+    // SAFETY: signals to our own child, which the guard reaps.
+    unsafe { libc::kill(pid, libc::SIGSTOP) };
+    server.line_with("home1 stalled at tick", SHORT);
+    std::thread::sleep(Duration::from_millis(500));
+    unsafe { libc::kill(pid, libc::SIGCONT) };
+    server.line_with("home1 answers again", SHORT);
+    let result = server.line_with("result: ", LONG);
+    assert!(server.wait(SHORT).success());
+    assert!(robot.wait(SHORT).success(), "{}", robot.text());
+    let line = server.text().lines().find(|l| l.starts_with("robot home1:")).map(String::from).expect("home1");
+    let stalled: u64 = line.split(", ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!(stalled >= 1, "{line}");
+    // The robot skipped the frames queued while it was stopped, and said so.
+    let skipped = robot.text().lines().find(|l| l.contains("frames skipped")).map(String::from).expect("robot end");
+    assert!(!skipped.contains(", 0 frames skipped"), "{skipped}");
+    let _ = result;
+}
