@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod dxl;
+mod game_processes;
 mod gamecontroller;
 mod matches;
 mod penalty;
@@ -27,6 +28,9 @@ struct Cli {
 enum Command {
     /// Dynamixel tools: emulate a servo chain, scan a bus, read, write and ping servos.
     Dxl(dxl::DxlArgs),
+    /// A game of separate processes on loopback (`--processes`): a sim server and one `nbh robot`
+    /// per player; prints the result and stops every process it started.
+    Game(game_processes::GameArgs),
     /// A headless GameController on UDP: game states on a clock, referee commands on stdin.
     Gamecontroller(gamecontroller::GameControllerArgs),
     /// Play a match in the simulator and print the result.
@@ -57,6 +61,7 @@ fn main() -> ExitCode {
     };
     match cli.command {
         Command::Dxl(args) => dxl::run(args),
+        Command::Game(args) => game_processes::run(args),
         Command::Gamecontroller(args) => gamecontroller::run(args),
         Command::Match(args) => matches::run(args),
         Command::Penalty(args) => penalty::run(args),

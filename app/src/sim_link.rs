@@ -81,14 +81,16 @@ pub struct Command {
     pub stiffness: [f64; SERVOS],
 }
 
-/// A message of the protocol.
+/// A message of the protocol. Kept unboxed (a SENSE is 1.3 KB on the stack) so that the
+/// per-tick messages are decoded without allocating.
 #[derive(Clone, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)]
 pub enum Message {
     Hello { version: u16, team: u8, player: u8, gc_port: u16, wants: u8 },
     Welcome { version: u16, robot: u8, players: u8, base_period_us: u32 },
     Refused { reason: String },
-    Sense(Box<Sense>),
-    Command(Box<Command>),
+    Sense(Sense),
+    Command(Command),
     End { score: [u8; 2], ticks: u64 },
 }
 
@@ -231,7 +233,16 @@ fn percepts_in(c: &mut Cursor<'_>) -> Result<Percepts, LinkError> {
 impl Message {
     /// The frame of this message (length prefix included).
     pub fn encode(&self) -> Vec<u8> {
-        let mut out = vec![0; 4];
+        let mut out = Vec::with_capacity(64);
+        self.encode_into(&mut out);
+        out
+    }
+
+    /// Writes the frame of this message into `out` (cleared first): with a buffer kept across
+    /// ticks, no allocation.
+    pub fn encode_into(&self, out: &mut Vec<u8>) {
+        out.clear();
+        out.extend_from_slice(&[0; 4]);
         match self {
             Message::Hello { version, team, player, gc_port, wants } => {
                 out.push(HELLO);
@@ -267,25 +278,25 @@ impl Message {
                     | u8::from(s.on_field) << 4;
                 out.push(flags);
                 for x in [s.odometry.x, s.odometry.y, s.odometry.theta] {
-                    put_f64(&mut out, x);
+                    put_f64(out, x);
                 }
                 let imu = s.imu.unwrap_or_default();
                 for x in [imu.accel.x, imu.accel.y, imu.gyro.x, imu.gyro.y] {
-                    put_f64(&mut out, x);
+                    put_f64(out, x);
                 }
                 for servo in &s.servos.unwrap_or([Servo::default(); SERVOS]) {
                     for x in [servo.position, servo.speed, servo.load, servo.temperature, servo.voltage] {
-                        put_f64(&mut out, x);
+                        put_f64(out, x);
                     }
                 }
-                percepts_out(&mut out, &s.percepts.unwrap_or_default());
+                percepts_out(out, &s.percepts.unwrap_or_default());
             }
             Message::Command(c) => {
                 out.push(COMMAND);
                 out.extend_from_slice(&c.tick.to_le_bytes());
                 let k = &c.command;
                 for x in [k.walk.x, k.walk.y, k.walk.z, k.gaze] {
-                    put_f64(&mut out, x);
+                    put_f64(out, x);
                 }
                 let (leg, strength, yaw) = match k.kick {
                     None => (0, 0.0, 0.0),
@@ -293,8 +304,8 @@ impl Message {
                     Some(Kick { leg: Side::Right, strength, yaw }) => (2, strength, yaw),
                 };
                 out.push(leg);
-                put_f64(&mut out, strength);
-                put_f64(&mut out, yaw);
+                put_f64(out, strength);
+                put_f64(out, yaw);
                 out.push(match k.dive {
                     None => 0,
                     Some(Dive::Left) => 1,
@@ -303,7 +314,7 @@ impl Message {
                 });
                 out.push(c.wants);
                 for &x in c.goals.iter().chain(&c.stiffness) {
-                    put_f64(&mut out, x);
+                    put_f64(out, x);
                 }
             }
             Message::End { score, ticks } => {
@@ -314,7 +325,6 @@ impl Message {
         }
         let len = (out.len() - 4) as u32;
         out[..4].copy_from_slice(&len.to_le_bytes());
-        out
     }
 
     /// The message of one frame's body (without the length prefix).
@@ -363,7 +373,7 @@ impl Message {
                     };
                 }
                 let percepts = percepts_in(&mut c)?;
-                Message::Sense(Box::new(Sense {
+                Message::Sense(Sense {
                     tick,
                     imu: (flags & 1 != 0).then_some(imu),
                     percepts: (flags & 2 != 0).then_some(percepts),
@@ -371,7 +381,7 @@ impl Message {
                     odometry,
                     upright: flags & 8 != 0,
                     on_field: flags & 16 != 0,
-                }))
+                })
             }
             COMMAND => {
                 let tick = c.u64()?;
@@ -398,7 +408,7 @@ impl Message {
                 for x in command.goals.iter_mut().chain(&mut command.stiffness) {
                     *x = c.f64()?;
                 }
-                Message::Command(Box::new(command))
+                Message::Command(command)
             }
             END => Message::End { score: [c.u8()?, c.u8()?], ticks: c.u64()? },
             other => return Err(LinkError::UnknownKind(other)),
@@ -410,6 +420,7 @@ impl Message {
 
 /// What [`FrameReader::poll`] found.
 #[derive(Debug)]
+#[allow(clippy::large_enum_variant)] // the message unboxed: no allocation per frame
 pub enum Polled {
     /// A whole frame's message.
     Message(Message),
@@ -502,8 +513,7 @@ mod tests {
     use super::*;
 
     fn sense() -> Sense {
-        let mut p = Percepts::default();
-        p.ball = Percept { pos: Vec2::new(1.5, -0.25), conf: 0.75 };
+        let mut p = Percepts { ball: Percept { pos: Vec2::new(1.5, -0.25), conf: 0.75 }, ..Percepts::default() };
         p.landmark_poles[1].conf = 0.5;
         let mut servos = [Servo::default(); SERVOS];
         servos[19].voltage = 12.0;
@@ -536,8 +546,8 @@ mod tests {
             Message::Hello { version: VERSION, team: 12, player: 3, gc_port: 40_000, wants: 7 },
             Message::Welcome { version: VERSION, robot: 5, players: 2, base_period_us: 12_000 },
             Message::Refused { reason: "player 3 is already connected".into() },
-            Message::Sense(Box::new(sense())),
-            Message::Command(Box::new(command())),
+            Message::Sense(sense()),
+            Message::Command(command()),
             Message::End { score: [2, 1], ticks: 123_456 },
         ]
     }
@@ -551,7 +561,7 @@ mod tests {
             assert!(len <= MAX_FRAME, "{len}");
             assert_eq!(Message::decode(&frame[4..]), Ok(m));
         }
-        assert_eq!(Message::Sense(Box::new(sense())).encode().len() - 4, 1 + 8 + 1 + 8 * (3 + 4 + 100 + 53));
+        assert_eq!(Message::Sense(sense()).encode().len() - 4, 1 + 8 + 1 + 8 * (3 + 4 + 100 + 53));
     }
 
     #[test]
@@ -566,10 +576,10 @@ mod tests {
         assert_eq!(Message::decode(&magic), Err(LinkError::BadMagic));
         assert_eq!(Message::decode(&[99]), Err(LinkError::UnknownKind(99)));
         assert_eq!(Message::decode(&[]), Err(LinkError::FrameSize(0)));
-        let mut c = Message::Command(Box::new(command())).encode()[4..].to_vec();
+        let mut c = Message::Command(command()).encode()[4..].to_vec();
         c[9..17].copy_from_slice(&f64::NAN.to_le_bytes());
         assert_eq!(Message::decode(&c), Err(LinkError::NonFinite { kind: 5, at: 9 }));
-        let mut k = Message::Command(Box::new(command())).encode()[4..].to_vec();
+        let mut k = Message::Command(command()).encode()[4..].to_vec();
         k[41] = 7;
         assert_eq!(Message::decode(&k), Err(LinkError::BadCode { what: "kick", code: 7 }));
     }

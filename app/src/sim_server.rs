@@ -71,6 +71,7 @@ pub struct SimServerArgs {
 }
 
 /// What a reader thread or the acceptor tells the server loop.
+#[allow(clippy::large_enum_variant)] // a message moves through the channel unboxed: no allocation
 enum Incoming {
     Opened(u64, TcpStream),
     Message(u64, Message),
@@ -196,7 +197,13 @@ fn serve(args: &SimServerArgs) -> Result<(), String> {
             moves_in_set: 0,
         });
     }
-    let mut server = Server { seats, conns: std::collections::BTreeMap::new(), base_period_us: config.dt * 1e6, n };
+    let mut server = Server {
+        seats,
+        conns: std::collections::BTreeMap::new(),
+        base_period_us: config.dt * 1e6,
+        n,
+        scratch: Vec::with_capacity(crate::sim_link::MAX_FRAME + 4),
+    };
 
     // Join: until every robot is there, or the time is up.
     let join_until = Instant::now() + Duration::from_secs(args.join_seconds);
@@ -331,6 +338,8 @@ struct Server {
     conns: std::collections::BTreeMap<u64, Conn>,
     base_period_us: f64,
     n: usize,
+    /// The frame being sent (kept: no allocation per message).
+    scratch: Vec<u8>,
 }
 
 impl Server {
@@ -345,7 +354,8 @@ impl Server {
 
     fn send(&mut self, id: u64, message: &Message) -> bool {
         let Some(conn) = self.conns.get_mut(&id) else { return false };
-        conn.stream.write_all(&message.encode()).is_ok()
+        message.encode_into(&mut self.scratch);
+        conn.stream.write_all(&self.scratch).is_ok()
     }
 
     fn drop_conn(&mut self, id: u64, why: &str, tick: u64) {
@@ -380,7 +390,7 @@ impl Server {
                             seat.wants = c.wants;
                             seat.goals = c.goals;
                             seat.stiffness = c.stiffness;
-                            seat.command = Some(*c);
+                            seat.command = Some(c);
                         }
                     }
                     (_, other) => {
@@ -474,7 +484,7 @@ impl Server {
             upright: state.activity.upright(),
             on_field: state.activity.on_field(),
         };
-        if !self.send(id, &Message::Sense(Box::new(sense))) {
+        if !self.send(id, &Message::Sense(sense)) {
             self.drop_conn(id, "it does not take its sensors", tick);
         }
     }

@@ -121,11 +121,6 @@ impl RobotBrain {
         }
     }
 
-    /// The program's base period, s.
-    pub fn dt(&self) -> f64 {
-        self.dt
-    }
-
     pub fn program(&self) -> &RobotProgram {
         &self.program
     }

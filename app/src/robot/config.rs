@@ -233,7 +233,7 @@ impl RobotConfig {
     pub fn secret(&self) -> Result<Vec<u8>, String> {
         let hex = self.team_key.trim();
         let range = format!("{} to {} hex digits ({MIN_SECRET} to {MAX_SECRET} bytes)", 2 * MIN_SECRET, 2 * MAX_SECRET);
-        if hex.len() % 2 != 0 || !(2 * MIN_SECRET..=2 * MAX_SECRET).contains(&hex.len()) {
+        if !hex.len().is_multiple_of(2) || !(2 * MIN_SECRET..=2 * MAX_SECRET).contains(&hex.len()) {
             return Err(format!("`team_key` has {} hex digits: give {range}", hex.len()));
         }
         (0..hex.len())
@@ -303,12 +303,10 @@ mod tests {
 
     #[test]
     fn every_problem_is_named_with_its_key_and_range() {
-        let text = format!(
-            "team = 3\nplayer = 21\nprogram = \"nimbro\"\nteam_key = \"abc\"\nmonitor = \"10.0.0.1:80\"\n\
+        let text = "team = 3\nplayer = 21\nprogram = \"nimbro\"\nteam_key = \"abc\"\nmonitor = \"10.0.0.1:80\"\n\
              [team_network]\nsend_to = []\n\
-             [hardware]\nkind = \"dynamixel\"\nport = \"/dev/null\"\nbaud = 300\nprotocol = 3\nservo_ids = [1, 1, 253]\n"
-        );
-        let e = RobotConfig::parse(&text).unwrap_err();
+             [hardware]\nkind = \"dynamixel\"\nport = \"/dev/null\"\nbaud = 300\nprotocol = 3\nservo_ids = [1, 1, 253]\n";
+        let e = RobotConfig::parse(text).unwrap_err();
         for part in [
             "9 problem(s)",
             "`player` = 21: must be 1 to 20",

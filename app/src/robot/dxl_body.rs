@@ -1,9 +1,136 @@
-//! The body of a real robot: Dynamixel servos on a serial port (docs/robot.md §5). Filled in by
-//! the next part of the work.
+//! The body of a real robot: Dynamixel servos on a serial port through the bus master
+//! (`nbh_hal::dxl`, docs/dxl.md), paced by the wall clock (docs/robot.md §5).
+//!
+//! Each tick, at its absolute deadline ([`Pacer`]): one bus cycle sends the goals and compliance
+//! of the tick before and reads every servo back (as the simulator's emulated bus does), then the
+//! program runs on the states read. A cycle that fails keeps the last states (counted). On
+//! Ctrl-C/SIGTERM the loop ends at the next tick and every servo is relaxed (torque off: a
+//! WRITE of Torque Enable = 0 to each servo and once to the broadcast id) before the process
+//! exits; at exit the jitter report, the overruns and the failed cycles are printed.
+//!
+//! Guarantees: the bus is opened only after the config and the program were checked; no
+//! allocation per tick (the goal and state buffers are made once); the servos are relaxed on
+//! every way out of the loop that the process survives (stop, program or bus failure).
 
-use super::brain::RobotBrain;
-use super::config::RobotConfig;
+use nbh_hal::dxl::{BROADCAST_ID, BusConfig, BusMaster, Client, JointGoal, JointState, Reg, SerialTransport};
+use nbh_runtime::clock::{Pacer, RtOptions, SystemClock, enable_realtime};
+use nbh_runtime::robot::{SERVOS, ServoState};
 
-pub fn run(_config: &RobotConfig, _brain: RobotBrain) -> Result<(), String> {
-    Err("`hardware.kind = \"dynamixel\"` is not available yet".into())
+use super::brain::{BodyFrame, RobotBrain};
+use super::camera::Camera;
+use super::config::{DynamixelBus, RobotConfig};
+use super::monitor::RobotMonitor;
+use super::{report_heard, signal};
+
+pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<RobotMonitor>) -> Result<(), String> {
+    let name = format!("robot {}#{}", config.team, config.player);
+    let bus_config = config.dynamixel().ok_or("not a Dynamixel body")?;
+    let mut camera = Camera::open(&config.camera)?;
+    let period_us = brain.program().schema().base_period_us;
+    let mut bus = open(&bus_config, period_us)?;
+    println!(
+        "{name}: `{}` on the Dynamixel bus {} ({} × {}, Protocol {}, {} baud), {} µs ticks",
+        config.program,
+        bus_config.port.display(),
+        bus_config.ids.len(),
+        bus_config.model,
+        if bus_config.protocol == nbh_hal::dxl::Protocol::V2 { 2 } else { 1 },
+        bus_config.baud,
+        period_us
+    );
+    let missing = bus.missing_at_start();
+    if !missing.is_empty() {
+        println!("{name}: servos {missing:?} did not answer at start; they keep their last states");
+    }
+    // SCHED_FIFO and mlockall when permitted; a refusal is printed, not fatal.
+    for warning in enable_realtime(&RtOptions::default()).warnings {
+        eprintln!("{warning}");
+    }
+    let mut pacer = Pacer::new(SystemClock, period_us * 1000);
+    let mut goals = vec![JointGoal { position: 0.0, compliance: 1.0 }; SERVOS];
+    let mut states: Vec<JointState> = Vec::with_capacity(SERVOS);
+    let mut frame = BodyFrame {
+        upright: true,
+        on_field: None,
+        servos: Some([ServoState::default(); SERVOS]),
+        ..BodyFrame::default()
+    };
+    let (mut ticks, mut failed) = (0u64, 0u64);
+    while !signal::stopping() {
+        pacer.wait();
+        match bus.cycle(&goals) {
+            Ok(_) => {
+                bus.joint_states_into(&mut states);
+                let servos = frame.servos.get_or_insert([ServoState::default(); SERVOS]);
+                for (slot, s) in servos.iter_mut().zip(&states) {
+                    // A servo never read keeps its zero state.
+                    if s.age_cycles != u32::MAX {
+                        *slot = ServoState {
+                            position: s.position,
+                            speed: s.velocity,
+                            load: s.load,
+                            temperature: s.temperature,
+                            voltage: s.voltage,
+                        };
+                    }
+                }
+            }
+            // The program sees the last states age; counted for the report.
+            Err(_) => failed += 1,
+        }
+        frame.tick = ticks;
+        frame.percepts = camera.percepts(ticks, period_us);
+        let trace = monitor.as_mut().map(RobotMonitor::recorder);
+        brain.tick(&frame, trace);
+        if let Some(m) = monitor.as_mut() {
+            m.publish();
+        }
+        let out = brain.outputs();
+        for (i, goal) in goals.iter_mut().enumerate() {
+            let finite = |x: f64, or: f64| if x.is_finite() { x } else { or };
+            goal.position = finite(out.goal[i], goal.position);
+            goal.compliance = 1.0 - finite(out.stiffness[i], 0.0).clamp(0.0, 1.0);
+        }
+        ticks += 1;
+        pacer.done();
+    }
+    let relaxed = relax(bus, &bus_config);
+    println!("{name}: stopped by {} after {ticks} ticks; {}", signal::name(), relaxed);
+    println!("{name}: {}; {failed} bus cycles failed", pacer.report());
+    report_heard(&name, &brain);
+    if let Some(m) = monitor {
+        m.finish();
+    }
+    Ok(())
+}
+
+/// Opens the port and starts the bus master (finds, checks and configures every servo; torque
+/// on).
+fn open(bus: &DynamixelBus, period_us: u64) -> Result<BusMaster<SerialTransport>, String> {
+    let port = bus.port.to_str().ok_or_else(|| format!("the port `{}` is not UTF-8", bus.port.display()))?;
+    let transport = SerialTransport::open(port, bus.baud).map_err(|e| format!("`hardware.port` = \"{port}\": {e}"))?;
+    let mut config = BusConfig::uniform(bus.protocol, bus.baud, bus.model, bus.ids.iter().copied());
+    config.period_us = u32::try_from(period_us).map_err(|_| format!("a base period of {period_us} µs"))?;
+    BusMaster::start(transport, config).map_err(|e| format!("the servo bus on {port}: {e}"))
+}
+
+/// Torque off on every servo: one unanswered WRITE per servo (the configured Status Return
+/// Level answers no WRITE), then one to the broadcast id for any the first missed.
+fn relax(bus: BusMaster<SerialTransport>, config: &DynamixelBus) -> String {
+    let Some(torque) = config.model.register(Reg::TorqueEnable) else {
+        return format!("{} has no Torque Enable register: servos NOT relaxed", config.model);
+    };
+    let mut client = Client::new(bus.into_transport(), config.protocol);
+    let mut failed = 0;
+    for &id in &config.ids {
+        if client.write(id, torque.addr, &[0], false).is_err() {
+            failed += 1;
+        }
+    }
+    let broadcast = client.write(BROADCAST_ID, torque.addr, &[0], false).is_ok();
+    match (failed, broadcast) {
+        (0, _) => format!("{} servos relaxed (torque off)", config.ids.len()),
+        (n, true) => format!("{n} torque-off writes failed, the broadcast one went out"),
+        (n, false) => format!("servos NOT relaxed: {n} torque-off writes and the broadcast failed"),
+    }
 }

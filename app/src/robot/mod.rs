@@ -17,8 +17,10 @@
 //! body) and what it heard.
 
 pub mod brain;
+mod camera;
 pub mod config;
 mod dxl_body;
+mod monitor;
 pub mod signal;
 mod sim_body;
 
@@ -114,7 +116,7 @@ pub fn run(args: RobotArgs) -> ExitCode {
     let brain = RobotBrain::new(program, config.team, config.player, key, gc, net, config.team_send_to());
     let result = match &config.hardware {
         HardwareConfig::SimServer { address } => on_sim_server(&config, *address, brain),
-        HardwareConfig::Dynamixel { .. } => dxl_body::run(&config, brain),
+        HardwareConfig::Dynamixel { .. } => dxl_body::run(&config, brain, None),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

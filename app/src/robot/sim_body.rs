@@ -26,11 +26,14 @@ pub const POLL: Duration = Duration::from_millis(50);
 pub struct SimBody {
     stream: TcpStream,
     frames: FrameReader,
+    /// The frame being sent (kept: no allocation per tick).
+    scratch: Vec<u8>,
     /// SENSE frames dropped because a newer one was queued.
     pub skipped: u64,
 }
 
 /// What the server said next.
+#[allow(clippy::large_enum_variant)] // on the stack each tick, not boxed: no allocation
 pub enum Next {
     Frame(BodyFrame),
     End {
@@ -67,14 +70,16 @@ impl SimBody {
                     std::thread::sleep(Duration::from_millis(100));
                 }
                 Err(e) => {
-                    return Err(format!("cannot reach the sim server at {address}: {e} (is `nbh sim-server` running?)"));
+                    return Err(format!(
+                        "cannot reach the sim server at {address}: {e} (is `nbh sim-server` running?)"
+                    ));
                 }
             }
         };
         stream.set_nodelay(true).map_err(|e| e.to_string())?;
         stream.set_read_timeout(Some(POLL)).map_err(|e| e.to_string())?;
         stream.set_write_timeout(Some(Duration::from_secs(2))).map_err(|e| e.to_string())?;
-        let mut body = SimBody { stream, frames: FrameReader::default(), skipped: 0 };
+        let mut body = SimBody { stream, frames: FrameReader::default(), scratch: Vec::new(), skipped: 0 };
         body.send(&Message::Hello { version: VERSION, team, player, gc_port, wants })?;
         match body.wait()? {
             Some(Message::Welcome { version, robot, players, base_period_us }) if version == VERSION => {
@@ -90,7 +95,8 @@ impl SimBody {
     }
 
     fn send(&mut self, message: &Message) -> Result<(), String> {
-        self.stream.write_all(&message.encode()).map_err(|e| format!("the sim server connection failed: {e}"))
+        message.encode_into(&mut self.scratch);
+        self.stream.write_all(&self.scratch).map_err(|e| format!("the sim server connection failed: {e}"))
     }
 
     /// The next message (bounded by [`SILENCE`]); `None` when a stop was asked for.
@@ -147,7 +153,7 @@ impl SimBody {
     /// The program's command of tick `tick` and what it reads next.
     pub fn command(&mut self, tick: u64, command: RobotCommand, outputs: &Outputs, wants: u8) -> Result<(), String> {
         let c = Command { tick, command, wants, goals: outputs.goal, stiffness: outputs.stiffness };
-        self.send(&Message::Command(Box::new(c)))
+        self.send(&Message::Command(c))
     }
 }
 

@@ -13,7 +13,7 @@ mod wall;
 pub use jitter::{JitterReport, JitterStats};
 pub use realtime::{RtOptions, RtStatus, enable_realtime};
 pub use source::{FakeClock, MonotonicClock, SystemClock};
-pub use wall::WallClockDriver;
+pub use wall::{Pacer, WallClockDriver};
 
 use crate::program::{Plant, Program, run_tick};
 use crate::trace::TraceRecorder;

@@ -1,0 +1,109 @@
+//! `nbh robot` with `hardware.kind = "dynamixel"` against `nbh dxl emulate` on a pty: it runs
+//! its program on the wall clock through the bus master, and SIGTERM ends it cleanly with every
+//! servo relaxed (torque off, read back from the emulator afterwards) and a jitter report; a
+//! robot killed outright (SIGKILL) leaves the torque on, which shows the read-back sees the
+//! difference; a config with errors is refused before the bus is touched (the emulator saw no
+//! instruction). Deadlines are generous; every process is killed by its guard.
+
+mod support;
+
+use std::path::Path;
+use std::time::Duration;
+
+use support::processes::{KEY, Proc, nbh, temp_dir};
+
+const WAIT: Duration = Duration::from_secs(60);
+
+/// An emulated chain of 20 DX-117 on Protocol 1.0 and its pty.
+fn emulator() -> (Proc, String) {
+    let mut emu = nbh(&["dxl", "emulate", "--protocol", "1", "--model", "dx117", "--servos", "20"]);
+    let pty = emu.line_with("pty: ", WAIT).trim_start_matches("pty: ").to_string();
+    (emu, pty)
+}
+
+fn config(dir: &Path, pty: &str, ids: &str) -> String {
+    let path = dir.join("dxl.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "team = 1\nplayer = 1\nprogram = \"nimbro\"\nteam_key = \"{KEY}\"\n\
+             [gamecontroller]\nlisten = \"127.0.0.1:0\"\n[team_network]\nlisten = \"127.0.0.1:0\"\nsend_to = [\"127.0.0.1:9\"]\n\
+             [hardware]\nkind = \"dynamixel\"\nport = \"{pty}\"\nprotocol = 1\nmodel = \"dx117\"\nservo_ids = [{ids}]\n"
+        ),
+    )
+    .unwrap();
+    path.display().to_string()
+}
+
+const IDS: &str = "1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20";
+
+/// Torque Enable of servo `id`, read through `nbh dxl read`.
+fn torque(pty: &str, id: u8) -> u8 {
+    let id = id.to_string();
+    let mut read = nbh(&[
+        "dxl",
+        "read",
+        "--port",
+        pty,
+        "--protocol",
+        "1",
+        "--id",
+        &id,
+        "--reg",
+        "torque_enable",
+        "--model",
+        "dx117",
+    ]);
+    assert!(read.wait(WAIT).success(), "{}", read.text());
+    let text = read.text();
+    let value = text.split(" = ").nth(1).and_then(|v| v.split(' ').next()).expect("a value");
+    value.parse().unwrap_or_else(|_| panic!("{text}"))
+}
+
+fn run_then(signal: libc::c_int, name: &str) -> (Proc, Proc, String) {
+    let dir = temp_dir(name);
+    let (emu, pty) = emulator();
+    let mut robot = nbh(&["robot", "--config", &config(&dir, &pty, IDS)]);
+    robot.line_with("on the Dynamixel bus", WAIT);
+    // Some ticks of the program on the bus.
+    robot.line_with("plays ", WAIT);
+    std::thread::sleep(Duration::from_millis(500));
+    // SAFETY: a signal to our own child, which the guard reaps.
+    unsafe { libc::kill(robot.child.id() as libc::pid_t, signal) };
+    (emu, robot, pty)
+}
+
+#[test]
+fn sigterm_relaxes_every_servo_and_reports_the_loop_jitter() {
+    let (_emu, mut robot, pty) = run_then(libc::SIGTERM, "dxl-term");
+    let status = robot.wait(WAIT);
+    let text = robot.text();
+    assert!(status.success(), "{text}");
+    assert!(text.contains("stopped by SIGTERM after") && text.contains("20 servos relaxed (torque off)"), "{text}");
+    let jitter = text.lines().find(|l| l.contains("period jitter over")).expect("jitter report");
+    assert!(jitter.contains("overruns") && jitter.contains("bus cycles failed"), "{jitter}");
+    for id in [1, 7, 20] {
+        assert_eq!(torque(&pty, id), 0, "servo {id} still has torque on");
+    }
+}
+
+#[test]
+fn a_robot_killed_outright_leaves_the_torque_on() {
+    let (_emu, mut robot, pty) = run_then(libc::SIGKILL, "dxl-kill");
+    assert!(!robot.wait(WAIT).success());
+    // The bus master enabled torque at start; nothing turned it off.
+    assert_eq!(torque(&pty, 7), 1);
+}
+
+#[test]
+fn a_config_with_errors_never_touches_the_bus() {
+    let dir = temp_dir("dxl-bad");
+    let (mut emu, pty) = emulator();
+    let mut robot = nbh(&["robot", "--config", &config(&dir, &pty, "1, 2, 3")]);
+    assert_eq!(robot.wait(WAIT).code(), Some(2), "{}", robot.text());
+    assert!(robot.text().contains("`hardware.servo_ids` has 3 ids"), "{}", robot.text());
+    // SAFETY: a signal to our own child; it stops serving and prints what it saw.
+    unsafe { libc::kill(emu.child.id() as libc::pid_t, libc::SIGINT) };
+    assert!(emu.wait(WAIT).success(), "{}", emu.text());
+    assert!(emu.text().contains("stopped: 0 instructions"), "{}", emu.text());
+}
