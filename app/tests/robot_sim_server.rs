@@ -123,3 +123,46 @@ fn a_robot_that_stalls_stands_and_is_picked_up_again() {
     assert!(!skipped.contains(", 0 frames skipped"), "{skipped}");
     let _ = result;
 }
+
+/// GET `path` from the monitor at `addr`; the body.
+fn get(addr: &str, path: &str) -> String {
+    use std::io::{Read, Write};
+    let mut s = std::net::TcpStream::connect(addr).expect("connect");
+    write!(s, "GET {path} HTTP/1.1\r\nHost: test\r\n\r\n").expect("send");
+    let mut text = String::new();
+    s.read_to_string(&mut text).expect("answer");
+    text.split_once("\r\n\r\n").expect("head and body").1.to_string()
+}
+
+#[test]
+fn a_robot_serves_its_live_monitor_while_it_plays() {
+    let dir = temp_dir("monitor");
+    let mut server =
+        nbh(&["sim-server", "--players", "1", "--half-minutes", "0.05", "--halves", "1", "--join-seconds", "1"]);
+    let address = listening_address(&server.line_with("listening on", SHORT));
+    let config = sim_robot_config(&dir, 1, 1, free_udp_port(), &[9], &address);
+    let mut robot = nbh(&["robot", "--config", config.to_str().unwrap(), "--monitor", "127.0.0.1:0"]);
+    let url = robot.line_with("monitor: http://", SHORT);
+    let addr = url.trim_start_matches("monitor: http://").split('/').next().unwrap().to_string();
+    let structure: serde_json::Value = serde_json::from_str(&get(&addr, "/structure")).expect("structure");
+    let table = &structure["tables"][0];
+    let layers = table["layers"].as_array().expect("layers");
+    let soccer = layers.iter().position(|l| l["path"] == "team/player/soccer").expect("nimbro's soccer layer");
+    assert!(table["graph"].as_array().is_some_and(|g| !g.is_empty()), "the team's inhibition graph");
+    // Rows arrive while the robot plays: some tick of the soccer layer, not yet finished.
+    let mut seen = None;
+    for _ in 0..400 {
+        let live: serde_json::Value = serde_json::from_str(&get(&addr, "/live")).expect("live");
+        if let Some(tick) = live["tables"][0][soccer]["tick"].as_u64() {
+            assert_eq!(live["finished"], false);
+            seen = Some(tick);
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(25));
+    }
+    assert!(seen.is_some(), "no live row within 10 s");
+    assert!(get(&addr, "/").contains("<html"), "the page");
+    server.line_with("result: ", LONG);
+    assert!(robot.wait(SHORT).success(), "{}", robot.text());
+    assert!(robot.text().contains("monitor: answered"), "{}", robot.text());
+}

@@ -80,11 +80,7 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<Robo
         }
         frame.tick = ticks;
         frame.percepts = camera.percepts(ticks, period_us);
-        let trace = monitor.as_mut().map(RobotMonitor::recorder);
-        brain.tick(&frame, trace);
-        if let Some(m) = monitor.as_mut() {
-            m.publish();
-        }
+        brain.tick(&frame, monitor.as_mut().map(RobotMonitor::recorder));
         let out = brain.outputs();
         for (i, goal) in goals.iter_mut().enumerate() {
             let finite = |x: f64, or: f64| if x.is_finite() { x } else { or };

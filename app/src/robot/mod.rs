@@ -36,6 +36,7 @@ use nbh_runtime::clock::JitterStats;
 
 use brain::RobotBrain;
 use config::{HardwareConfig, RobotConfig};
+use monitor::RobotMonitor;
 use sim_body::{Next, SimBody};
 
 #[derive(Args, Debug)]
@@ -113,10 +114,18 @@ pub fn run(args: RobotArgs) -> ExitCode {
             return ExitCode::from(1);
         }
     };
+    let schema = program.schema();
     let brain = RobotBrain::new(program, config.team, config.player, key, gc, net, config.team_send_to());
+    let monitor = match config.monitor.map(|addr| RobotMonitor::start(addr, team, schema)).transpose() {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
     let result = match &config.hardware {
-        HardwareConfig::SimServer { address } => on_sim_server(&config, *address, brain),
-        HardwareConfig::Dynamixel { .. } => dxl_body::run(&config, brain, None),
+        HardwareConfig::SimServer { address } => on_sim_server(&config, *address, brain, monitor),
+        HardwareConfig::Dynamixel { .. } => dxl_body::run(&config, brain, monitor),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -142,7 +151,12 @@ fn report_heard(name: &str, brain: &RobotBrain) {
     );
 }
 
-fn on_sim_server(config: &RobotConfig, address: SocketAddr, mut brain: RobotBrain) -> Result<(), String> {
+fn on_sim_server(
+    config: &RobotConfig,
+    address: SocketAddr,
+    mut brain: RobotBrain,
+    mut monitor: Option<RobotMonitor>,
+) -> Result<(), String> {
     let name = format!("robot {}#{}", config.team, config.player);
     let gc_port = brain_gc_port(&brain)?;
     let (mut body, welcome) = SimBody::connect(address, config.team, config.player, gc_port, brain.wants())?;
@@ -168,7 +182,7 @@ fn on_sim_server(config: &RobotConfig, address: SocketAddr, mut brain: RobotBrai
             Next::Stopped => break format!("stopped by {}", signal::name()),
         };
         let started = Instant::now();
-        let command = brain.tick(&frame, None);
+        let command = brain.tick(&frame, monitor.as_mut().map(RobotMonitor::recorder));
         steps.record_exec(started.elapsed().as_nanos() as u64);
         body.command(frame.tick, command, brain.outputs(), brain.wants())?;
         ticks += 1;
@@ -179,6 +193,9 @@ fn on_sim_server(config: &RobotConfig, address: SocketAddr, mut brain: RobotBrai
         body.skipped, r.max_exec_us
     );
     report_heard(&name, &brain);
+    if let Some(m) = monitor {
+        m.finish();
+    }
     Ok(())
 }
 
