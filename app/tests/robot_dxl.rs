@@ -1,5 +1,5 @@
 //! `nbh robot` with `hardware.kind = "dynamixel"` against `nbh dxl emulate` on a pty: it runs
-//! its program on the wall clock through the bus master, and SIGTERM ends it cleanly with every
+//! its program on the wall clock through the bus master (a camera from files), and SIGTERM ends it cleanly with every
 //! servo relaxed (torque off, read back from the emulator afterwards) and a jitter report; a
 //! robot killed outright (SIGKILL) leaves the torque on, which shows the read-back sees the
 //! difference; a config with errors is refused before the bus is touched (the emulator saw no
@@ -22,13 +22,19 @@ fn emulator() -> (Proc, String) {
 }
 
 fn config(dir: &Path, pty: &str, ids: &str) -> String {
+    // A camera from files: one blank frame of the camera model's size.
+    let frames = dir.join("frames");
+    std::fs::create_dir_all(&frames).unwrap();
+    std::fs::write(frames.join("0.yuv"), vec![0u8; 752 * 480 * 2]).unwrap();
     let path = dir.join("dxl.toml");
     std::fs::write(
         &path,
         format!(
             "team = 1\nplayer = 1\nprogram = \"nimbro\"\nteam_key = \"{KEY}\"\n\
              [gamecontroller]\nlisten = \"127.0.0.1:0\"\n[team_network]\nlisten = \"127.0.0.1:0\"\nsend_to = [\"127.0.0.1:9\"]\n\
-             [hardware]\nkind = \"dynamixel\"\nport = \"{pty}\"\nprotocol = 1\nmodel = \"dx117\"\nservo_ids = [{ids}]\n"
+             [hardware]\nkind = \"dynamixel\"\nport = \"{pty}\"\nprotocol = 1\nmodel = \"dx117\"\nservo_ids = [{ids}]\n\
+             [camera]\nkind = \"files\"\ndirectory = \"{}\"\nfps = 30\n",
+            frames.display()
         ),
     )
     .unwrap();
@@ -81,7 +87,10 @@ fn sigterm_relaxes_every_servo_and_reports_the_loop_jitter() {
     assert!(status.success(), "{text}");
     assert!(text.contains("stopped by SIGTERM after") && text.contains("20 servos relaxed (torque off)"), "{text}");
     let jitter = text.lines().find(|l| l.contains("period jitter over")).expect("jitter report");
-    assert!(jitter.contains("overruns") && jitter.contains("bus cycles failed"), "{jitter}");
+    assert!(
+        jitter.contains("overruns") && jitter.contains("0 bus cycles failed, 0 camera frames unusable"),
+        "{jitter}"
+    );
     for id in [1, 7, 20] {
         assert_eq!(torque(&pty, id), 0, "servo {id} still has torque on");
     }

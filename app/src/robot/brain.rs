@@ -268,6 +268,11 @@ impl RobotBrain {
 }
 
 impl RobotBrain {
+    /// The robot's team defends the −x goal, as the newest control message says.
+    pub fn defends_negative_x(&self) -> bool {
+        game_info(self.packet.as_ref(), self.team, self.player).left_side
+    }
+
     /// The port the GameController socket is bound to.
     pub fn gc_port(&self) -> std::io::Result<u16> {
         self.gc.local_addr().map(|a| a.port())

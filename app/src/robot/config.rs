@@ -116,29 +116,20 @@ pub enum CameraConfig {
     /// No camera (with `sim-server` hardware the server's percepts are the camera).
     #[default]
     None,
-    /// Frames read in name order from a directory of `.png` or `.yuyv` files, at `fps`.
+    /// Frames read in name order from a directory of `.png` and raw `.yuv` (YUYV 4:2:2) files of
+    /// 752 × 480 (the camera model's), at `fps`, over and over.
     Files {
         directory: PathBuf,
         /// Frames per second, 1 to 60.
         #[serde(default = "default_fps")]
         fps: u32,
-        /// Width and height of raw `.yuyv` frames, 16 to 4096 each.
-        #[serde(default = "default_size")]
-        size: [u32; 2],
     },
-    /// A V4L2 device (built with the `v4l2` feature), YUYV at `size`.
-    V4l2 {
-        device: PathBuf,
-        #[serde(default = "default_size")]
-        size: [u32; 2],
-    },
+    /// A V4L2 capture device giving YUYV 752 × 480 (built with the `v4l2` cargo feature).
+    V4l2 { device: PathBuf },
 }
 
 fn default_fps() -> u32 {
     30
-}
-fn default_size() -> [u32; 2] {
-    [640, 480]
 }
 
 /// The Dynamixel bus a config asks for, checked.
@@ -213,18 +204,28 @@ impl RobotConfig {
                 p.push("`hardware.servo_ids` lists an id twice: each servo has its own id".into());
             }
         }
+        if matches!(self.hardware, HardwareConfig::SimServer { .. }) && !matches!(self.camera, CameraConfig::None) {
+            p.push("`camera` with `hardware.kind = \"sim-server\"`: the sim server's percepts are the camera; set `camera.kind = \"none\"`".into());
+        }
         match &self.camera {
             CameraConfig::None => {}
-            CameraConfig::Files { directory, fps, size } => {
+            CameraConfig::Files { directory, fps } => {
                 if !(1..=60).contains(fps) {
                     p.push(format!("`camera.fps` = {fps}: must be 1 to 60"));
                 }
-                p.extend(size_problem(*size));
                 if !directory.is_dir() {
                     p.push(format!("`camera.directory` = \"{}\" is not a directory", directory.display()));
                 }
             }
-            CameraConfig::V4l2 { size, .. } => p.extend(size_problem(*size)),
+            CameraConfig::V4l2 { .. } => {
+                if !cfg!(feature = "v4l2") {
+                    p.push(
+                        "`camera.kind` = \"v4l2\": this nbh was built without V4L2 (build it with \
+                         `cargo build --features v4l2`)"
+                            .into(),
+                    );
+                }
+            }
         }
         p
     }
@@ -269,11 +270,6 @@ impl RobotConfig {
             HardwareConfig::SimServer { .. } => None,
         }
     }
-}
-
-fn size_problem([w, h]: [u32; 2]) -> Option<String> {
-    let ok = |x: u32| (16..=4096).contains(&x);
-    (!(ok(w) && ok(h) && w % 2 == 0)).then(|| format!("`camera.size` = [{w}, {h}]: each 16 to 4096, the width even"))
 }
 
 #[cfg(test)]
@@ -336,14 +332,17 @@ mod tests {
     }
 
     #[test]
-    fn a_camera_directory_must_exist_and_sizes_are_bounded() {
+    fn a_camera_directory_must_exist_and_the_rate_is_bounded() {
         let e = RobotConfig::parse(&format!(
-            "{}[camera]\nkind = \"files\"\ndirectory = \"/no/such/dir\"\nfps = 0\nsize = [15, 10]\n",
+            "{}[camera]\nkind = \"files\"\ndirectory = \"/no/such/dir\"\nfps = 0\n",
             sim("")
         ))
         .unwrap_err();
         assert!(e.contains("`camera.fps` = 0: must be 1 to 60"), "{e}");
-        assert!(e.contains("`camera.size` = [15, 10]"), "{e}");
         assert!(e.contains("`camera.directory` = \"/no/such/dir\" is not a directory"), "{e}");
+        // The sim server's percepts are that robot's camera.
+        assert!(e.contains("the sim server's percepts are the camera"), "{e}");
+        let v4l2 = RobotConfig::parse(&format!("{}[camera]\nkind = \"v4l2\"\ndevice = \"/dev/video0\"\n", sim("")));
+        assert_eq!(v4l2.unwrap_err().contains("built without V4L2"), !cfg!(feature = "v4l2"));
     }
 }

@@ -79,7 +79,7 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<Robo
             Err(_) => failed += 1,
         }
         frame.tick = ticks;
-        frame.percepts = camera.percepts(ticks, period_us);
+        frame.percepts = camera.percepts(ticks, period_us, brain.defends_negative_x());
         brain.tick(&frame, monitor.as_mut().map(RobotMonitor::recorder));
         let out = brain.outputs();
         for (i, goal) in goals.iter_mut().enumerate() {
@@ -92,7 +92,7 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<Robo
     }
     let relaxed = relax(bus, &bus_config);
     println!("{name}: stopped by {} after {ticks} ticks; {}", signal::name(), relaxed);
-    println!("{name}: {}; {failed} bus cycles failed", pacer.report());
+    println!("{name}: {}; {failed} bus cycles failed, {} camera frames unusable", pacer.report(), camera.bad_frames);
     report_heard(&name, &brain);
     if let Some(m) = monitor {
         m.finish();

@@ -6,7 +6,7 @@
 //!   the robot's clock (lock-step or paced by the server), each tick one SENSE in and one COMMAND
 //!   out;
 //! - `dynamixel`: servos on a serial port through the bus master, paced by the wall clock
-//!   (`dxl_body`).
+//!   (`dxl_body`), with the camera of the config (`camera`: files, or V4L2 in `v4l2`).
 //!
 //! Either way the GameController's control messages and the team messages arrive over UDP and
 //! the ports are filled by [`brain::RobotBrain`], the robot process's side of the one adapter.
@@ -23,6 +23,8 @@ mod dxl_body;
 mod monitor;
 pub mod signal;
 mod sim_body;
+#[cfg(feature = "v4l2")]
+mod v4l2;
 
 use std::net::SocketAddr;
 use std::path::PathBuf;

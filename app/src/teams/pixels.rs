@@ -31,7 +31,7 @@
 //! frames nothing is allocated per frame.
 
 use nbh_runtime::Vec2;
-use nbh_sim::field::{End, GoalColour as SimColour};
+use nbh_sim::field::{End, Field, GoalColour as SimColour};
 use nbh_sim::{Percept, Percepts, World};
 use nbh_vision::camera::{Attitude, Camera, Lens, Mount};
 use nbh_vision::colour::Calibration;
@@ -425,14 +425,21 @@ fn drop_implausible_goals(d: &mut Detections, camera: &Camera, goal_height: f64)
 
 /// The simulator's percepts of the fused camera percepts (see the module doc).
 fn percepts(world: &World, team: nbh_sim::Team, fused: &fusion::Percepts, track: BallTrack) -> Percepts {
+    camera_percepts(world.field(), world.defended_end(team), fused, Some((track.pos, track.vel)))
+}
+
+/// The percepts the robot interface takes of the fused camera percepts of a robot whose team
+/// defends `own_end` of `field` (the mapping of the module doc, without a world: also the robot
+/// process's camera). `ball`: the filtered ball position and velocity; `None` takes the fused
+/// ball's position and no velocity.
+pub fn camera_percepts(field: &Field, own_end: End, fused: &fusion::Percepts, ball: Option<(Vec2, Vec2)>) -> Percepts {
     let mut out = Percepts::default();
     let seen = |o: Observation| Percept { pos: o.pos, conf: o.conf.clamp(0.0, 1.0) };
     if let Some(b) = fused.ball {
-        out.ball = Percept { pos: track.pos, conf: b.conf.clamp(0.0, 1.0) };
-        out.ball_velocity = track.vel;
+        let (pos, vel) = ball.unwrap_or((b.pos, Vec2::zeros()));
+        out.ball = Percept { pos, conf: b.conf.clamp(0.0, 1.0) };
+        out.ball_velocity = vel;
     }
-    let field = world.field();
-    let own_end = world.defended_end(team);
     for (end, goal_slot, posts) in [(own_end, 0, 0), (own_end.other(), 1, 2)] {
         let Some(g) = fused.goals[colour(field.goal_colour(end)) as usize] else { continue };
         let goal = match (g.centre, g.left.or(g.right)) {
