@@ -11,7 +11,8 @@
 //! Lock-step (the default) waits for every connected robot's command for at most `--wait-ms`;
 //! `--realtime` waits until the tick's wall-clock deadline and paces the world on it. A robot
 //! whose command does not come in time stands still for that tick (the server says so once per
-//! stall); one that disconnects stands from then on and may connect again (a restarted process).
+//! stall) and, until it answers in time again, is waited for at most 20 ms a tick; one that
+//! disconnects stands from then on and may connect again (a restarted process).
 //! Before the kick-off the server waits up to `--join-seconds` for every robot to connect.
 //!
 //! Guarantees: binds loopback only; never waits on a robot longer than its bound; at most
@@ -60,7 +61,7 @@ pub struct SimServerArgs {
     #[arg(long, default_value_t = 2)]
     pub halves: u8,
     /// Lock-step: the longest wait for a robot's command, ms (1 to 60000).
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = 5000)]
     pub wait_ms: u64,
     /// How long to wait for every robot to connect before the game starts, s (0 to 600).
     #[arg(long, default_value_t = 30)]
@@ -102,6 +103,9 @@ struct Conn {
     stream: TcpStream,
     seat: Option<usize>,
 }
+
+/// How long a robot that stalled is waited for, until it answers in time again.
+const STALLED_WAIT: Duration = Duration::from_millis(20);
 
 /// Ticks after the first set broadcast a robot gets to stop (the packet's way over UDP, the
 /// program's 24 ms game level and its blend to a standstill).
@@ -258,14 +262,21 @@ fn serve(args: &SimServerArgs) -> Result<(), String> {
         } else {
             Instant::now() + wait
         };
+        // A robot that stalled is waited for only briefly until it answers in time again, so a
+        // hung robot costs the others little.
+        let short = deadline.min(Instant::now() + STALLED_WAIT);
         loop {
             while let Ok(event) = incoming.try_recv() {
                 server.handle(event, tick);
             }
-            if !server.waiting() {
+            let until = if server.waiting(false) {
+                deadline
+            } else if server.waiting(true) {
+                short
+            } else {
                 break;
-            }
-            let left = deadline.saturating_duration_since(Instant::now());
+            };
+            let left = until.saturating_duration_since(Instant::now());
             if left.is_zero() {
                 break;
             }
@@ -347,9 +358,10 @@ impl Server {
         self.seats.iter().filter(|s| s.conn.is_some()).count()
     }
 
-    /// Some connected robot has not sent its command of this tick yet.
-    fn waiting(&self) -> bool {
-        self.seats.iter().any(|s| s.conn.is_some() && s.command.is_none())
+    /// Some connected robot that is (`stalled`) or is not stalled has not sent its command of
+    /// this tick yet.
+    fn waiting(&self, stalled: bool) -> bool {
+        self.seats.iter().any(|s| s.conn.is_some() && s.command.is_none() && s.stalled == stalled)
     }
 
     fn send(&mut self, id: u64, message: &Message) -> bool {

@@ -126,3 +126,19 @@ fn a_robot_that_walks_through_set_is_counted() {
     assert!(moved > 350, "{walker}");
     assert!(line(&text, "[server] robot away1:").contains("0 ticks asking to move in set after being told"));
 }
+
+/// SIGTERM to `nbh game` stops every process it started.
+#[test]
+fn a_game_stopped_by_sigterm_leaves_nothing_running() {
+    let mut game = nbh(&["game", "--processes", "--players", "2", "--half-minutes", "1"]);
+    game.line_with("kick-off with 4 of 4 robots", GAME);
+    // SAFETY: a signal to our own child, which the guard reaps.
+    unsafe { libc::kill(game.child.id() as libc::pid_t, libc::SIGTERM) };
+    let status = game.wait(GAME);
+    let text = game.text();
+    assert_eq!(status.code(), Some(1), "{text}");
+    assert!(text.contains("stopped by SIGTERM") && text.contains("game: every process stopped"), "{text}");
+    let pids = started_pids(&text);
+    assert_eq!(pids.len(), 5, "{text}");
+    assert!(pids.iter().all(|&p| gone(p)), "a process of the game is still running: {pids:?}");
+}

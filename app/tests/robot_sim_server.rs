@@ -166,3 +166,21 @@ fn a_robot_serves_its_live_monitor_while_it_plays() {
     assert!(robot.wait(SHORT).success(), "{}", robot.text());
     assert!(robot.text().contains("monitor: answered"), "{}", robot.text());
 }
+
+#[test]
+fn sigterm_ends_a_robot_on_the_sim_server_cleanly() {
+    let dir = temp_dir("sim-term");
+    let mut server =
+        nbh(&["sim-server", "--players", "1", "--half-minutes", "0.05", "--halves", "1", "--join-seconds", "1"]);
+    let address = listening_address(&server.line_with("listening on", SHORT));
+    let config = sim_robot_config(&dir, 1, 1, free_udp_port(), &[9], &address);
+    let mut robot = nbh(&["robot", "--config", config.to_str().unwrap()]);
+    server.line_with("initial -> ready", LONG);
+    // SAFETY: a signal to our own child, which the guard reaps.
+    unsafe { libc::kill(robot.child.id() as libc::pid_t, libc::SIGTERM) };
+    assert!(robot.wait(SHORT).success(), "{}", robot.text());
+    assert!(robot.text().contains("robot 1#1: stopped by SIGTERM;"), "{}", robot.text());
+    server.line_with("home1 disconnected at tick", SHORT);
+    // The game goes on without it, and ends.
+    server.line_with("result: ", LONG);
+}

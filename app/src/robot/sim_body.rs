@@ -1,7 +1,7 @@
 //! The body of a robot simulated by `nbh sim-server`: the client side of [`crate::sim_link`].
 //!
 //! Guarantees: connecting retries for at most [`CONNECT_FOR`]; every wait for the server is
-//! bounded ([`SILENCE`]) and checks the stop flag at least every [`POLL`]; when several SENSE
+//! bounded ([`SILENCE`]; [`BEFORE_KICK_OFF`] until the first SENSE) and checks the stop flag at least every [`POLL`]; when several SENSE
 //! frames are queued (the robot fell behind) only the newest is used and the others are
 //! counted, so a robot that stalled catches up at once.
 
@@ -18,14 +18,19 @@ use crate::sim_link::{Command, FrameReader, Message, Polled, Sense, VERSION};
 
 /// How long a robot tries to reach the server.
 pub const CONNECT_FOR: Duration = Duration::from_secs(10);
-/// The longest the server may say nothing before the robot gives up.
+/// The longest the server may say nothing during the game before the robot gives up.
 pub const SILENCE: Duration = Duration::from_secs(15);
+/// The longest wait for the first SENSE: the server waits up to `--join-seconds` (at most
+/// 600 s) for every robot before the kick-off.
+pub const BEFORE_KICK_OFF: Duration = Duration::from_secs(620);
 /// The read timeout: how often a waiting robot looks at the stop flag.
 pub const POLL: Duration = Duration::from_millis(50);
 
 pub struct SimBody {
     stream: TcpStream,
     frames: FrameReader,
+    /// A SENSE has come (the game started).
+    started: bool,
     /// The frame being sent (kept: no allocation per tick).
     scratch: Vec<u8>,
     /// SENSE frames dropped because a newer one was queued.
@@ -79,7 +84,8 @@ impl SimBody {
         stream.set_nodelay(true).map_err(|e| e.to_string())?;
         stream.set_read_timeout(Some(POLL)).map_err(|e| e.to_string())?;
         stream.set_write_timeout(Some(Duration::from_secs(2))).map_err(|e| e.to_string())?;
-        let mut body = SimBody { stream, frames: FrameReader::default(), scratch: Vec::new(), skipped: 0 };
+        let mut body =
+            SimBody { stream, frames: FrameReader::default(), started: false, scratch: Vec::new(), skipped: 0 };
         body.send(&Message::Hello { version: VERSION, team, player, gc_port, wants })?;
         match body.wait()? {
             Some(Message::Welcome { version, robot, players, base_period_us }) if version == VERSION => {
@@ -99,9 +105,11 @@ impl SimBody {
         self.stream.write_all(&self.scratch).map_err(|e| format!("the sim server connection failed: {e}"))
     }
 
-    /// The next message (bounded by [`SILENCE`]); `None` when a stop was asked for.
+    /// The next message (bounded by [`SILENCE`], or [`BEFORE_KICK_OFF`] before the first
+    /// SENSE); `None` when a stop was asked for.
     fn wait(&mut self) -> Result<Option<Message>, String> {
         let since = Instant::now();
+        let bound = if self.started { SILENCE } else { BEFORE_KICK_OFF };
         loop {
             if signal::stopping() {
                 return Ok(None);
@@ -109,8 +117,8 @@ impl SimBody {
             match self.frames.poll(&mut self.stream) {
                 Ok(Polled::Message(m)) => return Ok(Some(m)),
                 Ok(Polled::Closed) => return Err("the sim server closed the connection".into()),
-                Ok(Polled::Pending) if since.elapsed() > SILENCE => {
-                    return Err(format!("the sim server said nothing for {} s", SILENCE.as_secs()));
+                Ok(Polled::Pending) if since.elapsed() > bound => {
+                    return Err(format!("the sim server said nothing for {} s", bound.as_secs()));
                 }
                 Ok(Polled::Pending) => {}
                 Err(e) => return Err(format!("the sim server sent a bad frame: {e}")),
@@ -122,7 +130,10 @@ impl SimBody {
     pub fn next(&mut self) -> Result<Next, String> {
         let Some(first) = self.wait()? else { return Ok(Next::Stopped) };
         let mut sense = match first {
-            Message::Sense(s) => s,
+            Message::Sense(s) => {
+                self.started = true;
+                s
+            }
             Message::End { score, ticks } => return Ok(Next::End { score, ticks }),
             other => return Err(format!("the sim server sent {other:?} during the game")),
         };
