@@ -51,7 +51,8 @@ pub struct GameArgs {
     /// Pace the world on the wall clock instead of lock-step.
     #[arg(long)]
     pub realtime: bool,
-    /// Fault injection for tests: kill this robot's process (`home2`, ...) when play first starts.
+    /// Fault injection for tests: kill this robot's process (`home2`, ...) when the game first
+    /// goes to set.
     #[arg(long, hide = true)]
     pub kill: Option<String>,
 }
@@ -247,7 +248,7 @@ fn play(args: &GameArgs, dir: &Path, children: &mut Children) -> Result<String, 
                 if line.starts_with("[server] result: ") {
                     result = Some(line.trim_start_matches("[server] ").to_string());
                 }
-                if line.starts_with("[server]") && line.contains("-> playing") && !killed {
+                if line.starts_with("[server]") && line.contains("-> set") && !killed {
                     killed = true;
                     if let Some(name) = &args.kill {
                         let child = children.child(name).ok_or_else(|| format!("--kill {name}: no such robot"))?;

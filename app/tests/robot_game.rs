@@ -1,8 +1,8 @@
 //! `nbh game --processes`, end to end on loopback (issue #16, part 5): a sim server and four
 //! `nbh robot` processes play a half of 2 v 2; the robots follow the GameController that reaches
 //! them over UDP (nobody asks to move in set once told), hear their teammates' roles over UDP,
-//! the result is printed and no process is left running. A robot killed when play starts is
-//! noticed by the server (disconnected) and by its teammate (its mate goes silent). Deadlines are
+//! the result is printed and no process is left running. A robot killed when the game goes to
+//! set is noticed by the server (disconnected) and by its teammate (its mate goes silent). Deadlines are
 //! generous; every child is killed by the game's own guard or by ours.
 
 mod support;
@@ -95,7 +95,7 @@ fn a_robot_killed_mid_game_is_noticed_by_its_teammate_and_the_server() {
     for name in ["home1", "away1", "away2"] {
         assert!(line(&text, &format!("[server] robot {name}:")).contains("connected at the end"));
     }
-    assert!(line(&text, "result: ").contains("after 3500 ticks"));
+    assert!(line(&text, "result: ").contains("after 4500 ticks"));
     assert!(started_pids(&text).iter().all(|&p| gone(p)));
 }
 
