@@ -570,7 +570,8 @@ fn read_frames(mut stream: TcpStream, id: u64, events: &SyncSender<Incoming>) {
             }
             Ok(Polled::Pending) => continue,
             Ok(Polled::Closed) => "connection closed".to_string(),
-            Err(e) => format!("bad frame: {e}"),
+            Err(crate::sim_link::ReadError::Io(e)) => format!("connection lost: {e}"),
+            Err(crate::sim_link::ReadError::Link(e)) => format!("bad frame: {e}"),
         };
         let _ = events.send(Incoming::Closed(id, why));
         return;

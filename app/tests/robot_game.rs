@@ -95,7 +95,8 @@ fn a_robot_killed_mid_game_is_noticed_by_its_teammate_and_the_server() {
     for name in ["home1", "away1", "away2"] {
         assert!(line(&text, &format!("[server] robot {name}:")).contains("connected at the end"));
     }
-    assert!(line(&text, "result: ").contains("after 4500 ticks"));
+    // A goal (the other team plays with one more) adds a ready and a set: the length varies.
+    assert!(line(&text, "result: ").starts_with("result: home "), "{text}");
     assert!(started_pids(&text).iter().all(|&p| gone(p)));
 }
 
