@@ -184,3 +184,32 @@ fn sigterm_ends_a_robot_on_the_sim_server_cleanly() {
     // The game goes on without it, and ends.
     server.line_with("result: ", LONG);
 }
+
+#[test]
+fn a_bad_frame_closes_only_its_own_connection() {
+    use std::io::{Read, Write};
+    let dir = temp_dir("bad-frame");
+    let mut server =
+        nbh(&["sim-server", "--players", "1", "--half-minutes", "0.05", "--halves", "1", "--join-seconds", "1"]);
+    let address = listening_address(&server.line_with("listening on", SHORT));
+    let mut robot =
+        nbh(&["robot", "--config", sim_robot_config(&dir, 1, 1, free_udp_port(), &[9], &address).to_str().unwrap()]);
+    server.line_with("home1 joined", SHORT);
+    // A frame longer than the cap: the server closes this connection without reading it.
+    let mut junk = std::net::TcpStream::connect(&address).expect("connect");
+    junk.set_read_timeout(Some(SHORT)).unwrap();
+    junk.write_all(&[0xff, 0xff, 0xff, 0x7f, 1, 2, 3]).unwrap();
+    let mut rest = Vec::new();
+    let read = junk.read_to_end(&mut rest);
+    assert!(
+        matches!(&read, Ok(0)) || read.as_ref().is_err_and(|e| e.kind() == std::io::ErrorKind::ConnectionReset),
+        "closed"
+    );
+    // The robot plays on to the end, every tick answered.
+    let result = server.line_with("result: ", LONG);
+    assert!(server.wait(SHORT).success(), "{}", server.text());
+    assert!(robot.wait(SHORT).success(), "{}", robot.text());
+    let ticks = ticks_of(&result);
+    let home = server.text().lines().find(|l| l.starts_with("robot home1:")).map(String::from).expect("home1");
+    assert!(home.starts_with(&format!("robot home1: {ticks} commands, 0 ticks stalled")), "{home}");
+}
