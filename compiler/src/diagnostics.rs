@@ -65,6 +65,7 @@ codes! {
     UnknownPort = "E0211", Error, "unknown hardware port";
     UnknownActuator = "E0212", Error, "unknown actuator";
     UnknownBehavior = "E0213", Error, "unknown behavior";
+    NotAnArray = "E0214", Error, "not an array, or an array used as a value";
     // E03xx: types
     TypeMismatch = "E0301", Error, "mismatched types";
     WrongArity = "E0302", Error, "wrong number of arguments";
@@ -76,6 +77,9 @@ codes! {
     TauOutOfRange = "E0308", Error, "gain `tau` outside (0, 1]";
     BadIndex = "E0309", Error, "port index out of range";
     StructCycle = "E0310", Error, "struct contains itself";
+    ArrayIndex = "E0311", Error, "array index not a constant in range";
+    BadReduction = "E0312", Error, "unknown reduction, or reduction not defined for this type";
+    BadArraySize = "E0313", Error, "array size or range not a constant in bounds";
     // E04xx: structure
     InhibitionCycle = "E0401", Error, "inhibition cycle";
     PeriodNotMultiple = "E0402", Error, "layer period is not a multiple of the layer below";

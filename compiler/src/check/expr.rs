@@ -107,6 +107,8 @@ impl LayerCx<'_> {
             ExprKind::Call(name, args) => self.call(name, args, span),
             ExprKind::MethodCall(recv, method, args) => self.method_call(recv, method, args, span),
             ExprKind::Field(base, field) => self.field(base, field, span),
+            ExprKind::Index(base, index) => self.index(base, index, span),
+            ExprKind::Reduce(r) => self.reduce(r, span),
             ExprKind::Vector(items) => {
                 let ty = match items.len() {
                     2 => Ty::Vec2,
@@ -220,7 +222,7 @@ impl LayerCx<'_> {
         (id, value)
     }
 
-    fn not_constant(&mut self, what: &str, span: Span) -> TExpr {
+    pub(crate) fn not_constant(&mut self, what: &str, span: Span) -> TExpr {
         let place = self.place.describe();
         self.diags.push(
             Diagnostic::error(
@@ -237,6 +239,9 @@ impl LayerCx<'_> {
     fn name(&mut self, id: &ast::Ident) -> TExpr {
         let span = id.span;
         let name = id.name.as_str();
+        if let Some(b) = self.binding(name) {
+            return self.binder_expr(b, span);
+        }
         if let Some((_, local)) = self.scope.iter().rev().find(|(n, _)| n == name) {
             let local = *local;
             let ty = self.locals[local.index()].1;
@@ -273,6 +278,9 @@ impl LayerCx<'_> {
         }
         if name == "active_time" {
             return self.active_time(None, span);
+        }
+        if let Some(e) = self.array_as_value(id) {
+            return e;
         }
         // Known things that cannot be read like this: say why.
         if self.actuator_names.contains_key(name) {
@@ -432,7 +440,9 @@ impl LayerCx<'_> {
     fn field(&mut self, base: &ast::Expr, field: &ast::Ident, span: Span) -> TExpr {
         // `trunk.pitch` outside an aggregate: a lower sensor read directly.
         if let ExprKind::Name(b) = &base.kind {
-            let is_local = self.scope.iter().any(|(n, _)| *n == b.name) || self.sensor_names.contains_key(&b.name);
+            let is_local = self.scope.iter().any(|(n, _)| *n == b.name)
+                || self.sensor_names.contains_key(&b.name)
+                || self.binding(&b.name).is_some();
             if !is_local && self.below.part_names().chain(self.below.layer_name()).any(|p| p == b.name) {
                 self.diags.push(
                     Diagnostic::error(
@@ -813,6 +823,26 @@ impl LayerCx<'_> {
         };
         if self.place.is_constant() {
             return self.not_constant("`prev`", span);
+        }
+        // `prev(w[2])`, and `prev(m)` of a binder that stands for an element.
+        let element = match &target.kind {
+            ExprKind::Index(..) => Some(self.expr(target)),
+            ExprKind::Name(n) => match self.binding(&n.name) {
+                Some(crate::check::arrays::Binder::Sensor(sid)) => {
+                    Some(TExpr { kind: TExprKind::Sensor(sid), ty: self.sensor_type(sid), span: target.span })
+                }
+                _ => None,
+            },
+            _ => None,
+        };
+        if let Some(e) = element {
+            let TExprKind::Sensor(sid) = e.kind else { return TExpr::error(span) };
+            let ty = self.sensor_type(sid);
+            let slot = &mut self.sensors[sid.index()];
+            slot.read = true;
+            slot.prev_depth = slot.prev_depth.max(k);
+            slot.prev_uses.push(span);
+            return TExpr { kind: TExprKind::PrevSensor(sid, k), ty, span };
         }
         let ExprKind::Name(name) = &target.kind else {
             self.diags.push(

@@ -128,6 +128,10 @@ impl<'a> SensorDecl<'a> {
 
 pub struct SensorSlot<'a> {
     pub decl: SensorDecl<'a>,
+    /// The sensor's name: the declared one, or `w[2]` for an element of an array.
+    pub name: String,
+    /// For an element of an array: what its binder stands for.
+    pub element: Option<crate::check::arrays::Element>,
     pub ty: Option<Ty>,
     pub visit: Visit,
     pub value: Option<TExpr>,
@@ -156,6 +160,12 @@ pub struct LayerCx<'a> {
     pub states: Vec<StateSlot>,
     pub locals: Vec<(String, Ty)>,
     pub scope: Vec<(String, LocalId)>,
+    /// Binders of the reductions and array elements being checked, innermost last.
+    pub binders: Vec<crate::check::arrays::Binding>,
+    /// The element of an array being checked (`mate[3]`), for messages that depend on its index.
+    pub current_element: Option<String>,
+    /// The arrays of sensors of this layer: first element and length.
+    pub arrays: BTreeMap<String, (SensorId, u32)>,
     pub place: Place,
     pub current_reads: Vec<(SensorId, Span)>,
     /// Names of this layer whose declaration failed (reported): sensors, actuators, components
@@ -191,6 +201,9 @@ impl<'a> LayerCx<'a> {
             states: Vec::new(),
             locals: Vec::new(),
             scope: Vec::new(),
+            binders: Vec::new(),
+            current_element: None,
+            arrays: BTreeMap::new(),
             place: Place::Const(what),
             current_reads: Vec::new(),
             broken: Default::default(),
@@ -297,13 +310,16 @@ impl<'a> LayerCx<'a> {
                 from_init = Some(t.ty);
             }
         }
+        // A sensor checked on demand from inside another one sees none of its lets or binders.
         let saved = (self.place, std::mem::take(&mut self.scope), std::mem::take(&mut self.current_reads));
+        let saved_binders = std::mem::take(&mut self.binders);
         self.place = Place::Sensor(sid);
-        let mut value = self.expr(&s.value);
+        let mut value = self.with_element(sid, |cx| cx.expr(&s.value));
         self.reject_non_finite_constants(&value);
         let reads = std::mem::replace(&mut self.current_reads, saved.2);
         self.place = saved.0;
         self.scope = saved.1;
+        self.binders = saved_binders;
         let ty = match (annotated, from_init) {
             (Some(t), _) => {
                 value = self.coerce(value, t, &format!("the value of sensor `{}`", s.name.name));
@@ -343,6 +359,7 @@ pub fn check_layer<'a>(
     let mut component_decls = Vec::new();
     let mut behavior_decls = Vec::new();
     let mut edges = Vec::new();
+    let mut elements = cx.array_elements(layer);
     for decl in &layer.decls {
         let name = match decl {
             ast::Decl::Input(i) => Some(&i.name),
@@ -370,9 +387,9 @@ pub fn check_layer<'a>(
             seen.insert(&name.name, name.span);
         }
         match decl {
-            ast::Decl::Input(i) => cx.add_sensor(SensorDecl::Input(i)),
-            ast::Decl::Mirror(m) => cx.add_sensor(SensorDecl::Mirror(m)),
-            ast::Decl::Sensor(s) => cx.add_sensor(SensorDecl::Derived(s)),
+            ast::Decl::Input(i) => cx.add_sensors(SensorDecl::Input(i), &mut elements),
+            ast::Decl::Mirror(m) => cx.add_sensors(SensorDecl::Mirror(m), &mut elements),
+            ast::Decl::Sensor(s) => cx.add_sensors(SensorDecl::Derived(s), &mut elements),
             ast::Decl::Actuator(a) => {
                 let ty = env.g.ty(&a.ty, cx.diags);
                 let id = ActuatorId(actuator_decls.len() as u32);
@@ -429,11 +446,33 @@ pub fn check_layer<'a>(
 }
 
 impl<'a> LayerCx<'a> {
-    fn add_sensor(&mut self, decl: SensorDecl<'a>) {
+    /// Declares the sensor of `decl`, or one sensor per element when it declares an array (none
+    /// when the array's size failed: reported, and its name is broken).
+    fn add_sensors(
+        &mut self,
+        decl: SensorDecl<'a>,
+        elements: &mut BTreeMap<String, Vec<crate::check::arrays::Element>>,
+    ) {
+        let base = &decl.name().name;
+        if !crate::check::arrays::is_array(decl) {
+            self.add_sensor(decl, base.clone(), None);
+            return;
+        }
+        let Some(list) = elements.remove(base) else { return };
+        let first = SensorId(self.sensors.len() as u32);
+        self.arrays.insert(base.clone(), (first, list.len() as u32));
+        for (k, element) in list.into_iter().enumerate() {
+            self.add_sensor(decl, crate::check::arrays::element_name(base, k), Some(element));
+        }
+    }
+
+    fn add_sensor(&mut self, decl: SensorDecl<'a>, name: String, element: Option<crate::check::arrays::Element>) {
         let id = SensorId(self.sensors.len() as u32);
-        self.sensor_names.insert(decl.name().name.clone(), id);
+        self.sensor_names.insert(name.clone(), id);
         self.sensors.push(SensorSlot {
             decl,
+            name,
+            element,
             ty: None,
             visit: Visit::Pending,
             value: None,
@@ -453,7 +492,7 @@ impl<'a> LayerCx<'a> {
             match decl {
                 SensorDecl::Input(input) => {
                     let annotated = input.ty.as_ref().map(|t| self.env.g.ty(t, self.diags));
-                    let port = self.port(&input.port, PortDirection::In);
+                    let port = self.with_element(SensorId(i as u32), |cx| cx.port(&input.port, PortDirection::In));
                     let ty = match (annotated, &port) {
                         (Some(a), Some((pid, _))) => {
                             let pty = self.env.hir.ports[pid.index()].ty;
@@ -554,7 +593,11 @@ impl<'a> LayerCx<'a> {
                     self.diags.push(
                         Diagnostic::error(
                             Code::BadIndex,
-                            format!("index {v} is out of range for port `{}` of {size}", port.name),
+                            format!(
+                                "index {v} is out of range for port `{}` of {size}{}",
+                                port.name,
+                                self.in_element()
+                            ),
                             i.span,
                             format!("valid indices are 0 to {}", size.saturating_sub(1)),
                         )
@@ -628,7 +671,8 @@ impl<'a> LayerCx<'a> {
             let decl = self.sensors[i].decl;
             let Some(init) = decl.init() else { continue };
             let ty = self.sensors[i].ty.unwrap_or(Ty::Error);
-            let t = self.constant_expr(init, ty, "the initial value of a sensor");
+            let t =
+                self.with_element(SensorId(i as u32), |cx| cx.constant_expr(init, ty, "the initial value of a sensor"));
             self.sensors[i].init = Some(t);
         }
     }

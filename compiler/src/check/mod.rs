@@ -8,6 +8,7 @@
 //! run reports every problem; a step skips only what an earlier error made meaningless.
 
 pub mod agents;
+pub mod arrays;
 pub mod builtins;
 pub mod consts;
 pub mod exclusive;

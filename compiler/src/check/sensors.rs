@@ -24,11 +24,7 @@ pub fn finish(cx: &mut LayerCx<'_>, layer: &ast::Layer) -> (Vec<SensorDef>, Vec<
             reads
         })
         .collect();
-    let name = |cx: &LayerCx<'_>, i: usize| match cx.sensors[i].decl {
-        SensorDecl::Input(x) => x.name.name.clone(),
-        SensorDecl::Mirror(x) => x.name.name.clone(),
-        SensorDecl::Derived(x) => x.name.name.clone(),
-    };
+    let name = |cx: &LayerCx<'_>, i: usize| cx.sensors[i].name.clone();
     let mut in_cycle = vec![false; n];
     for component in strongly_connected(&adjacency) {
         let start = component[0];
@@ -138,19 +134,18 @@ pub fn finish(cx: &mut LayerCx<'_>, layer: &ast::Layer) -> (Vec<SensorDef>, Vec<
         .map(|i| {
             let slot = &mut cx.sensors[i];
             let ty = slot.ty.unwrap_or(Ty::Error);
-            let (name, span, kind) = match slot.decl {
+            let name = slot.name.clone();
+            let (span, kind) = match slot.decl {
                 SensorDecl::Input(x) => {
                     let (port, index) = slot.port.take().unwrap_or((PortId(u32::MAX), None));
-                    (x.name.name.clone(), x.span, SensorKind::Input { port, index })
+                    (x.span, SensorKind::Input { port, index })
                 }
-                SensorDecl::Mirror(x) => (
-                    x.name.name.clone(),
-                    x.span,
-                    SensorKind::Mirror { actuator: x.actuator.as_ref().map(|a| a.name.clone()) },
-                ),
+                SensorDecl::Mirror(x) => {
+                    (x.span, SensorKind::Mirror { actuator: x.actuator.as_ref().map(|a| a.name.clone()) })
+                }
                 SensorDecl::Derived(x) => {
                     let value = slot.value.take().unwrap_or_else(|| TExpr::error(x.span));
-                    (x.name.name.clone(), x.span, SensorKind::Derived { value })
+                    (x.span, SensorKind::Derived { value })
                 }
             };
             SensorDef { name, ty, kind, init: slot.init.take(), phase: phase[i], prev_depth: slot.prev_depth, span }

@@ -697,6 +697,10 @@ impl<'a, 'e> TestCx<'a, 'e> {
                 self.not_available(span, "a component method");
                 return ast::Expr { kind: ExprKind::Error, span };
             }
+            ExprKind::Index(..) | ExprKind::Reduce(..) => {
+                self.not_available(span, "an element of a sensor array, or a reduction over one,");
+                return ast::Expr { kind: ExprKind::Error, span };
+            }
             ExprKind::Field(base, field) => ExprKind::Field(Box::new(self.rewrite(base)), field.clone()),
             ExprKind::Unary(op, x) => ExprKind::Unary(*op, Box::new(self.rewrite(x))),
             ExprKind::Binary(op, l, r) => ExprKind::Binary(*op, Box::new(self.rewrite(l)), Box::new(self.rewrite(r))),
@@ -964,6 +968,24 @@ fn walk_ast<'e>(e: &'e ast::Expr, f: &mut dyn FnMut(&'e ast::Expr)) {
     };
     match &e.kind {
         ExprKind::Unary(_, x) | ExprKind::Field(x, _) => walk_ast(x, f),
+        ExprKind::Index(a, k) => {
+            walk_ast(a, f);
+            walk_ast(k, f);
+        }
+        ExprKind::Reduce(r) => {
+            match &r.domain {
+                ast::Domain::Range(lo, hi) => {
+                    walk_ast(lo, f);
+                    walk_ast(hi, f);
+                }
+                ast::Domain::Count(n) => walk_ast(n, f),
+                ast::Domain::Array(_) => {}
+            }
+            if let Some(p) = &r.filter {
+                walk_ast(p, f);
+            }
+            walk_ast(&r.body, f);
+        }
         ExprKind::Binary(_, l, r) => {
             walk_ast(l, f);
             walk_ast(r, f);

@@ -24,8 +24,9 @@ pub fn ident(name: &str) -> Ident {
     }
 }
 
-/// `prefix_name`, which is never a keyword.
+/// `prefix_name`, which is never a keyword; an element of an array, `w[2]`, is `prefix_w__2`.
 pub fn prefixed(prefix: &str, name: &str) -> Ident {
+    let name = name.replace('[', "__").replace(']', "");
     Ident::new(&format!("{prefix}_{name}"), Span::call_site())
 }
 
@@ -84,5 +85,6 @@ mod tests {
         assert_eq!(snake("KidSize"), "kid_size");
         assert_eq!(snake("Match"), "match_");
         assert_eq!(camel("left_leg"), "LeftLeg");
+        assert_eq!(prefixed("s", "w[12]").to_string(), "s_w__12");
     }
 }

@@ -284,10 +284,43 @@ pub enum Decl {
     Priority(Priority),
 }
 
+/// `[4]`, `[m in mates]` or `[k in 1..3]` after a declared name: an array of that many
+/// declarations, one per element, named `name[0]`, `name[1]`, ...
+#[derive(Clone, Debug)]
+pub struct ArraySpec {
+    /// The name of the element's index or element; `None` for `[N]`, whose index is `i`.
+    pub binder: Option<Ident>,
+    pub domain: Domain,
+    pub span: Span,
+}
+
+/// What a reduction or an array declaration ranges over.
+#[derive(Clone, Debug)]
+pub enum Domain {
+    /// `[N]`: the indices `0 .. N`.
+    Count(Expr),
+    /// `lo .. hi`: the ints from `lo` to `hi - 1`.
+    Range(Expr, Expr),
+    /// `mates`: the elements of an array of sensors of this layer.
+    Array(Ident),
+}
+
+/// `any(m in mates where m.valid: m.time < t)`: `op` over the elements of `domain` that pass
+/// `filter`, of `body`.
+#[derive(Clone, Debug)]
+pub struct Reduce {
+    pub op: Ident,
+    pub binder: Ident,
+    pub domain: Domain,
+    pub filter: Option<Expr>,
+    pub body: Expr,
+}
+
 /// A physical sensor: `input imu: Imu = imu;` or `input state = servo[id];`
 #[derive(Clone, Debug)]
 pub struct Input {
     pub name: Ident,
+    pub array: Option<ArraySpec>,
     pub ty: Option<TypeRef>,
     pub port: PortRef,
     /// Value of `prev(name)` before the first step.
@@ -319,6 +352,7 @@ pub struct Mirror {
 #[derive(Clone, Debug)]
 pub struct Sensor {
     pub name: Ident,
+    pub array: Option<ArraySpec>,
     pub ty: Option<TypeRef>,
     pub value: Expr,
     pub init: Option<Expr>,
@@ -458,6 +492,10 @@ pub enum ExprKind {
     /// `component.method(args)`
     MethodCall(Box<Expr>, Ident, Vec<Expr>),
     Field(Box<Expr>, Ident),
+    /// `w[k]`: an element of an array of sensors.
+    Index(Box<Expr>, Box<Expr>),
+    /// `any(m in mates: ...)` and the other reductions.
+    Reduce(Box<Reduce>),
     Vector(Vec<Expr>),
     Struct(Ident, Vec<(Ident, Expr)>),
     /// `if c1 { a } else if c2 { b } else { c }`, flat.

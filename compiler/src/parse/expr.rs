@@ -32,7 +32,7 @@ fn pratt() -> &'static PrattParser<Rule> {
                 | Op::infix(Rule::div, Assoc::Left)
                 | Op::infix(Rule::rem, Assoc::Left))
             .op(Op::prefix(Rule::neg) | Op::prefix(Rule::not))
-            .op(Op::postfix(Rule::field) | Op::postfix(Rule::method_call))
+            .op(Op::postfix(Rule::field) | Op::postfix(Rule::method_call) | Op::postfix(Rule::index))
     })
 }
 
@@ -62,6 +62,11 @@ impl Cx<'_> {
                 let span = lhs.span.to(op_span);
                 let rule = op.as_rule();
                 let mut it = op.into_inner();
+                if rule == Rule::index {
+                    let Some((index, id)) = it.next().map(|e| self.expr_depth(e)) else { return (lhs, d) };
+                    return self
+                        .limit(Expr { kind: ExprKind::Index(Box::new(lhs), Box::new(index)), span }, d.max(id) + 1);
+                }
                 let Some(name) = it.next().map(|n| self.ident(n)) else {
                     return (lhs, d);
                 };
@@ -175,6 +180,10 @@ impl Cx<'_> {
                 let Some(name) = it.next().map(|n| self.ident(n)) else { return leaf(ExprKind::Error) };
                 let Some(tail) = it.next() else { return leaf(ExprKind::Name(name)) };
                 match tail.as_rule() {
+                    Rule::reduction => match self.reduction(name, tail) {
+                        Some((r, d)) => self.limit(Expr { kind: ExprKind::Reduce(Box::new(r)), span }, d + 1),
+                        None => leaf(ExprKind::Error),
+                    },
                     Rule::call_args => {
                         let (args, d) = self.args(tail);
                         self.limit(Expr { kind: ExprKind::Call(name, args), span }, d + 1)
@@ -241,6 +250,46 @@ impl Cx<'_> {
                 self.limit(Expr { kind: ExprKind::Block(Box::new(b)), span }, d + 1)
             }
             _ => leaf(ExprKind::Error),
+        }
+    }
+
+    /// `(m in mates where PRED: BODY)` after the reduction's name.
+    fn reduction(&self, op: Ident, p: Pair<'_, Rule>) -> Option<(Reduce, u32)> {
+        let mut it = p.into_inner();
+        let binder = self.ident(it.next()?);
+        let _in = it.next()?;
+        let domain = self.domain(it.next()?)?;
+        let mut filter = None;
+        let mut depth = 0;
+        let mut body = None;
+        while let Some(c) = it.next() {
+            match c.as_rule() {
+                Rule::where_kw => {
+                    let (f, d) = self.expr_depth(it.next()?);
+                    depth = depth.max(d);
+                    filter = Some(f);
+                }
+                _ => {
+                    let (b, d) = self.expr_depth(c);
+                    depth = depth.max(d);
+                    body = Some(b);
+                }
+            }
+        }
+        Some((Reduce { op, binder, domain, filter, body: body? }, depth))
+    }
+
+    /// `mates` or `lo .. hi`.
+    pub(super) fn domain(&self, p: Pair<'_, Rule>) -> Option<Domain> {
+        let inner = p.into_inner().next()?;
+        match inner.as_rule() {
+            Rule::domain_range => {
+                let mut it = inner.into_inner();
+                let lo = self.expr(it.next()?);
+                let hi = self.expr(it.next()?);
+                Some(Domain::Range(lo, hi))
+            }
+            _ => Some(Domain::Array(self.ident(inner))),
         }
     }
 

@@ -405,16 +405,18 @@ impl Cx<'_> {
                 let mut ty = None;
                 let mut port = None;
                 let mut init = None;
+                let mut array = None;
                 for c in p.into_inner() {
                     match c.as_rule() {
                         Rule::ident => name = Some(self.ident(c)),
+                        Rule::array_spec => array = self.array_spec(c),
                         Rule::type_annot => ty = c.into_inner().next().map(|t| self.type_ref(t)),
                         Rule::port_ref => port = self.port_ref(c),
                         Rule::init_clause => init = c.into_inner().next().map(|e| self.expr(e)),
                         _ => {}
                     }
                 }
-                Decl::Input(Input { name: name?, ty, port: port?, init, span })
+                Decl::Input(Input { name: name?, array, ty, port: port?, init, span })
             }
             Rule::mirror => {
                 let mut it = p.into_inner();
@@ -439,16 +441,18 @@ impl Cx<'_> {
                 let mut ty = None;
                 let mut value = None;
                 let mut init = None;
+                let mut array = None;
                 for c in p.into_inner() {
                     match c.as_rule() {
                         Rule::ident => name = Some(self.ident(c)),
+                        Rule::array_spec => array = self.array_spec(c),
                         Rule::type_annot => ty = c.into_inner().next().map(|t| self.type_ref(t)),
                         Rule::expr => value = Some(self.expr(c)),
                         Rule::init_clause => init = c.into_inner().next().map(|e| self.expr(e)),
                         _ => {}
                     }
                 }
-                Decl::Sensor(Sensor { name: name?, ty, value: value?, init, span })
+                Decl::Sensor(Sensor { name: name?, array, ty, value: value?, init, span })
             }
             Rule::actuator => {
                 let mut it = p.into_inner();
@@ -485,6 +489,22 @@ impl Cx<'_> {
             Rule::priority => Decl::Priority(Priority { chain: p.into_inner().map(|i| self.ident(i)).collect(), span }),
             _ => return None,
         })
+    }
+
+    /// `[4]`, `[m in mates]`, `[k in 1..3]`.
+    fn array_spec(&self, p: Pair<'_, Rule>) -> Option<ArraySpec> {
+        let span = self.span(&p);
+        let inner = p.into_inner().next()?;
+        match inner.as_rule() {
+            Rule::array_binder => {
+                let mut it = inner.into_inner();
+                let binder = self.ident(it.next()?);
+                let _in = it.next()?;
+                let domain = self.domain(it.next()?)?;
+                Some(ArraySpec { binder: Some(binder), domain, span })
+            }
+            _ => Some(ArraySpec { binder: None, domain: Domain::Count(self.expr(inner)), span }),
+        }
     }
 
     fn behavior(&self, p: Pair<'_, Rule>) -> Option<Behavior> {
