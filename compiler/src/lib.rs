@@ -18,6 +18,7 @@
 pub mod check;
 pub mod codegen;
 pub mod diagnostics;
+pub mod expand;
 pub mod explain;
 pub mod graph;
 pub mod hir;
@@ -61,11 +62,12 @@ const STACK_BYTES: usize = 256 << 20;
 /// Loads, parses and checks `roots` and everything they `use`.
 pub fn check_files(roots: &[PathBuf], loader: &mut (dyn Loader + Send)) -> Result<Checked, LoadError> {
     on_big_stack(move || {
-        let loaded = loader::load(roots, loader)?;
+        let mut loaded = loader::load(roots, loader)?;
         let mut diags = Diagnostics::new();
-        for d in loaded.diagnostics {
+        for d in std::mem::take(&mut loaded.diagnostics) {
             diags.push(d);
         }
+        expand::expand(&mut loaded.files, &mut diags);
         let hir = check::check(&loaded.files, &mut diags);
         let mut diagnostics = diags.finish();
         // Like rustc's lints, warnings wait until the program is otherwise correct: next to

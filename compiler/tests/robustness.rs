@@ -60,6 +60,15 @@ const TOKENS: &[&str] = &[
     "prev(",
     "mean(",
     "any(",
+    "sum(",
+    "argmin(",
+    "count(",
+    "m in ",
+    "in 0..4",
+    "where",
+    "..",
+    "w[i]",
+    "[4]",
     "{",
     "}",
     "(",
@@ -216,6 +225,13 @@ fn pathological_inputs() {
         " else if true { 1 }".repeat(20_000)
     );
     let many_items = "enum E { A }\n".repeat(20_000);
+    // Reductions nested 150 deep, each of 256 elements: unrolled up to the layer's budget only.
+    let nested_reductions = format!(
+        "agent A {{ layer l period 12 ms {{ sensor x = {}true{}; }} }}",
+        "any(k in 0..256: ".repeat(150),
+        ")".repeat(150)
+    );
+    let big_arrays = "agent A { layer l period 12 ms { sensor w[256] = sum(k in 0..256: k + i); sensor v[m in w] = any(k in 0..256: m > k); } }".to_string();
     for text in [
         deep_parens,
         deep_braces,
@@ -224,6 +240,8 @@ fn pathological_inputs() {
         not_run,
         else_chain,
         many_items,
+        nested_reductions,
+        big_arrays,
         String::new(),
         "\u{feff}".into(),
     ] {

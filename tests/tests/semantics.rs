@@ -2,7 +2,7 @@
 //!
 //! The programs are `compiler/tests/codegen/*.nbh`, compiled by `nbh-behaviors`' build script.
 
-use nbh_behaviors::codegen_cases::{blending, inhibition, master_slave, rates, timers};
+use nbh_behaviors::codegen_cases::{blending, inhibition, master_slave, part_arrays, rates, reductions, timers};
 use nbh_runtime::program::Program;
 
 fn close(a: f64, b: f64) -> bool {
@@ -225,4 +225,74 @@ fn trace_target_columns_hold_what_the_behavior_wrote() {
     assert!(same(&last, &[0.0, 0.0, dt, nan, 2.0 * dt]), "{last:?}");
     // The actuator `t` is the column `t_`: `t` is every trace file's time column.
     assert!(same(&trace_column(&trace, 0, "t_"), &[0.0, dt, 2.0 * dt, 2.0 * dt, 0.0]));
+}
+
+#[test]
+fn arrays_and_reductions_over_their_elements_in_index_order() {
+    use reductions::Mate;
+    let mut robot = reductions::reductions::Robot::new();
+    let mut out = reductions::reductions::Outputs::default();
+    let mate =
+        |valid, t, n, ball: [f64; 2]| Mate { valid, t, n, ball: nbh_runtime::value::Vec2::new(ball[0], ball[1]) };
+    let inputs = reductions::reductions::Inputs {
+        mates: [mate(true, 1.0, 2, [1.0, 0.0]), mate(false, 0.2, 9, [0.0, 5.0]), mate(true, 3.0, -1, [0.0, 2.0])],
+        own: 2.0,
+    };
+    robot.step(&inputs, &mut out, None);
+    let l = &robot.team__tactics;
+    // w = [1.0·0.5, −0.0 (invalid), 3.0·0.5]; against `init 0.0`, elements 0 and 2 grew.
+    assert_eq!((l.s_w__0, l.s_w__1.to_bits(), l.s_w__2), (0.5, (-0.0f64).to_bits(), 1.5));
+    assert_eq!((l.s_grew__0, l.s_grew__1, l.s_grew__2), (true, false, true));
+    assert!(l.s_faster, "mate 0 is valid and 1.0 < 2.0");
+    assert!(!l.s_every, "mate 2 is valid with n = -1");
+    assert!(!l.s_none, "any over an empty range is false");
+    assert_eq!(l.s_up, 2);
+    assert_eq!(l.s_total, 2.0, "(0.5 + -0.0) + 1.5");
+    assert_eq!(l.s_ints, 1, "2 + (-1), the invalid mate's 9 filtered out");
+    assert_eq!((l.s_zipped.x, l.s_zipped.y), (0.5, 3.0), "0.5·[1, 0] + 1.5·[0, 2]");
+    assert_eq!(l.s_lo, 0.2, "no filter: the invalid mate counts");
+    assert_eq!(l.s_hi, 2);
+    assert_eq!((l.s_near, l.s_far, l.s_most), (0, 2, 1));
+    assert_eq!(out.flags, 1);
+    assert_eq!((out.counts.x, out.counts.y, out.counts.z), (2.0, 2.0, 2.0));
+
+    // Nobody valid, a NaN key first, ties: the empty results and the first of equal keys.
+    let inputs = reductions::reductions::Inputs {
+        mates: [mate(false, f64::NAN, 4, [1.0, 1.0]), mate(false, 0.2, 4, [0.0, 0.0]), mate(false, 0.2, 1, [0.0, 0.0])],
+        own: 2.0,
+    };
+    robot.step(&inputs, &mut out, None);
+    let l = &robot.team__tactics;
+    assert!(l.s_every, "all over no element is true");
+    assert!(!l.s_faster);
+    assert_eq!((l.s_up, l.s_ints, l.s_hi, l.s_near), (0, 0, 0, -1), "count 0, sum 0, max 0, argmin -1");
+    assert_eq!((l.s_zipped.x, l.s_zipped.y), (0.0, 0.0));
+    assert_eq!(l.s_far, 1, "a NaN key is never chosen; the tie of 0.2 goes to the first");
+    assert_eq!(l.s_most, 0, "the tie of n = 4 goes to the first");
+    assert_eq!(l.s_lo, 0.2, "min as the built-in: a NaN gives the other value");
+    // w = [-0.0; 3] now, against [0.5, -0.0, 1.5]: nothing grew.
+    assert_eq!(out.counts.z, 0.0);
+}
+
+#[test]
+fn part_and_actuator_arrays_are_ordinary_instances_per_element() {
+    let mut robot = part_arrays::part_arrays::Robot::new();
+    let mut out = part_arrays::part_arrays::Outputs::default();
+    let inputs = part_arrays::part_arrays::Inputs { load: [1.0, 2.5, 0.5] };
+    robot.step(&inputs, &mut out, None);
+    let leg = &robot.leg__skills;
+    // One joint is hot (2.5 > 2): Stand at α 0.5; the peak 2.5 does not reach Crouch's 3.
+    assert_eq!((leg.s_hot, leg.s_peak, leg.s_middle), (1, 2.5, 2.5));
+    assert_eq!((leg.alpha_Stand, leg.alpha_Crouch), (0.5, 0.0));
+    // angle[k] = 0 + τ 0.5 · α 0.5 · (0.1 k + 2.5): one actuator per element.
+    for (k, a) in [leg.a_angle__0, leg.a_angle__1, leg.a_angle__2].into_iter().enumerate() {
+        assert!(close(a, 0.25 * (0.1 * k as f64 + 2.5)), "angle[{k}] = {a}");
+    }
+    // Each joint[k] mirrors angle[k] and follows the trunk's Move (a slave in every element), in
+    // the same tick, with its own id.
+    assert_eq!(robot.leg__joint__2__servo.p_id, 2);
+    for k in 0..3 {
+        assert!(close(out.goal[k], 0.25 * (0.1 * k as f64 + 2.5) + 0.001 * k as f64), "goal[{k}] = {}", out.goal[k]);
+    }
+    assert_eq!(out.hot_count, 1);
 }

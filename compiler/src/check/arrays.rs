@@ -24,13 +24,19 @@ use crate::suggest;
 /// Most elements of one array or one reduction's range.
 pub const MAX_ELEMENTS: i64 = 256;
 
+/// Most reduction bodies one layer may unroll, nested reductions and arrays of reductions
+/// counted with their product: bounds the compiler's work and the generated code.
+pub const MAX_UNROLLED: u64 = 16_384;
+
 /// What a binder (`m` of `any(m in mates: ...)`, `i` of `sensor w[4]`) stands for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Binder {
     /// An index or a value of a range: an int constant.
     Int(i64),
     /// An element of an array of sensors.
     Sensor(SensorId),
+    /// An element of an array of parts (`legs[1]`), for the aggregates of the body.
+    Part(String),
 }
 
 /// A binder in scope; `scope_len` is the number of `let`s in scope when it was bound, so that a
@@ -226,7 +232,7 @@ impl<'a> LayerCx<'a> {
     pub fn binding(&self, name: &str) -> Option<Binder> {
         let b = self.binders.iter().rev().find(|b| b.name == name)?;
         let shadowed = self.scope.iter().rposition(|(n, _)| n == name).is_some_and(|j| j >= b.scope_len);
-        (!shadowed).then_some(b.value)
+        (!shadowed).then(|| b.value.clone())
     }
 
     /// The value of a binder in an expression.
@@ -234,6 +240,18 @@ impl<'a> LayerCx<'a> {
         match value {
             Binder::Int(k) => TExpr { kind: TExprKind::Int(k), ty: Ty::Int, span },
             Binder::Sensor(sid) => self.sensor_read(sid, span),
+            Binder::Part(part) => {
+                self.diags.push(
+                    Diagnostic::error(
+                        Code::LowerSensorWithoutAggregate,
+                        format!("`{part}` is a part of this agent, not a value"),
+                        span,
+                        "a child agent",
+                    )
+                    .with_help("read its sensors through an aggregate, e.g. `any(x in parts: last(x.sensor))`"),
+                );
+                TExpr::error(span)
+            }
         }
     }
 
@@ -409,8 +427,18 @@ impl<'a> LayerCx<'a> {
             Domain::Array(name) => match self.array(&name.name) {
                 Some((first, len)) => (0..len).map(|k| (Binder::Sensor(SensorId(first.0 + k)), k as i64)).collect(),
                 None => {
-                    self.not_an_array(name, "reduced over");
-                    return TExpr::error(span);
+                    // An array of parts: `legs[0]`, `legs[1]`, ... below this layer.
+                    let parts: Vec<(Binder, i64)> = (0..)
+                        .map(|k| format!("{}[{k}]", name.name))
+                        .take_while(|p| self.below.part_names().any(|n| n == p))
+                        .enumerate()
+                        .map(|(k, p)| (Binder::Part(p), k as i64))
+                        .collect();
+                    if parts.is_empty() {
+                        self.not_an_array(name, "reduced over");
+                        return TExpr::error(span);
+                    }
+                    parts
                 }
             },
             Domain::Range(lo, hi) => match self.range_elements(Some(lo), hi) {
@@ -422,6 +450,23 @@ impl<'a> LayerCx<'a> {
                 None => return TExpr::error(span),
             },
         };
+        if self.unrolled >= MAX_UNROLLED {
+            return TExpr::error(span); // reported where the budget ran out
+        }
+        self.unrolled += elements.len().max(1) as u64;
+        if self.unrolled >= MAX_UNROLLED {
+            self.diags.push(
+                Diagnostic::error(
+                    Code::BadArraySize,
+                    format!("this layer's reductions unroll to more than {MAX_UNROLLED} bodies"),
+                    span,
+                    "unrolled once more per element of every enclosing reduction and array",
+                )
+                .with_note("reductions are unrolled: nested ones multiply their sizes")
+                .with_help("compute the inner reduction once as an array of sensors and reduce over that"),
+            );
+            return TExpr::error(span);
+        }
         // An empty range still types its body once, with the binder at the range's start.
         let probe = match (&r.domain, elements.is_empty()) {
             (Domain::Range(lo, _), true) => {
@@ -436,6 +481,7 @@ impl<'a> LayerCx<'a> {
             None => elements.clone(),
         };
         for (value, k) in checks {
+            let value = value.clone();
             self.binders.push(Binding { name: r.binder.name.clone(), value, scope_len: self.scope.len() });
             let filter = r.filter.as_ref().map(|f| self.condition(f, "the `where` of a reduction"));
             let body = self.expr(&r.body);
@@ -624,16 +670,21 @@ impl Unroll<'_, '_> {
                 acc
             }
             Op::Sum => {
-                let mut acc = self.zero(ty);
+                // `e0 + e1 + ...` as one writes it by hand; with a filter, from 0.
+                let mut acc: Option<TExpr> = None;
                 for (filter, body, _) in items {
-                    let plus = self.bin(BinaryOp::Add, acc.clone(), body, ty);
-                    let next = match filter {
-                        Some(f) => self.pick(f, plus, acc),
-                        None => plus,
+                    let next = match (filter, acc.take()) {
+                        (None, None) => body,
+                        (None, Some(a)) => self.bin(BinaryOp::Add, a, body, ty),
+                        (Some(f), a) => {
+                            let a = a.unwrap_or_else(|| self.zero(ty));
+                            let plus = self.bin(BinaryOp::Add, a.clone(), body, ty);
+                            self.pick(f, plus, a)
+                        }
                     };
-                    acc = self.bind("sum", next);
+                    acc = Some(self.bind("sum", next));
                 }
-                acc
+                acc.unwrap_or_else(|| self.zero(ty))
             }
             Op::Min | Op::Max => {
                 let f = if op == Op::Min { Builtin::Min } else { Builtin::Max };

@@ -1029,8 +1029,20 @@ impl LayerCx<'_> {
         let ExprKind::Field(base, sensor) = &arg.kind else {
             return self.bad_aggregate_arg(name, arg.span);
         };
+        if matches!(base.kind, ExprKind::Error) {
+            return TExpr::error(span); // an element index that failed: reported
+        }
         let ExprKind::Name(source) = &base.kind else {
             return self.bad_aggregate_arg(name, arg.span);
+        };
+        // `any(l in legs: any(l.fallen))`: the binder stands for one part of an array.
+        let element;
+        let source = match self.binding(&source.name) {
+            Some(crate::check::arrays::Binder::Part(p)) => {
+                element = ast::Ident { name: p, span: source.span };
+                &element
+            }
+            _ => source,
         };
         let Some((lower, sensor_def)) = self.lower_sensor(source, sensor) else {
             return TExpr::error(span);

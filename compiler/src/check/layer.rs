@@ -164,6 +164,8 @@ pub struct LayerCx<'a> {
     pub binders: Vec<crate::check::arrays::Binding>,
     /// The element of an array being checked (`mate[3]`), for messages that depend on its index.
     pub current_element: Option<String>,
+    /// Reduction bodies unrolled so far in this layer (see `arrays::MAX_UNROLLED`).
+    pub unrolled: u64,
     /// The arrays of sensors of this layer: first element and length.
     pub arrays: BTreeMap<String, (SensorId, u32)>,
     pub place: Place,
@@ -203,6 +205,7 @@ impl<'a> LayerCx<'a> {
             scope: Vec::new(),
             binders: Vec::new(),
             current_element: None,
+            unrolled: 0,
             arrays: BTreeMap::new(),
             place: Place::Const(what),
             current_reads: Vec::new(),

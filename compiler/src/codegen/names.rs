@@ -68,9 +68,10 @@ pub fn camel(name: &str) -> String {
 }
 
 /// The field of the robot struct that holds a layer instance: `team.player.soccer` →
-/// `team__player__soccer` (double underscores cannot come from one `.nbh` name part).
+/// `team__player__soccer` (double underscores cannot come from one `.nbh` name part); an element
+/// of a part array, `leg.joint[3].servo`, is `leg__joint__3__servo`.
 pub fn instance_field(path: &str) -> Ident {
-    plain(&path.replace(['.', '/'], "__"))
+    plain(&path.replace(['.', '/', '['], "__").replace(']', ""))
 }
 
 #[cfg(test)]

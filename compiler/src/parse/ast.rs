@@ -179,6 +179,8 @@ pub struct Agent {
 #[derive(Clone, Debug)]
 pub struct Part {
     pub name: Ident,
+    /// `part joint[6]: ...`: one part per element (expanded by `expand.rs`).
+    pub array: Option<ArraySpec>,
     pub agent: Ident,
     pub args: Vec<NamedArg>,
     pub span: Span,
@@ -362,6 +364,8 @@ pub struct Sensor {
 #[derive(Clone, Debug)]
 pub struct Actuator {
     pub name: Ident,
+    /// `actuator angle[6]: ...`: one actuator per element (expanded by `expand.rs`).
+    pub array: Option<ArraySpec>,
     pub ty: TypeRef,
     pub default: Expr,
     pub tau: Option<Expr>,
@@ -400,6 +404,8 @@ pub enum BehaviorStmt {
 #[derive(Clone, Debug)]
 pub struct Target {
     pub actuator: Ident,
+    /// `angle[2] <- ...` or `angle[k in 0..6] <- ...` (expanded by `expand.rs`).
+    pub index: Option<ArraySpec>,
     pub value: Expr,
     pub tau: Option<Expr>,
     pub span: Span,

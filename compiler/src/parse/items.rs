@@ -355,9 +355,15 @@ impl Cx<'_> {
         let span = self.span(&p);
         let mut it = p.into_inner();
         let name = self.ident(it.next()?);
-        let agent = self.ident(it.next()?);
+        let mut next = it.next()?;
+        let mut array = None;
+        if next.as_rule() == Rule::array_spec {
+            array = self.array_spec(next);
+            next = it.next()?;
+        }
+        let agent = self.ident(next);
         let args = it.next().map(|a| self.named_args(a)).unwrap_or_default();
-        Some(Part { name, agent, args, span })
+        Some(Part { name, array, agent, args, span })
     }
 
     fn named_args(&self, p: Pair<'_, Rule>) -> Vec<NamedArg> {
@@ -457,7 +463,13 @@ impl Cx<'_> {
             Rule::actuator => {
                 let mut it = p.into_inner();
                 let name = self.ident(it.next()?);
-                let ty = self.type_ref(it.next()?.into_inner().next()?);
+                let mut next = it.next()?;
+                let mut array = None;
+                if next.as_rule() == Rule::array_spec {
+                    array = self.array_spec(next);
+                    next = it.next()?;
+                }
+                let ty = self.type_ref(next.into_inner().next()?);
                 let default = self.expr(it.next()?);
                 let mut tau = None;
                 let mut hold = None;
@@ -470,7 +482,7 @@ impl Cx<'_> {
                         _ => {}
                     }
                 }
-                Decl::Actuator(Actuator { name, ty, default, tau, hold, output, span })
+                Decl::Actuator(Actuator { name, array, ty, default, tau, hold, output, span })
             }
             Rule::component => {
                 let mut it = p.into_inner();
@@ -526,13 +538,17 @@ impl Cx<'_> {
                 Rule::let_stmt => body.extend(self.let_stmt(c).map(BehaviorStmt::Let)),
                 Rule::target => {
                     let s = self.span(&c);
-                    let mut it = c.into_inner();
-                    let (Some(actuator), Some(value)) = (it.next(), it.next()) else {
-                        continue;
+                    let mut it = c.into_inner().peekable();
+                    let Some(actuator) = it.next() else { continue };
+                    let index = match it.peek() {
+                        Some(i) if i.as_rule() == Rule::array_spec => it.next().and_then(|i| self.array_spec(i)),
+                        _ => None,
                     };
+                    let Some(value) = it.next() else { continue };
                     let tau = it.next().and_then(|t| t.into_inner().next()).map(|e| self.expr(e));
                     body.push(BehaviorStmt::Target(Target {
                         actuator: self.ident(actuator),
+                        index,
                         value: self.expr(value),
                         tau,
                         span: s,
