@@ -143,7 +143,17 @@ impl Ir {
                 && fi.parent == ti.parent
                 && to.layer as usize + 1 == ti.layers.len()
                 && from.period_ticks == to.period_ticks;
-            if !above && !sibling {
+            // A mirror passed on through mirrors between: from a layer higher up (an ancestor's, or
+            // a sibling's of an ancestor) whose period is a multiple of the reader's.
+            let mut ancestor = Some(to.instance);
+            let mut passed = false;
+            while let Some(a) = ancestor {
+                let ai = &self.instances[a.index()];
+                passed |= a == from.instance || (fi.parent.is_some() && fi.parent == ai.parent);
+                ancestor = ai.parent;
+            }
+            let passed = passed && from.period_ticks % to.period_ticks.max(1) == 0;
+            if !above && !sibling && !passed {
                 return Err(format!(
                     "mirror source {} is neither the layer above {} nor a sibling's layer of the same period",
                     from.path, to.path

@@ -31,9 +31,11 @@ pub fn lower(hir: &Hir, program: &ProgramDef) -> Result<Ir, String> {
     let root = ir.root;
     sense_order(&mut ir, root);
     act_order(hir, &mut ir, root)?;
+    let mut passes = Vec::new();
     for layer in 0..ir.layers.len() {
-        links(hir, &mut ir, LayerInstId(layer as u32))?;
+        links(hir, &mut ir, LayerInstId(layer as u32), &mut passes)?;
     }
+    resolve_passes(&mut ir, passes)?;
     if cfg!(debug_assertions) {
         ir.validate(hir)?;
     }
@@ -162,7 +164,32 @@ fn act_order(hir: &Hir, ir: &mut Ir, root: InstanceId) -> Result<(), String> {
     Ok(())
 }
 
-fn links(hir: &Hir, ir: &mut Ir, lid: LayerInstId) -> Result<(), String> {
+/// A mirror bound to a mirror of the layer above: (layer, its mirror, the layer above, the
+/// mirror there it passes on).
+type Pass = (LayerInstId, SensorId, LayerInstId, SensorId);
+
+/// Links each mirror of a mirror to the actuator at the end of its chain. Exact: whenever the
+/// actuator changes (its layer is due), every layer between is due too (periods are multiples
+/// going up, siblings share a period) and acts before the layer that reads the value, so the
+/// mirror in the middle always holds the actuator's newest value when it is passed on.
+fn resolve_passes(ir: &mut Ir, mut passes: Vec<Pass>) -> Result<(), String> {
+    while !passes.is_empty() {
+        let before = passes.len();
+        passes.retain(|&(to, sensor, via, via_sensor)| {
+            let Some(source) = ir.mirrors.iter().find(|m| m.to == via && m.sensor == via_sensor).copied() else {
+                return true;
+            };
+            ir.mirrors.push(MirrorLink { from: source.from, actuator: source.actuator, to, sensor });
+            false
+        });
+        if passes.len() == before {
+            return Err("a mirror passed on from a mirror without a source".into());
+        }
+    }
+    Ok(())
+}
+
+fn links(hir: &Hir, ir: &mut Ir, lid: LayerInstId, passes: &mut Vec<Pass>) -> Result<(), String> {
     let l = ir.layers[lid.index()].clone();
     let inst = ir.instances[l.instance.index()].clone();
     let agent = &hir.agents[inst.agent.index()];
@@ -213,11 +240,16 @@ fn links(hir: &Hir, ir: &mut Ir, lid: LayerInstId) -> Result<(), String> {
                     }
                 };
                 let above_def = ir.layer_def(hir, above);
-                let actuator = above_def
-                    .actuators
-                    .iter()
-                    .position(|a| a.name == name)
-                    .ok_or_else(|| format!("no actuator `{name}` to mirror"))?;
+                let Some(actuator) = above_def.actuators.iter().position(|a| a.name == name) else {
+                    // A mirror of a mirror: resolved to its source once every link is known.
+                    let pass = above_def
+                        .sensors
+                        .iter()
+                        .position(|s| s.name == name && matches!(s.kind, SensorKind::Mirror { .. }))
+                        .ok_or_else(|| format!("no actuator `{name}` to mirror"))?;
+                    passes.push((lid, SensorId(si as u32), above, SensorId(pass as u32)));
+                    continue;
+                };
                 ir.mirrors.push(MirrorLink {
                     from: above,
                     actuator: ActuatorId(actuator as u32),

@@ -2,7 +2,9 @@
 //!
 //! The programs are `compiler/tests/codegen/*.nbh`, compiled by `nbh-behaviors`' build script.
 
-use nbh_behaviors::codegen_cases::{blending, inhibition, master_slave, part_arrays, rates, reductions, timers};
+use nbh_behaviors::codegen_cases::{
+    blending, inhibition, master_slave, part_arrays, pass_through, rates, reductions, timers,
+};
 use nbh_runtime::program::Program;
 
 fn close(a: f64, b: f64) -> bool {
@@ -295,4 +297,23 @@ fn part_and_actuator_arrays_are_ordinary_instances_per_element() {
         assert!(close(out.goal[k], 0.25 * (0.1 * k as f64 + 2.5) + 0.001 * k as f64), "goal[{k}] = {}", out.goal[k]);
     }
     assert_eq!(out.hot_count, 1);
+}
+
+#[test]
+fn a_mirror_passed_on_reaches_two_levels_down_in_the_same_tick() {
+    let mut robot = pass_through::pass_through::Robot::new();
+    let mut out = pass_through::pass_through::Outputs::default();
+    // The team (48 ms) decides at ticks 0 and 4; the joint (12 ms) follows the team's actuator
+    // through the player's mirror, in the same tick, and holds it in between.
+    let commands = [0.5, 0.7, 0.9, 1.1, 1.3, 1.5];
+    let mut direct = Vec::new();
+    let mut relayed = Vec::new();
+    for c in commands {
+        robot.step(&pass_through::pass_through::Inputs { command: c }, &mut out, None);
+        direct.push(out.direct);
+        relayed.push(out.relayed);
+    }
+    assert_eq!(direct, [0.5, 0.5, 0.5, 0.5, 1.3, 1.3]);
+    // The relay gives the same values here (τ = 1, α = 1 from 0: a + (g − a) = g for these).
+    assert_eq!(relayed, direct);
 }

@@ -565,6 +565,25 @@ pub fn mirror(
         }
         // Its declaration failed to parse (reported).
         None if ast::declares(above_broken, &["actuator"], &source.name) => {}
+        // A mirror of the layer above: the value passes through it unchanged (language.md §9.3).
+        None if let Some(pass) =
+            above.sensors.iter().find(|s| s.name == source.name && matches!(s.kind, SensorKind::Mirror { .. })) =>
+        {
+            let mty = m_ty(env, m);
+            if pass.ty != mty && pass.ty != Ty::Error && mty != Ty::Error {
+                let (pn, mn) = (env.hir.type_name(pass.ty), env.hir.type_name(mty));
+                diags.push(
+                    Diagnostic::error(
+                        Code::TypeMismatch,
+                        format!("mirror `{}` is `{mn}` but mirror `{full}` it passes on is `{pn}`", m.name.name),
+                        m.ty.span,
+                        format!("declared `{mn}`"),
+                    )
+                    .with_label(pass.span, format!("mirror of type `{pn}`"))
+                    .with_help(format!("declare the mirror as `{pn}`")),
+                );
+            }
+        }
         None => {
             if let Some((agent, layer, span)) = elsewhere() {
                 diags.push(

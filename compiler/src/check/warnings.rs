@@ -96,6 +96,45 @@ pub fn unused_sensors(diags: &mut Diagnostics, agents: &[Option<AgentDef>], uses
             }
         }
     }
+    // A mirror that a mirror below passes on (language.md §9.3) is read by that one.
+    for (ai, agent) in agents.iter().enumerate() {
+        let Some(agent) = agent else { continue };
+        let mut mark = |target: usize, layer: usize, name: &str| {
+            let Some(Some(def)) = agents.get(target) else { return };
+            let Some(l) = def.layers.get(layer) else { return };
+            let Some(si) = l.sensors.iter().position(|s| s.name == name && matches!(s.kind, SensorKind::Mirror { .. }))
+            else {
+                return;
+            };
+            if let Some(flag) = used.get_mut(target).and_then(|a| a.get_mut(layer)).and_then(|l| l.get_mut(si)) {
+                *flag = true;
+            }
+        };
+        for (li, layer) in agent.layers.iter().enumerate() {
+            for s in &layer.sensors {
+                if let SensorKind::Mirror { actuator: Some(a) } = &s.kind
+                    && li + 1 < agent.layers.len()
+                {
+                    mark(ai, li + 1, a);
+                }
+            }
+        }
+        for part in &agent.parts {
+            let Some(Some(child)) = agents.get(part.agent.index()) else { continue };
+            for (_, source) in &part.bindings {
+                if let BindingSource::Parent(a) = source {
+                    mark(ai, 0, a);
+                }
+            }
+            if let Some(top) = child.layers.last() {
+                for s in &top.sensors {
+                    if let SensorKind::Mirror { actuator: Some(a) } = &s.kind {
+                        mark(ai, 0, a);
+                    }
+                }
+            }
+        }
+    }
     for (ai, agent) in agents.iter().enumerate() {
         let (Some(agent), Some(use_)) = (agent, &uses[ai]) else {
             continue;
