@@ -89,8 +89,8 @@ const OPS: &[(&str, Op)] = &[
 
 fn array_spec(decl: &ast::Decl) -> Option<(&ast::Ident, &ast::ArraySpec)> {
     match decl {
-        ast::Decl::Input(i) => i.array.as_ref().map(|a| (&i.name, a)),
-        ast::Decl::Sensor(s) => s.array.as_ref().map(|a| (&s.name, a)),
+        ast::Decl::Input(i) => i.array.as_deref().map(|a| (&i.name, a)),
+        ast::Decl::Sensor(s) => s.array.as_deref().map(|a| (&s.name, a)),
         _ => None,
     }
 }
@@ -258,7 +258,7 @@ impl<'a> LayerCx<'a> {
     /// A read of sensor `sid` where an expression names it.
     pub fn sensor_read(&mut self, sid: SensorId, span: Span) -> TExpr {
         if self.place.is_constant() {
-            let name = self.sensors[sid.index()].name.clone();
+            let name = self.sensors[sid.index()].name().to_string();
             return self.not_constant(&format!("sensor `{name}`"), span);
         }
         let ty = self.sensor_type(sid);
@@ -268,7 +268,7 @@ impl<'a> LayerCx<'a> {
 
     /// Runs `f` with the binder of sensor `sid`'s element in scope (nothing for a plain sensor).
     pub fn with_element<T>(&mut self, sid: SensorId, f: impl FnOnce(&mut Self) -> T) -> T {
-        let Some(element) = self.sensors[sid.index()].element.clone() else {
+        let Some((name, element)) = self.sensors[sid.index()].element.as_deref().cloned() else {
             let outer = self.current_element.take();
             let r = f(self);
             self.current_element = outer;
@@ -282,7 +282,6 @@ impl<'a> LayerCx<'a> {
             },
         };
         self.binders.push(Binding { name: element.binder, value, scope_len: self.scope.len() });
-        let name = self.sensors[sid.index()].name.clone();
         let outer = self.current_element.replace(name);
         let r = f(self);
         self.current_element = outer;
@@ -481,7 +480,6 @@ impl<'a> LayerCx<'a> {
             None => elements.clone(),
         };
         for (value, k) in checks {
-            let value = value.clone();
             self.binders.push(Binding { name: r.binder.name.clone(), value, scope_len: self.scope.len() });
             let filter = r.filter.as_ref().map(|f| self.condition(f, "the `where` of a reduction"));
             let body = self.expr(&r.body);

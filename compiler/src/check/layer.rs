@@ -128,10 +128,9 @@ impl<'a> SensorDecl<'a> {
 
 pub struct SensorSlot<'a> {
     pub decl: SensorDecl<'a>,
-    /// The sensor's name: the declared one, or `w[2]` for an element of an array.
-    pub name: String,
-    /// For an element of an array: what its binder stands for.
-    pub element: Option<crate::check::arrays::Element>,
+    /// For an element of an array: its name (`w[2]`) and what its binder stands for. Boxed:
+    /// most sensors are no elements, and a layer may have thousands.
+    pub element: Option<Box<(String, crate::check::arrays::Element)>>,
     pub ty: Option<Ty>,
     pub visit: Visit,
     pub value: Option<TExpr>,
@@ -143,6 +142,16 @@ pub struct SensorSlot<'a> {
     pub read: bool,
     pub prev_depth: u32,
     pub prev_uses: Vec<Span>,
+}
+
+impl SensorSlot<'_> {
+    /// The sensor's name: the declared one, or `w[2]` for an element of an array.
+    pub fn name(&self) -> &str {
+        match &self.element {
+            Some(e) => &e.0,
+            None => &self.decl.name().name,
+        }
+    }
 }
 
 pub struct LayerCx<'a> {
@@ -471,10 +480,10 @@ impl<'a> LayerCx<'a> {
 
     fn add_sensor(&mut self, decl: SensorDecl<'a>, name: String, element: Option<crate::check::arrays::Element>) {
         let id = SensorId(self.sensors.len() as u32);
-        self.sensor_names.insert(name.clone(), id);
+        let element = element.map(|e| Box::new((name.clone(), e)));
+        self.sensor_names.insert(name, id);
         self.sensors.push(SensorSlot {
             decl,
-            name,
             element,
             ty: None,
             visit: Visit::Pending,

@@ -24,7 +24,7 @@ pub fn finish(cx: &mut LayerCx<'_>, layer: &ast::Layer) -> (Vec<SensorDef>, Vec<
             reads
         })
         .collect();
-    let name = |cx: &LayerCx<'_>, i: usize| cx.sensors[i].name.clone();
+    let name = |cx: &LayerCx<'_>, i: usize| cx.sensors[i].name().to_string();
     let mut in_cycle = vec![false; n];
     for component in strongly_connected(&adjacency) {
         let start = component[0];
@@ -134,7 +134,7 @@ pub fn finish(cx: &mut LayerCx<'_>, layer: &ast::Layer) -> (Vec<SensorDef>, Vec<
         .map(|i| {
             let slot = &mut cx.sensors[i];
             let ty = slot.ty.unwrap_or(Ty::Error);
-            let name = slot.name.clone();
+            let name = slot.name().to_string();
             let (span, kind) = match slot.decl {
                 SensorDecl::Input(x) => {
                     let (port, index) = slot.port.take().unwrap_or((PortId(u32::MAX), None));

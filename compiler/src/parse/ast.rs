@@ -180,7 +180,7 @@ pub struct Agent {
 pub struct Part {
     pub name: Ident,
     /// `part joint[6]: ...`: one part per element (expanded by `expand.rs`).
-    pub array: Option<ArraySpec>,
+    pub array: Option<Box<ArraySpec>>,
     pub agent: Ident,
     pub args: Vec<NamedArg>,
     pub span: Span,
@@ -322,7 +322,7 @@ pub struct Reduce {
 #[derive(Clone, Debug)]
 pub struct Input {
     pub name: Ident,
-    pub array: Option<ArraySpec>,
+    pub array: Option<Box<ArraySpec>>,
     pub ty: Option<TypeRef>,
     pub port: PortRef,
     /// Value of `prev(name)` before the first step.
@@ -354,7 +354,7 @@ pub struct Mirror {
 #[derive(Clone, Debug)]
 pub struct Sensor {
     pub name: Ident,
-    pub array: Option<ArraySpec>,
+    pub array: Option<Box<ArraySpec>>,
     pub ty: Option<TypeRef>,
     pub value: Expr,
     pub init: Option<Expr>,
@@ -365,7 +365,7 @@ pub struct Sensor {
 pub struct Actuator {
     pub name: Ident,
     /// `actuator angle[6]: ...`: one actuator per element (expanded by `expand.rs`).
-    pub array: Option<ArraySpec>,
+    pub array: Option<Box<ArraySpec>>,
     pub ty: TypeRef,
     pub default: Expr,
     pub tau: Option<Expr>,
@@ -405,7 +405,7 @@ pub enum BehaviorStmt {
 pub struct Target {
     pub actuator: Ident,
     /// `angle[2] <- ...` or `angle[k in 0..6] <- ...` (expanded by `expand.rs`).
-    pub index: Option<ArraySpec>,
+    pub index: Option<Box<ArraySpec>>,
     pub value: Expr,
     pub tau: Option<Expr>,
     pub span: Span,

@@ -504,7 +504,7 @@ impl Cx<'_> {
     }
 
     /// `[4]`, `[m in mates]`, `[k in 1..3]`.
-    fn array_spec(&self, p: Pair<'_, Rule>) -> Option<ArraySpec> {
+    fn array_spec(&self, p: Pair<'_, Rule>) -> Option<Box<ArraySpec>> {
         let span = self.span(&p);
         let inner = p.into_inner().next()?;
         match inner.as_rule() {
@@ -513,9 +513,9 @@ impl Cx<'_> {
                 let binder = self.ident(it.next()?);
                 let _in = it.next()?;
                 let domain = self.domain(it.next()?)?;
-                Some(ArraySpec { binder: Some(binder), domain, span })
+                Some(Box::new(ArraySpec { binder: Some(binder), domain, span }))
             }
-            _ => Some(ArraySpec { binder: None, domain: Domain::Count(self.expr(inner)), span }),
+            _ => Some(Box::new(ArraySpec { binder: None, domain: Domain::Count(self.expr(inner)), span })),
         }
     }
 
