@@ -24,8 +24,9 @@ pub fn ident(name: &str) -> Ident {
     }
 }
 
-/// `prefix_name`, which is never a keyword.
+/// `prefix_name`, which is never a keyword; an element of an array, `w[2]`, is `prefix_w__2`.
 pub fn prefixed(prefix: &str, name: &str) -> Ident {
+    let name = name.replace('[', "__").replace(']', "");
     Ident::new(&format!("{prefix}_{name}"), Span::call_site())
 }
 
@@ -67,9 +68,10 @@ pub fn camel(name: &str) -> String {
 }
 
 /// The field of the robot struct that holds a layer instance: `team.player.soccer` →
-/// `team__player__soccer` (double underscores cannot come from one `.nbh` name part).
+/// `team__player__soccer` (double underscores cannot come from one `.nbh` name part); an element
+/// of a part array, `leg.joint[3].servo`, is `leg__joint__3__servo`.
 pub fn instance_field(path: &str) -> Ident {
-    plain(&path.replace(['.', '/'], "__"))
+    plain(&path.replace(['.', '/', '['], "__").replace(']', ""))
 }
 
 #[cfg(test)]
@@ -84,5 +86,6 @@ mod tests {
         assert_eq!(snake("KidSize"), "kid_size");
         assert_eq!(snake("Match"), "match_");
         assert_eq!(camel("left_leg"), "LeftLeg");
+        assert_eq!(prefixed("s", "w[12]").to_string(), "s_w__12");
     }
 }

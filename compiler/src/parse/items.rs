@@ -355,9 +355,15 @@ impl Cx<'_> {
         let span = self.span(&p);
         let mut it = p.into_inner();
         let name = self.ident(it.next()?);
-        let agent = self.ident(it.next()?);
+        let mut next = it.next()?;
+        let mut array = None;
+        if next.as_rule() == Rule::array_spec {
+            array = self.array_spec(next);
+            next = it.next()?;
+        }
+        let agent = self.ident(next);
         let args = it.next().map(|a| self.named_args(a)).unwrap_or_default();
-        Some(Part { name, agent, args, span })
+        Some(Part { name, array, agent, args, span })
     }
 
     fn named_args(&self, p: Pair<'_, Rule>) -> Vec<NamedArg> {
@@ -405,16 +411,18 @@ impl Cx<'_> {
                 let mut ty = None;
                 let mut port = None;
                 let mut init = None;
+                let mut array = None;
                 for c in p.into_inner() {
                     match c.as_rule() {
                         Rule::ident => name = Some(self.ident(c)),
+                        Rule::array_spec => array = self.array_spec(c),
                         Rule::type_annot => ty = c.into_inner().next().map(|t| self.type_ref(t)),
                         Rule::port_ref => port = self.port_ref(c),
                         Rule::init_clause => init = c.into_inner().next().map(|e| self.expr(e)),
                         _ => {}
                     }
                 }
-                Decl::Input(Input { name: name?, ty, port: port?, init, span })
+                Decl::Input(Input { name: name?, array, ty, port: port?, init, span })
             }
             Rule::mirror => {
                 let mut it = p.into_inner();
@@ -439,21 +447,29 @@ impl Cx<'_> {
                 let mut ty = None;
                 let mut value = None;
                 let mut init = None;
+                let mut array = None;
                 for c in p.into_inner() {
                     match c.as_rule() {
                         Rule::ident => name = Some(self.ident(c)),
+                        Rule::array_spec => array = self.array_spec(c),
                         Rule::type_annot => ty = c.into_inner().next().map(|t| self.type_ref(t)),
                         Rule::expr => value = Some(self.expr(c)),
                         Rule::init_clause => init = c.into_inner().next().map(|e| self.expr(e)),
                         _ => {}
                     }
                 }
-                Decl::Sensor(Sensor { name: name?, ty, value: value?, init, span })
+                Decl::Sensor(Sensor { name: name?, array, ty, value: value?, init, span })
             }
             Rule::actuator => {
                 let mut it = p.into_inner();
                 let name = self.ident(it.next()?);
-                let ty = self.type_ref(it.next()?.into_inner().next()?);
+                let mut next = it.next()?;
+                let mut array = None;
+                if next.as_rule() == Rule::array_spec {
+                    array = self.array_spec(next);
+                    next = it.next()?;
+                }
+                let ty = self.type_ref(next.into_inner().next()?);
                 let default = self.expr(it.next()?);
                 let mut tau = None;
                 let mut hold = None;
@@ -466,7 +482,7 @@ impl Cx<'_> {
                         _ => {}
                     }
                 }
-                Decl::Actuator(Actuator { name, ty, default, tau, hold, output, span })
+                Decl::Actuator(Actuator { name, array, ty, default, tau, hold, output, span })
             }
             Rule::component => {
                 let mut it = p.into_inner();
@@ -485,6 +501,22 @@ impl Cx<'_> {
             Rule::priority => Decl::Priority(Priority { chain: p.into_inner().map(|i| self.ident(i)).collect(), span }),
             _ => return None,
         })
+    }
+
+    /// `[4]`, `[m in mates]`, `[k in 1..3]`.
+    fn array_spec(&self, p: Pair<'_, Rule>) -> Option<Box<ArraySpec>> {
+        let span = self.span(&p);
+        let inner = p.into_inner().next()?;
+        match inner.as_rule() {
+            Rule::array_binder => {
+                let mut it = inner.into_inner();
+                let binder = self.ident(it.next()?);
+                let _in = it.next()?;
+                let domain = self.domain(it.next()?)?;
+                Some(Box::new(ArraySpec { binder: Some(binder), domain, span }))
+            }
+            _ => Some(Box::new(ArraySpec { binder: None, domain: Domain::Count(self.expr(inner)), span })),
+        }
     }
 
     fn behavior(&self, p: Pair<'_, Rule>) -> Option<Behavior> {
@@ -506,13 +538,17 @@ impl Cx<'_> {
                 Rule::let_stmt => body.extend(self.let_stmt(c).map(BehaviorStmt::Let)),
                 Rule::target => {
                     let s = self.span(&c);
-                    let mut it = c.into_inner();
-                    let (Some(actuator), Some(value)) = (it.next(), it.next()) else {
-                        continue;
+                    let mut it = c.into_inner().peekable();
+                    let Some(actuator) = it.next() else { continue };
+                    let index = match it.peek() {
+                        Some(i) if i.as_rule() == Rule::array_spec => it.next().and_then(|i| self.array_spec(i)),
+                        _ => None,
                     };
+                    let Some(value) = it.next() else { continue };
                     let tau = it.next().and_then(|t| t.into_inner().next()).map(|e| self.expr(e));
                     body.push(BehaviorStmt::Target(Target {
                         actuator: self.ident(actuator),
+                        index,
                         value: self.expr(value),
                         tau,
                         span: s,
