@@ -118,7 +118,9 @@ pub fn observations(percepts: &Percepts, field: &Field, own: End, out: &mut Obse
         push(mark, p);
     }
     let (corners, landmark_poles) = pole_identities(field);
-    for (id, &p) in corners.iter().zip(&percepts.corner_poles).chain(landmark_poles.iter().zip(&percepts.landmark_poles)) {
+    for (id, &p) in
+        corners.iter().zip(&percepts.corner_poles).chain(landmark_poles.iter().zip(&percepts.landmark_poles))
+    {
         if let Some(id) = *id {
             push(id, p);
         }
@@ -274,7 +276,10 @@ mod tests {
         let map = Map::new(landmarks.as_slice()).unwrap();
         let blue = goal_colour(&hl, End::PositiveX);
         assert_eq!(map.position(Landmark::Post(blue, PostSide::Left)), Some(Vec2::new(4.5, -1.35)));
-        assert_eq!(map.position(Landmark::Pole { outer: goal_colour(&hl, End::NegativeX), index: 1 }), Some(Vec2::new(-4.5, 3.0)));
+        assert_eq!(
+            map.position(Landmark::Pole { outer: goal_colour(&hl, End::NegativeX), index: 1 }),
+            Some(Vec2::new(-4.5, 3.0))
+        );
     }
 
     #[test]
