@@ -32,8 +32,10 @@ row "tournament --home nimbro --away chaser --games $games" tournament --home ni
 row "tournament --home nimbro --away osaka --games $games" tournament --home nimbro --away osaka --games "$games"
 row "tournament --home osaka --away chaser --games $games" tournament --home osaka --away chaser --games "$games"
 row "tournament --home nimbro --away nimbro --games $games" tournament --home nimbro --away nimbro --games "$games"
-# The team level's worth: nimbro against osaka with and without it, on the same seeds.
-row "tournament --home nimbro --away osaka --paired nimbro:solo --games $games" tournament --home nimbro --away osaka --paired nimbro:solo --games "$games"
+# The team level's worth: nimbro against osaka with it and with it switched off (`+solo`, the
+# program's own variant), on the same seeds. `TEAM:mute` (its team messages never arrive) is the
+# tournament's other variant.
+row "tournament --home nimbro --away osaka --paired nimbro+solo --games $games" tournament --home nimbro --away osaka --paired nimbro+solo --games "$games"
 for seed in 1 1000 5000; do
     row "penalty --home nimbro --away osaka --kicks $kicks --seed $seed" penalty --home nimbro --away osaka --kicks "$kicks" --seed "$seed"
 done

@@ -9,7 +9,7 @@
 //! prints the text one run would have printed.
 //!
 //! Measurement: `--config FILE` plays with a simulator config; a team argument may name a
-//! variant, `TEAM:solo` (the team without its team level: its robots' team messages never
+//! variant, `TEAM:mute` (the team's robots' team messages never
 //! arrive, so each decides alone, `MatchOptions::solo`); `--paired TEAM_B` plays TEAM_B against
 //! the same `--away` on the same seeds and sides and reports the difference per seed of the goal
 //! difference, its mean and 95 % CI. The report adds per-goal statistics (shot distance, goals
@@ -93,13 +93,13 @@ struct PlayArgs {
     /// Simulator configuration (TOML, every key optional; see docs/sim.md).
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
-    /// Also play this team (or variant, e.g. `nimbro:solo`) against the same `--away` on the same
+    /// Also play this team (or variant, e.g. `nimbro:mute`) against the same `--away` on the same
     /// seeds and sides, and report the difference per seed of the goal difference (paired).
     #[arg(long, value_name = "TEAM")]
     paired: Option<String>,
 }
 
-/// A team argument with its variant: `TEAM` or `TEAM:solo` (`solo`: the team level's messages
+/// A team argument with its variant: `TEAM` or `TEAM:mute` (`solo`: the team's messages
 /// never arrive, so each robot decides alone).
 #[derive(Clone, Copy)]
 struct Entry {
@@ -109,16 +109,16 @@ struct Entry {
 
 impl Entry {
     fn parse(arg: &str, side: &str) -> Result<Entry, ExitCode> {
-        let (base, solo) = match arg.strip_suffix(":solo") {
+        let (base, solo) = match arg.strip_suffix(":mute") {
             Some(base) if !base.is_empty() => (base, true),
             _ => (arg, false),
         };
         Ok(Entry { team: nbh_app::cli::team(base, side)?, solo })
     }
 
-    /// The name the report shows: the team's, with `:solo` for that variant.
+    /// The name the report shows: the team's, with `:mute` for that variant.
     fn label(&self) -> String {
-        format!("{}{}", self.team.name(), if self.solo { ":solo" } else { "" })
+        format!("{}{}", self.team.name(), if self.solo { ":mute" } else { "" })
     }
 }
 
