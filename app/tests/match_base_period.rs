@@ -29,7 +29,6 @@ fn a_match_with_another_step_than_12_ms_is_refused() {
     let mut config = SimConfig::kid_size();
     config.dt = 0.01;
     config.validate().unwrap(); // a valid simulator step, just not the programs'
-    let team = |name: &str| TeamName::parse(name).expect("a shipped team");
     for (home, away, named) in [(team("nimbro"), team("chaser"), "nimbro"), (team("osaka"), team("nimbro"), "osaka")] {
         let e = play(&config, home, away, &options()).err().expect("refused");
         assert!(e.contains("`dt` = 0.01 s") && e.contains(&format!("team `{named}`")), "{e}");

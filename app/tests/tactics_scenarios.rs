@@ -79,6 +79,6 @@ fn the_lineup_of_field_players_has_no_goalkeeper_and_variants_are_checked() {
     assert_eq!(team.name(), "nimbro+solo+field");
     assert!(team.config().solo && team.config().lineup == nbh_runtime::robot::Lineup::Field);
     assert!(TeamName::parse("nimbro").expect("nimbro") != team);
-    let err = TeamName::parse("nimbro+fast").err().expect("an unknown variant is refused");
+    let err = TeamName::parse("nimbro+fast").expect_err("an unknown variant is refused");
     assert!(err.contains("unknown variant `+fast`") && err.contains("`+solo`"), "{err}");
 }

@@ -416,7 +416,7 @@ mod tests {
 
     use nbh_runtime::ports::{PortDirection, PortSchema};
     use nbh_runtime::program::Program;
-    use nbh_runtime::robot::{Inputs, KickLeg, Outputs, Role};
+    use nbh_runtime::robot::{Inputs, KickLeg, Lineup, Outputs, Role};
     use nbh_runtime::trace::{TraceRecorder, TraceSchema};
     use nbh_runtime::{Vec2, Vec3};
     use nbh_sim::{Percepts, SimConfig, SimNetwork, World};
@@ -459,8 +459,12 @@ mod tests {
         port("localization", PortDirection::In, None),
         port("walk", PortDirection::Out, Some(1)),
     ];
-    static TELLING: [PortSchema; 2] =
-        [port("ball", PortDirection::In, Some(2)), port("tell_ball", PortDirection::Out, Some(4))];
+    static TELLING: [PortSchema; 4] = [
+        port("ball", PortDirection::In, Some(2)),
+        port("field", PortDirection::In, Some(4)),
+        port("config", PortDirection::In, Some(4)),
+        port("tell_ball", PortDirection::Out, Some(4)),
+    ];
 
     impl Program for Recorder {
         type Inputs = Inputs;
@@ -484,9 +488,10 @@ mod tests {
         }
     }
 
-    /// A `Recorder` whose ports say it talks to its team.
+    /// A `Recorder` whose ports say it talks to its team (and read the field and the variant,
+    /// kept as it saw them last).
     #[derive(Default)]
-    struct Talker(Recorder);
+    struct Talker(Recorder, Arc<Mutex<(FieldInfo, TeamConfig)>>);
 
     impl Program for Talker {
         type Inputs = Inputs;
@@ -496,7 +501,10 @@ mod tests {
 
         fn step(&mut self, inputs: &Inputs, outputs: &mut Outputs, trace: Option<&mut TraceRecorder>) {
             Program::step(&mut self.0, inputs, outputs, trace);
+            *self.1.lock().expect("seen") = (inputs.field, inputs.config);
             outputs.tell_ball = Vec2::new(1.0, 2.0);
+            outputs.tell_claim = true;
+            outputs.tell_utility = -1.5;
         }
         fn tick(&self) -> u64 {
             self.0.tick
@@ -577,8 +585,14 @@ mod tests {
         bench.run(&mut quiet, 16);
         assert_eq!(bench.network.stats().queued, 0);
         let mut bench = Bench::new();
-        let mut talker = bench.brain(Box::new(Talker::default()));
+        let talker = Talker::default();
+        let seen = Arc::clone(&talker.1);
+        let mut talker = bench.brain(Box::new(talker)).configured(TeamConfig { solo: true, lineup: Lineup::Field });
         bench.run(&mut talker, 16);
+        // The field's size from the world, the variant from the team's name.
+        let (field, config) = *seen.lock().expect("seen");
+        assert_eq!((field.half_length, field.half_width, field.goal_half_width), (3.0, 2.0, 0.75));
+        assert_eq!(config, TeamConfig { solo: true, lineup: Lineup::Field });
         // Robot 0 sends on ticks 0 and 8 to its one teammate.
         assert_eq!(bench.network.stats().queued, 2);
         let mut mates = MateTable::default();
@@ -591,6 +605,8 @@ mod tests {
         mates.fill(2, 100, 0.012, &mut got);
         assert!(got[0].valid && !got[1].valid);
         assert_eq!((got[0].number, got[0].role, got[0].ball), (1, Role::Goalie, Vec2::new(1.0, 2.0)));
+        // The ball-control claim and its utility travel in the message.
+        assert_eq!((got[0].claim, got[0].utility), (true, -1.5));
     }
 
     #[test]

@@ -84,6 +84,9 @@ fn merged_ticks<T: TraceTable + ?Sized, E>(
     merged_rows(table, vec![0; to.len()], &to, f)
 }
 
+/// A layer's next row in [`merged_rows`]: its index, tick and values.
+type NextRow<'a> = (usize, (u64, &'a [f64]));
+
 /// [`merged_ticks`] over rows `from[l]..to[l]` of each layer `l`.
 fn merged_rows<T: TraceTable + ?Sized, E>(
     table: &T,
@@ -94,7 +97,7 @@ fn merged_rows<T: TraceTable + ?Sized, E>(
     let layers = from.len();
     // Each layer's next row (its index, tick and values), read once: one `row_at` per row.
     let next_row = |l: usize, at: usize| (at < to[l]).then(|| (at, table.row_at(l, at)));
-    let mut next: Vec<Option<(usize, (u64, &[f64]))>> = (0..layers).map(|l| next_row(l, from[l])).collect();
+    let mut next: Vec<Option<NextRow<'_>>> = (0..layers).map(|l| next_row(l, from[l])).collect();
     let mut rows: Vec<RowRef<'_>> = vec![None; layers];
     loop {
         let Some(tick) = next.iter().flatten().map(|(_, (t, _))| *t).min() else { return Ok(()) };
