@@ -154,33 +154,24 @@ fn monitor_marks_the_edges_in_effect(browser: &str) {
     let layout = TraceLayout::from_schema((team.new)().schema()).under("home1");
     let mut recorder = TraceRecorder::with_layout(layout.clone(), 4).unwrap();
     let soccer = layout.layers.iter().position(|l| l.path == "home1/team/player/soccer").expect("soccer");
-    // Wait, GetUp, Goalkeeping, Dribble, KickBall, AvoidObstacle, PositionBehindBall, WalkToBall,
-    // SearchBall, GazeControl: `priority` over the first nine, SearchBall and Wait inhibit
-    // GazeControl.
-    let desired = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.7];
+    // The soccer layer's chain (`priority` from Ready and Wait down to SearchBall; SearchBall and
+    // Wait inhibit GazeControl): GetUp, WalkToBall and GazeControl want to act, nobody else.
+    let desired = |behavior: &str| match behavior {
+        "GetUp" => 1.0,
+        "WalkToBall" => 0.5,
+        "GazeControl" => 0.7,
+        _ => 0.0,
+    };
     for (l, layer) in layout.layers.iter().enumerate() {
         let row = recorder.row(l, 0);
         for (value, column) in row.iter_mut().zip(&layer.columns) {
             *value = match column.name.strip_prefix("desired.") {
-                Some(name) if l == soccer => {
-                    let order = [
-                        "Wait",
-                        "GetUp",
-                        "Goalkeeping",
-                        "Dribble",
-                        "KickBall",
-                        "AvoidObstacle",
-                        "PositionBehindBall",
-                        "WalkToBall",
-                        "SearchBall",
-                        "GazeControl",
-                    ];
-                    desired[order.iter().position(|b| *b == name).expect("a known behavior")]
-                }
+                Some(name) if l == soccer => desired(name),
                 _ => 0.0,
             };
         }
     }
+    assert!(layout.layers[soccer].columns.iter().any(|c| c.name == "desired.WalkToBall"), "nimbro's soccer layer");
     let world = TraceLayout {
         program: "world".into(),
         base_period_us: 12_000,
