@@ -16,6 +16,7 @@ fn exact() -> SimConfig {
     let cam = &mut c.camera;
     (cam.noise_base, cam.noise_per_m, cam.bearing_noise, cam.miss_base, cam.miss_per_m, cam.velocity_noise) =
         (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    (cam.elevation_noise, cam.false_ball, cam.false_obstacle) = (0.0, 0.0, 0.0);
     c
 }
 
