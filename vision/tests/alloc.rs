@@ -9,9 +9,9 @@ use nalgebra::Vector2;
 use nbh_vision::camera::{Attitude, Camera, Lens, MOUNTS};
 use nbh_vision::colour::Calibration;
 use nbh_vision::detect::Marker;
+use nbh_vision::frame::Frame;
 use nbh_vision::frame::{HEIGHT, WIDTH};
 use nbh_vision::pipeline::Pipeline;
-use nbh_vision::frame::Frame;
 use nbh_vision::render::{Effects, Renderer, SceneBall};
 use nbh_vision::synth::{Noise, Pose, Scene, SceneRobot, paper_scene, render_clean, robot};
 

@@ -355,8 +355,10 @@ mod tests {
             let previous = i.checked_sub(1).map(|p| starts[p]);
             scan.add_record(record, s, previous, 3, None);
             // The words that differ, plus one that does not (listing too much is harmless).
-            let mut changed: Vec<u32> =
-                (0..10).filter(|&w| previous.is_none_or(|p| record[s + 3 + 8 * w..][..8] != chunk[p + 3 + 8 * w..][..8])).map(|w| w as u32).collect();
+            let mut changed: Vec<u32> = (0..10)
+                .filter(|&w| previous.is_none_or(|p| record[s + 3 + 8 * w..][..8] != chunk[p + 3 + 8 * w..][..8]))
+                .map(|w| w as u32)
+                .collect();
             if !changed.contains(&9) {
                 changed.push(9);
             }
