@@ -123,7 +123,6 @@ fn striker_alone(seed: u64) -> (SimConfig, World, Robots) {
 }
 
 #[test]
-#[ignore = "open: on the calibrated world (range noise, 3 m kicks) with the new tactics, seed 3 gets no kick within 60 s; to be fixed in nimbro's program"]
 fn a_ball_behind_the_robot_is_walked_around_and_kicked_toward_the_goal() {
     for seed in [1, 2, 3] {
         let (_, mut world, mut robots) = striker_alone(seed);
