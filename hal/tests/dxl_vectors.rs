@@ -1,4 +1,4 @@
-//! Every test vector of the reference (shared/reference/dynamixel.md §7), both directions:
+//! The codecs against published packets (docs/dxl.md, "Packet test vectors"), both directions:
 //! typed packet → bytes, and bytes → decoder → typed packet.
 
 use nbh_hal::dxl::crc::crc16_p2;
