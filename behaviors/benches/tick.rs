@@ -3,12 +3,14 @@
 //!   player layer with 10 behaviors, a team layer with 5), target under 5 µs median;
 //! - one generated layer against a hand-written Rust equivalent (the joint layer), target at
 //!   most 1.2x;
-//! - the same robot tick with the trace recorder on, target at most 20 % more: with a ring of
-//!   1,024 ticks, and streaming to MCAP as `nbh match --mcap` does (slabs handed to the writer
-//!   thread, which encodes and compresses them, on another core if there is one free).
+//! - the same robot tick with the trace recorder on, target at most 20 % more, on the robot
+//!   thread's own CPU time: with rings of 256 and 1,024 ticks, and streaming to MCAP as `nbh
+//!   match --mcap` does (slabs handed to the writer thread, which encodes and compresses them on
+//!   another core; its CPU per tick is printed too).
 //!
-//! Run: `cargo bench -p nbh-behaviors --bench tick`. The ratios are printed after criterion's
-//! figures, from medians measured in this run.
+//! Run: `cargo bench -p nbh-behaviors --bench tick` (`-- --figures` for the figures without
+//! criterion's runs). The figures are printed after criterion's, from medians measured in this
+//! run.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -135,32 +137,25 @@ fn per_call(n: u32, runs: usize, mut f: impl FnMut(u32)) -> f64 {
         / n as f64
 }
 
-/// CPU time this thread has run, in ns (`/proc/thread-self/schedstat`): unlike wall time, it
-/// does not count the time other processes (or the trace's writer thread) take the core away.
-fn thread_cpu_ns() -> u64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next().and_then(|n| n.parse().ok()))
-        .unwrap_or(0)
-}
-
-/// CPU time of the whole process (every thread), in s (`/proc/self/stat`, 100 Hz clock ticks).
-fn process_cpu_s() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    // Fields after the `(comm)`, from the state (0): utime is the 11th, stime the 12th.
-    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<u64>().ok()).unwrap_or(0);
-    (ticks(11) + ticks(12)) as f64 / 100.0
+/// CPU time of `clock` in ns: `CLOCK_THREAD_CPUTIME_ID` (this thread: unlike wall time, not
+/// stretched by other processes or the trace's writer thread) or `CLOCK_PROCESS_CPUTIME_ID`
+/// (every thread). Not `/proc/thread-self/schedstat`, which the kernel updates only at its
+/// scheduler tick (4 ms, as coarse as a batch: earlier figures from it scattered by ±20 %).
+fn cpu_ns(clock: libc::clockid_t) -> u64 {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `t` is a valid timespec for the call to fill.
+    let ok = unsafe { libc::clock_gettime(clock, &mut t) } == 0;
+    assert!(ok, "clock_gettime failed");
+    t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64
 }
 
 /// This thread's CPU time per call of `f`, over one batch of `n` calls.
 fn cpu_per_call(n: u32, mut f: impl FnMut(u32)) -> f64 {
-    let start = thread_cpu_ns();
+    let start = cpu_ns(libc::CLOCK_THREAD_CPUTIME_ID);
     for i in 0..n {
         f(i);
     }
-    (thread_cpu_ns() - start) as f64 * 1e-9 / n as f64
+    (cpu_ns(libc::CLOCK_THREAD_CPUTIME_ID) - start) as f64 * 1e-9 / n as f64
 }
 
 fn benches(c: &mut Criterion) {
@@ -213,23 +208,82 @@ fn benches(c: &mut Criterion) {
     black_box((&robot, &generated, hand.position, hand.faults));
 }
 
-/// Ratios from interleaved medians of this run (criterion's figures are printed above).
-fn ratios() {
+/// The trace's cost on the robot thread, in this thread's CPU time: rounds of `ROUND_TICKS`
+/// ticks, one batch per mode in a rotating order, and each mode's ratio to the round's untraced
+/// batch; the figures are medians over the rounds (a paired ratio cancels the machine's drift,
+/// which moves the batches of one round alike). Also the writer thread's CPU per streamed tick
+/// (the process's CPU time while streaming, less this thread's).
+fn trace_overhead() {
+    const ROUNDS: usize = 61;
+    const ROUND_TICKS: u32 = 4_000;
     let inputs: Vec<Inputs> = (0..1024).map(inputs).collect();
     let mut out = Outputs::default();
     let mut robot = Robot::new();
-    // A ring of 1,024 ticks (12 s, a ring per layer, larger than the core's L2 cache); a ring of
-    // 256 ticks (about one slab's memory, never leaves this core); a stream recorder holds one
-    // 256-tick slab and hands it to the writer thread (MCAP, zstd) as a match records it.
-    let mut recorder = TraceRecorder::new(&SCHEMA, 1024).expect("valid schema");
+    // A ring of 256 ticks (about one slab's memory, never leaves this core); a ring of 1,024
+    // ticks (12 s, a ring per layer, larger than the core's L2 cache); a stream recorder, which
+    // hands 256-tick slabs to the writer thread (MCAP, zstd) as `nbh match --mcap` does.
     let mut small = TraceRecorder::new(&SCHEMA, 256).expect("valid schema");
+    let mut large = TraceRecorder::new(&SCHEMA, 1024).expect("valid schema");
     let stream = TraceStream::new(McapSink::new(Discard::default(), "kid_size", McapOptions::default()).expect("sink"))
         .expect("writer thread");
-    let mut big = stream.recorder(TraceLayout::from_schema(&SCHEMA)).expect("valid schema");
-    let (mut off, mut on, mut on_big, mut gen_t, mut hand_t) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut cpu_off, mut cpu_on, mut cpu_small, mut cpu_stream) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut stream_process_cpu = 0.0;
+    let mut streamed = stream.recorder(TraceLayout::from_schema(&SCHEMA)).expect("valid schema");
+    const MODES: [&str; 4] = ["no trace", "256-tick ring", "1,024-tick ring", "streamed to MCAP"];
+    let (mut cpu, mut ratio): (Vec<Vec<f64>>, Vec<Vec<f64>>) = (vec![Vec::new(); 4], vec![Vec::new(); 4]);
+    let mut writer_cpu = Vec::new();
+    let mut tick = 0_usize;
+    for round in 0..ROUNDS {
+        let mut this = [0.0; 4];
+        for k in 0..MODES.len() {
+            let mode = (round + k) % MODES.len();
+            let mut trace = match mode {
+                0 => None,
+                1 => Some(&mut small),
+                2 => Some(&mut large),
+                _ => Some(&mut streamed),
+            };
+            let process = cpu_ns(libc::CLOCK_PROCESS_CPUTIME_ID);
+            this[mode] = cpu_per_call(ROUND_TICKS, |_| {
+                robot.step(black_box(&inputs[tick & 1023]), &mut out, trace.as_deref_mut());
+                tick += 1;
+            });
+            if mode == 3 {
+                let process = (cpu_ns(libc::CLOCK_PROCESS_CPUTIME_ID) - process) as f64 * 1e-9 / f64::from(ROUND_TICKS);
+                writer_cpu.push(process - this[mode]);
+            }
+        }
+        for m in 0..MODES.len() {
+            cpu[m].push(this[m]);
+            ratio[m].push(this[m] / this[0]);
+        }
+    }
+    let med = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    println!(
+        "\n== trace overhead on the robot thread (its CPU time; medians of {ROUNDS} rounds of {ROUND_TICKS} ticks) =="
+    );
+    println!("kid_size tick, {:<18} {:8.3} µs  (target < 5 µs)", format!("{}:", MODES[0]), med(&mut cpu[0]) * 1e6);
+    for m in 1..MODES.len() {
+        println!(
+            "kid_size tick, {:<18} {:8.3} µs  ({:+.1} %, median of the paired ratios; target ≤ +20 %)",
+            format!("{}:", MODES[m]),
+            med(&mut cpu[m]) * 1e6,
+            (med(&mut ratio[m]) - 1.0) * 100.0
+        );
+    }
+    println!(
+        "  + writer thread (encode, zstd, MCAP): {:.2} µs of CPU per streamed tick, on the other core",
+        med(&mut writer_cpu) * 1e6
+    );
+    black_box((&robot, &small, &large));
+    let written = stream.finish([streamed]).expect("the stream finishes").into_inner().len;
+    println!("(the stream wrote {:.1} MB of MCAP)", written as f64 / 1e6);
+}
+
+/// The generated joint layer against the hand-written one: interleaved medians.
+fn joint_layer_ratio() {
+    let inputs: Vec<Inputs> = (0..1024).map(inputs).collect();
     let mut generated = JointServoLayer::new(3);
     let mut hand = HandJoint {
         state: ServoState::default(),
@@ -242,25 +296,8 @@ fn ratios() {
         alpha_relax: 0.0,
         faults: 0,
     };
+    let (mut gen_t, mut hand_t) = (Vec::new(), Vec::new());
     for _ in 0..15 {
-        off.push(per_call(20_000, 1, |i| robot.step(black_box(&inputs[i as usize & 1023]), &mut out, None)));
-        on.push(per_call(20_000, 1, |i| {
-            robot.step(black_box(&inputs[i as usize & 1023]), &mut out, Some(&mut recorder))
-        }));
-        on_big
-            .push(per_call(20_000, 1, |i| robot.step(black_box(&inputs[i as usize & 1023]), &mut out, Some(&mut big))));
-        cpu_off.push(cpu_per_call(20_000, |i| robot.step(black_box(&inputs[i as usize & 1023]), &mut out, None)));
-        cpu_on.push(cpu_per_call(20_000, |i| {
-            robot.step(black_box(&inputs[i as usize & 1023]), &mut out, Some(&mut recorder))
-        }));
-        cpu_small.push(cpu_per_call(20_000, |i| {
-            robot.step(black_box(&inputs[i as usize & 1023]), &mut out, Some(&mut small))
-        }));
-        let process_start = process_cpu_s();
-        cpu_stream.push(cpu_per_call(20_000, |i| {
-            robot.step(black_box(&inputs[i as usize & 1023]), &mut out, Some(&mut big))
-        }));
-        stream_process_cpu += process_cpu_s() - process_start;
         gen_t.push(per_call(200_000, 1, |i| {
             generated.s_state = black_box(inputs[i as usize & 1023].servo[3]);
             generated.s_target = black_box(0.3);
@@ -277,52 +314,14 @@ fn ratios() {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    let (off, on, on_big, g, h) = (med(&mut off), med(&mut on), med(&mut on_big), med(&mut gen_t), med(&mut hand_t));
-    let (c_off, c_on, c_small, c_stream) =
-        (med(&mut cpu_off), med(&mut cpu_on), med(&mut cpu_small), med(&mut cpu_stream));
-    println!("\n== figures (interleaved medians of 15 batches) ==");
-    println!("kid_size tick:              {:8.3} µs  (target < 5 µs)", off * 1e6);
-    println!(
-        "kid_size tick, trace on:    {:8.3} µs  ({:+.1} %, target ≤ +20 %; 1,024-tick buffer)",
-        on * 1e6,
-        (on / off - 1.0) * 100.0
-    );
-    println!(
-        "kid_size tick, trace on:    {:8.3} µs  ({:+.1} %, target ≤ +20 %; streamed to MCAP)",
-        on_big * 1e6,
-        (on_big / off - 1.0) * 100.0
-    );
-    println!("== the same on this thread's CPU time (not stretched by other processes or the writer) ==");
-    println!("kid_size tick:              {:8.3} µs", c_off * 1e6);
-    println!(
-        "kid_size tick, trace on:    {:8.3} µs  ({:+.1} %; 1,024-tick buffer)",
-        c_on * 1e6,
-        (c_on / c_off - 1.0) * 100.0
-    );
-    println!(
-        "kid_size tick, trace on:    {:8.3} µs  ({:+.1} %; 256-tick buffer)",
-        c_small * 1e6,
-        (c_small / c_off - 1.0) * 100.0
-    );
-    println!(
-        "kid_size tick, trace on:    {:8.3} µs  ({:+.1} %; streamed to MCAP: row writes and slab hand-offs)",
-        c_stream * 1e6,
-        (c_stream / c_off - 1.0) * 100.0
-    );
-    let writer = stream_process_cpu / (15.0 * 20_000.0) - c_stream;
-    println!(
-        "  + writer thread (encode, zstd, MCAP): about {:.2} µs of CPU per tick (process CPU, 10 ms clock)",
-        writer * 1e6
-    );
+    let (g, h) = (med(&mut gen_t), med(&mut hand_t));
     println!("joint layer, generated:     {:8.2} ns", g * 1e9);
     println!(
         "joint layer, hand-written:  {:8.2} ns  (generated / hand-written = {:.2}x, target ≤ 1.2x)",
         h * 1e9,
         g / h
     );
-    black_box((&robot, &generated, hand.position, hand.faults, &recorder, &small));
-    let written = stream.finish([big]).expect("the stream finishes").into_inner().len;
-    println!("(the stream wrote {:.1} MB of MCAP)", written as f64 / 1e6);
+    black_box((&generated, hand.position, hand.faults));
 }
 
 criterion_group!(group, benches);
@@ -332,7 +331,11 @@ fn main() {
     if std::env::args().any(|a| a == "--test") {
         return;
     }
-    group();
-    Criterion::default().configure_from_args().final_summary();
-    ratios();
+    // `-- --figures` skips criterion and prints only the figures below.
+    if !std::env::args().any(|a| a == "--figures") {
+        group();
+        Criterion::default().configure_from_args().final_summary();
+    }
+    trace_overhead();
+    joint_layer_ratio();
 }
