@@ -26,8 +26,9 @@ fn the_page_shows_the_example_files_as_they_are() {
 #[test]
 fn the_example_team_is_short_and_checks_clean_with_its_tests() {
     let team = read("behaviors/examples/striker/striker.nbh");
-    let lines = team.lines().count();
-    assert!(lines <= 50, "the example team has {lines} lines");
+    // 30 lines of code, besides comments and blank lines (docs/teams.md says so).
+    let code = team.lines().filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with("//")).count();
+    assert!(code <= 30, "the example team has {code} lines of code");
     let dir = workspace().join("behaviors/examples/striker");
     let roots = [dir.join("striker.nbh"), dir.join("tests.nbh")];
     let checked = nbh_compiler::check_files(&roots, &mut FsLoader).unwrap();

@@ -5,7 +5,7 @@ use std::io::{Cursor, Seek, SeekFrom, Write};
 use nbh_runtime::clock::VirtualClock;
 use nbh_runtime::demo::{DEMO_SCHEMA, DemoPlant, DemoProgram};
 use nbh_runtime::trace::{
-    Column, ColumnKind, CsvSink, LayerSchema, McapOptions, McapSink, MemorySink, Trace, TraceLayout, TraceRecorder,
+    Column, ColumnKind, CsvSink, LayerSchema, McapOptions, McapSink, MemorySink, Trace, TraceLayout, TraceRecorder, stored_bits,
     TraceSchema, TraceStream, TraceTable, read_csv, read_mcap, read_trace, write_csv, write_mcap,
 };
 
@@ -28,7 +28,8 @@ fn csv_bytes(t: &impl TraceTable) -> Vec<u8> {
     out
 }
 
-/// Every value of two tables, bit for bit (NaN included).
+/// Every value of two tables, bit for bit as a trace file stores them (every NaN as the one NaN,
+/// see `stored_bits`).
 fn assert_same_rows(a: &impl TraceTable, b: &impl TraceTable) {
     assert_eq!(a.layer_count(), b.layer_count());
     for l in 0..a.layer_count() {
@@ -42,7 +43,7 @@ fn assert_same_rows(a: &impl TraceTable, b: &impl TraceTable) {
         for r in 0..a.row_count(l) {
             let ((ta, va), (tb, vb)) = (a.row_at(l, r), b.row_at(l, r));
             assert_eq!(ta, tb);
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let bits = |v: &[f64]| v.iter().copied().map(stored_bits).collect::<Vec<_>>();
             assert_eq!(bits(va), bits(vb), "layer {l} row {r}");
         }
     }
@@ -288,12 +289,16 @@ fn non_finite_values_survive_as_documented() {
     rec.row(0, 3).copy_from_slice(&[f64::INFINITY, -0.1]);
     rec.row(0, 6)[0] = 0.1 + 0.2; // second column left unwritten: NaN
     rec.row(0, 9).copy_from_slice(&[f64::from_bits(0x7ff8_dead_beef_0001), -0.0]);
-    // MCAP keeps every bit pattern: NaN payloads, infinities, -0.0; and the original names.
+    rec.row(0, 12).copy_from_slice(&[-f64::NAN, f64::NEG_INFINITY]);
+    // MCAP keeps every bit pattern (infinities, -0.0, subnormals) but a NaN's sign and payload:
+    // every NaN reads back as `f64::NAN`; and the original names.
     let back = read_mcap(&mcap_bytes(&rec)).unwrap();
     assert_same_rows(&rec, &back);
     let l = &back.layers[0];
-    assert_eq!(l.ticks, [0, 3, 6, 9]);
-    assert_eq!(l.values[6].to_bits(), 0x7ff8_dead_beef_0001);
+    assert_eq!(l.ticks, [0, 3, 6, 9, 12]);
+    assert_eq!(l.values[6].to_bits(), f64::NAN.to_bits());
+    assert_eq!(l.values[8].to_bits(), f64::NAN.to_bits());
+    assert_eq!((l.values[7].to_bits(), l.values[9]), ((-0.0f64).to_bits(), f64::NEG_INFINITY));
     assert_eq!(l.columns[1].name, "y\\z");
     rec.clear();
     rec.row(0, 0).copy_from_slice(&[f64::NAN, 1e-300]);

@@ -91,11 +91,11 @@ fn every_program_and_codegen_case_runs_bit_for_bit_like_its_generated_code() {
             assert_eq!(want, machine.outputs(), "{what}: output words at tick {tick}");
         }
         assert_eq!(faults, machine.faults(), "{what}: faults");
-        // Trace values bit for bit, except that every NaN is one value: a NaN's sign and payload
-        // follow x86's operand order when two NaNs meet (the first one wins), which is not part
-        // of a program's meaning. Outputs above are compared with their NaN bits.
-        let bits =
-            |v: &[f64]| v.iter().map(|x| if x.is_nan() { f64::NAN.to_bits() } else { x.to_bits() }).collect::<Vec<_>>();
+        // Trace values bit for bit as a trace file stores them, where every NaN is the one NaN
+        // (`stored_bits`: Rust leaves a produced NaN's sign unspecified, and under random NaN
+        // inputs nimbro's team layer records −NaN in one build and +NaN in the other). Outputs
+        // above are compared with their NaN bits.
+        let bits = |v: &[f64]| v.iter().copied().map(nbh_runtime::trace::stored_bits).collect::<Vec<_>>();
         let mut values = 0;
         for l in 0..want_trace.layer_count() {
             assert_eq!(want_trace.row_count(l), got_trace.row_count(l), "{what}: rows of layer {l}");

@@ -282,11 +282,11 @@ impl TickMessage {
             return false;
         }
         let first = self.offsets[layer];
-        // Every bit kept, compared as bits (NaN too) with what they replace. No branch per value:
-        // most stay the same, and the few that change would be mispredicted.
+        // Every bit kept but a NaN's (see `stored_bits`), compared as bits with what they replace.
+        // No branch per value: most stay the same, and the few that change would be mispredicted.
         let mut changed = self.changed_values;
         for (i, (field, v)) in self.fields[first..first + values.len()].iter_mut().zip(values).enumerate() {
-            let new = v.to_bits();
+            let new = super::stored_bits(*v);
             // A row of a layer is set once per message, so there is room for each of its values.
             if let Some(slot) = self.changed_value_fields.get_mut(changed) {
                 *slot = (first + i) as u32;
@@ -433,6 +433,22 @@ mod tests {
         );
         let flat = table_codec("demo", &[("a", vec![]), ("b", vec![])], &mut types);
         assert_eq!(flat.topic, "/behavior/demo");
+    }
+
+    #[test]
+    fn every_nan_is_stored_as_the_one_nan() {
+        let (negative, payload) = (-f64::NAN, f64::from_bits(0x7ff8_dead_beef_0001));
+        let mut message = TickMessage::new(1, &[2]);
+        message.start(0);
+        assert!(message.set_row(0, &[negative, payload]));
+        message.finish();
+        assert_eq!(&message.fields()[2..], &[f64::NAN.to_bits(); 2]);
+        // Another NaN next tick is no change: the stored bits are the same.
+        message.start(1);
+        assert!(message.set_row(0, &[f64::NAN, negative]));
+        message.finish();
+        assert_eq!(message.changed(), Some(&[0][..]));
+        assert_eq!(super::super::stored_bits(-0.0), (-0.0f64).to_bits(), "only NaNs are replaced");
     }
 
     #[test]

@@ -63,6 +63,18 @@ pub fn read_trace(path: &Path) -> Result<Trace, TraceError> {
     Ok(trace)
 }
 
+/// The bits a trace file stores for `v`: its own, but every NaN as the one quiet NaN
+/// (`f64::NAN`). Rust leaves the sign and payload of a NaN that an operation produces
+/// unspecified (on x86 the first NaN operand wins, and the compiler may swap the operands of a
+/// `+` or `*`), so two builds of one program, the generated code and the interpreter, can make
+/// NaNs of different signs from the same inputs; a trace records that a value was NaN, not which
+/// one. CSV writes every NaN as `NaN` alike. Rows held in memory (a ring recorder, a
+/// [`MemorySink`]) keep the bits as recorded.
+#[inline(always)]
+pub fn stored_bits(v: f64) -> u64 {
+    if v.is_nan() { f64::NAN.to_bits() } else { v.to_bits() }
+}
+
 /// Formats a value the way both exporters do: shortest text that reads back to the same f64.
 fn format_value(out: &mut String, v: f64) {
     use std::fmt::Write;
