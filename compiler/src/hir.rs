@@ -613,6 +613,25 @@ impl TExpr {
         }
     }
 
+    /// Whether evaluating this expression changes state: it calls `since` or `hysteresis`, or a
+    /// method of a component, somewhere inside (`states` are its layer's). Such a call runs each
+    /// time the expression around it is evaluated, so the backends evaluate it even where `&&`,
+    /// `||` or an `if` would skip it (language.md §11.3): both operands and every branch, left to
+    /// right, and then pick the result.
+    pub fn changes_state(&self, states: &[StateSlot]) -> bool {
+        let mut found = false;
+        self.walk(&mut |e| {
+            found |= match &e.kind {
+                TExprKind::Stateful(id, _) => {
+                    matches!(states.get(id.index()), Some(StateSlot::Since | StateSlot::Hysteresis))
+                }
+                TExprKind::Method { .. } => true,
+                _ => false,
+            };
+        });
+        found
+    }
+
     /// Calls `f` on this expression and every expression inside it, parents first.
     pub fn walk<'a>(&'a self, f: &mut impl FnMut(&'a TExpr)) {
         f(self);

@@ -171,6 +171,31 @@ fn timers_hysteresis_and_prev() {
     assert_eq!((seen[4].4, seen[4].5), (0.2, 0.8));
 }
 
+#[test]
+fn timers_run_whatever_the_operators_around_them_skip() {
+    let mut robot = timers::timers::Robot::new();
+    let mut out = timers::timers::Outputs::default();
+    // `go` and `level` per 24 ms step.
+    let seen = [false, false, true, true, true, false, false, false, false];
+    let level = [0.9, 0.9, 0.9, 0.9, 0.9, 0.2, 0.2, 0.2, 0.2];
+    let (mut grace, mut branch) = (Vec::new(), Vec::new());
+    for (on, x) in seen.into_iter().zip(level) {
+        for _ in 0..2 {
+            robot.step(&timers::timers::Inputs { go: on, level: x }, &mut out, None);
+        }
+        grace.push(robot.clock__main.s_grace);
+        branch.push(robot.clock__main.s_branch);
+    }
+    let dt = 0.024;
+    // `on || since(!on) < 0.05`: the timer runs while `on` holds too, so after the second loss
+    // it starts from 0 again (a skipped timer would resume at 0.072 s and read false at once).
+    assert_eq!(grace, [true, true, true, true, true, true, true, true, false]);
+    // `if on { since(x > 0.5) } else { 0.0 }`: the timer counts from step 0, not from the first
+    // step its branch is taken.
+    let want = [0.0, 0.0, 2.0 * dt, 3.0 * dt, 4.0 * dt, 0.0, 0.0, 0.0, 0.0];
+    assert!(branch.iter().zip(want).all(|(g, w)| close(*g, w)), "{branch:?}");
+}
+
 /// The column `name` of layer `layer` of a recorded trace, oldest row first.
 fn trace_column(trace: &nbh_runtime::trace::TraceRecorder, layer: usize, name: &str) -> Vec<f64> {
     use nbh_runtime::trace::TraceTable;

@@ -6,7 +6,7 @@
 //! in `codegen/layer.rs`.
 
 use proc_macro2::{Literal, TokenStream};
-use quote::quote;
+use quote::{format_ident, quote};
 
 use super::names::{ident, plain, prefixed};
 use crate::check::consts::Value;
@@ -240,9 +240,21 @@ impl ExprGen<'_> {
                 quote!(#name { #(#inits),* })
             }
             TExprKind::If(branches, otherwise) => {
+                // A branch (or a later condition) that changes state is evaluated whatever the
+                // conditions say: every condition and branch in source order, then the pick.
+                let eager = otherwise.changes_state(&self.layer.states)
+                    || branches.iter().enumerate().any(|(i, (c, v))| {
+                        (i > 0 && c.changes_state(&self.layer.states)) || v.changes_state(&self.layer.states)
+                    });
+                let mut lets = Vec::new();
                 let mut out = TokenStream::new();
                 for (i, (c, v)) in branches.iter().enumerate() {
-                    let (c, v) = (self.expr(c)?, self.expr(v)?);
+                    let (mut c, mut v) = (self.expr(c)?, self.expr(v)?);
+                    if eager {
+                        let (cn, vn) = (format_ident!("c{}", i), format_ident!("v{}", i));
+                        lets.push(quote!(let #cn = #c; let #vn = #v;));
+                        (c, v) = (quote!(#cn), quote!(#vn));
+                    }
                     if i == 0 {
                         out.extend(quote!(if #c { #v }));
                     } else {
@@ -250,7 +262,11 @@ impl ExprGen<'_> {
                     }
                 }
                 let o = self.expr(otherwise)?;
-                quote!((#out else { #o }))
+                if eager {
+                    quote!({ #(#lets)* let otherwise = #o; #out else { otherwise } })
+                } else {
+                    quote!((#out else { #o }))
+                }
             }
             TExprKind::Block(lets, value) => {
                 let lets = lets
@@ -288,6 +304,10 @@ impl ExprGen<'_> {
             BinaryOp::Le => quote!((#a <= #b)),
             BinaryOp::Gt => quote!((#a > #b)),
             BinaryOp::Ge => quote!((#a >= #b)),
+            // A right operand that changes state is evaluated whatever the left one is (see
+            // `TExpr::changes_state`): `&` and `|` on bools evaluate both, left first.
+            BinaryOp::And if r.changes_state(&self.layer.states) => quote!((#a & #b)),
+            BinaryOp::Or if r.changes_state(&self.layer.states) => quote!((#a | #b)),
             BinaryOp::And => quote!((#a && #b)),
             BinaryOp::Or => quote!((#a || #b)),
         })

@@ -1,8 +1,9 @@
 //! Expressions → instructions: every `TExpr` of `hir.rs` the way `codegen/expr.rs` writes it,
 //! and the native call sites (`extern fn`, component methods).
 //!
-//! Guarantees: sub-expressions are evaluated in Rust's order (left to right, `&&` and `||`
-//! short-circuit, `if` evaluates one branch); a value the frame already holds (a sensor, a
+//! Guarantees: sub-expressions are evaluated in the generated Rust's order (left to right, `&&`
+//! and `||` short-circuit, `if` evaluates one branch, except around a call that changes state,
+//! see `TExpr::changes_state`); a value the frame already holds (a sensor, a
 //! field of one, a constant, a local) is read where it is, never copied; temporaries are
 //! released as soon as their consumer is emitted.
 
@@ -190,6 +191,33 @@ impl Compiler<'_> {
                     self.into(f, dst + offset)?;
                 }
             }
+            TExprKind::If(branches, otherwise)
+                if otherwise.changes_state(&self.layer.states)
+                    || branches.iter().enumerate().any(|(i, (c, v))| {
+                        (i > 0 && c.changes_state(&self.layer.states)) || v.changes_state(&self.layer.states)
+                    }) =>
+            {
+                // A branch (or a later condition) changes state: every condition and branch in
+                // source order, then the pick (codegen's eager `if`).
+                let mut picks = Vec::new();
+                for (c, v) in branches {
+                    picks.push((self.value(c)?, self.value(v)?));
+                }
+                let otherwise = self.value(otherwise)?;
+                let mut ends = Vec::new();
+                for (cond, value) in picks {
+                    let skip = self.here();
+                    self.emit(Op::JumpIfFalse { cond, to: 0 });
+                    self.copy(dst, value, w);
+                    ends.push(self.here());
+                    self.emit(Op::Jump { to: 0 });
+                    self.patch(skip);
+                }
+                self.copy(dst, otherwise, w);
+                for end in ends {
+                    self.patch(end);
+                }
+            }
             TExprKind::If(branches, otherwise) => {
                 let mut ends = Vec::new();
                 for (c, v) in branches {
@@ -229,15 +257,21 @@ impl Compiler<'_> {
     fn binary(&mut self, op: BinaryOp, l: &TExpr, r: &TExpr, dst: Slot) -> Result<(), String> {
         match op {
             BinaryOp::And | BinaryOp::Or => {
-                // `l && r` evaluates `r` only when `l` holds (`||` when it does not).
+                // `l && r` evaluates `r` only when `l` holds (`||` when it does not), unless `r`
+                // changes state: then it is evaluated first and picked the same way (codegen's
+                // `&` and `|`, see `TExpr::changes_state`).
                 self.into(l, dst)?;
+                let eager = if r.changes_state(&self.layer.states) { Some(self.value(r)?) } else { None };
                 let skip = self.here();
                 self.emit(if op == BinaryOp::And {
                     Op::JumpIfFalse { cond: dst, to: 0 }
                 } else {
                     Op::JumpIfTrue { cond: dst, to: 0 }
                 });
-                self.into(r, dst)?;
+                match eager {
+                    Some(value) => self.copy(dst, value, 1),
+                    None => self.into(r, dst)?,
+                }
                 self.patch(skip);
                 return Ok(());
             }
