@@ -5,8 +5,8 @@ use std::io::{Cursor, Seek, SeekFrom, Write};
 use nbh_runtime::clock::VirtualClock;
 use nbh_runtime::demo::{DEMO_SCHEMA, DemoPlant, DemoProgram};
 use nbh_runtime::trace::{
-    Column, ColumnKind, CsvSink, LayerSchema, McapOptions, McapSink, MemorySink, Trace, TraceLayout, TraceRecorder, stored_bits,
-    TraceSchema, TraceStream, TraceTable, read_csv, read_mcap, read_trace, write_csv, write_mcap,
+    Column, ColumnKind, CsvSink, LayerSchema, McapOptions, McapSink, MemorySink, Trace, TraceLayout, TraceRecorder,
+    TraceSchema, TraceStream, TraceTable, read_csv, read_mcap, read_trace, stored_bits, write_csv, write_mcap,
 };
 
 fn record(ticks: u64, capacity: u64) -> TraceRecorder {

@@ -127,18 +127,23 @@ enum Episode {
     Lying(f64),
     /// The game is on and the ball lies at a foot, the opponent goal straight ahead.
     BallAtFoot(f64),
+    /// The game is on and no ball is seen (a search: a ball seen now and then at random counts
+    /// as seen for a while).
+    BallLost,
 }
 
-/// Seeded inputs over time: random changes, with episodes of falls and balls at the feet.
+/// Seeded inputs over time: random changes, with episodes of falls, balls at the feet and lost
+/// balls.
 pub struct Stimulus {
     pub rng: Rng,
     episode: Episode,
     left: u32,
+    turn: u32,
 }
 
 impl Stimulus {
     pub fn new(seed: u64) -> Stimulus {
-        Stimulus { rng: Rng(seed), episode: Episode::Random, left: 0 }
+        Stimulus { rng: Rng(seed), episode: Episode::Random, left: 0, turn: 0 }
     }
 
     /// The inputs of the next tick.
@@ -146,9 +151,13 @@ impl Stimulus {
         let rng = &mut self.rng;
         vary(rng, inputs);
         if self.left == 0 {
-            self.episode = match rng.below(4) {
-                0 => Episode::Lying(if rng.chance(0.5) { 0.98 } else { -0.98 }),
-                1 => Episode::BallAtFoot(if rng.chance(0.5) { 0.055 } else { -0.055 }),
+            // Every kind in turn, a random one between them: each comes in the first 6 × 600
+            // ticks whatever the seed.
+            self.turn += 1;
+            self.episode = match self.turn % 6 {
+                1 => Episode::Lying(if rng.chance(0.5) { 0.98 } else { -0.98 }),
+                3 => Episode::BallAtFoot(if rng.chance(0.5) { 0.055 } else { -0.055 }),
+                5 => Episode::BallLost,
                 _ => Episode::Random,
             };
             self.left = 200 + rng.below(400) as u32;
@@ -159,6 +168,13 @@ impl Stimulus {
             Episode::Lying(g) => {
                 inputs.imu.accel = Vec2::new(g, 0.0);
                 inputs.imu.gyro = Vec2::new(0.0, 0.0);
+            }
+            Episode::BallLost => {
+                inputs.game.state = Game::Playing;
+                inputs.game.penalized = false;
+                inputs.imu.accel = Vec2::new(0.0, 0.0);
+                inputs.imu.gyro = Vec2::new(0.0, 0.0);
+                inputs.ball.conf = 0.0;
             }
             Episode::BallAtFoot(y) => {
                 inputs.game.state = Game::Playing;
