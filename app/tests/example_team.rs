@@ -48,7 +48,7 @@ fn play(seed: u64, half_minutes: f64) -> [u8; 2] {
 
 #[test]
 fn the_example_team_from_its_directory_scores_against_chaser() {
-    // The default game: two halves of 10 minutes (seed 1 ends 2:6).
+    // The default game: two halves of 10 minutes (seed 1 ends 2:2).
     let score = play(1, 10.0);
     assert!(score[0] >= 1, "the example team scored no goal: {}:{} against chaser", score[0], score[1]);
 }
