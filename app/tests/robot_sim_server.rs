@@ -25,8 +25,13 @@ fn a_robot_a_side_plays_a_half_on_the_sim_server_in_lock_step() {
         nbh(&["sim-server", "--players", "1", "--half-minutes", "0.05", "--halves", "1", "--join-seconds", "60"]);
     let address = listening_address(&server.line_with("listening on", SHORT));
     let (home, away) = (free_udp_port(), free_udp_port());
-    let mut robot =
-        nbh(&["robot", "--config", sim_robot_config(&dir, 1, 1, home, &[away], &address).to_str().unwrap()]);
+    // Robot 1 sends its status messages here (robot 2 to the server's host on port 3939).
+    let gc = std::net::UdpSocket::bind("127.0.0.1:0").expect("status socket");
+    let config = sim_robot_config(&dir, 1, 1, home, &[away], &address);
+    let text = std::fs::read_to_string(&config).expect("config");
+    let status_to = format!("status_to = \"{}\"\n[team_network]", gc.local_addr().unwrap());
+    std::fs::write(&config, text.replace("[team_network]", &status_to)).expect("config");
+    let mut robot = nbh(&["robot", "--config", config.to_str().unwrap()]);
     // One robot a side: the server waits for both seats before the kick-off.
     let mut other =
         nbh(&["robot", "--config", sim_robot_config(&dir, 2, 1, away, &[home], &address).to_str().unwrap()]);
@@ -49,7 +54,23 @@ fn a_robot_a_side_plays_a_half_on_the_sim_server_in_lock_step() {
         let heard = out.lines().find(|l| l.contains("GameController packets")).expect("heard");
         let packets: u64 = heard.split("packets ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
         assert!(packets >= 70 && heard.contains("(0 malformed)"), "{heard}");
+        // A status message every 0.5 s from the first control message on.
+        assert!(heard.contains("status messages sent 7") && heard.contains("(0 failed)"), "{heard}");
     }
+    // What robot 1 told the GameController: who it is, a pose on the field (mm) and the ball.
+    gc.set_nonblocking(true).expect("non-blocking");
+    let mut buffer = [0u8; 64];
+    let mut statuses = Vec::new();
+    while let Ok((n, _)) = gc.recv_from(&mut buffer) {
+        statuses.push(nbh_net::gamecontroller::StatusMessage::decode(&buffer[..n]).expect("a status message"));
+    }
+    assert!((70..=80).contains(&statuses.len()), "{} status messages", statuses.len());
+    for s in &statuses {
+        assert_eq!((s.team_num, s.player_num), (1, 1));
+        assert!(s.pose[0].abs() <= 3500.0 && s.pose[1].abs() <= 2500.0 && s.pose[2].abs() <= 3.15, "{s:?}");
+        assert!(s.ball_age >= 0.0 || s.ball_age == -1.0, "{s:?}");
+    }
+    assert!(statuses.iter().any(|s| s.ball_age >= 0.0 && s.ball_age < 1.0), "the ball was never seen");
 }
 
 #[test]

@@ -2,7 +2,8 @@
 //! the robot interface's ports with the shared code of `nbh_app::teams::ports` (the schedule, the
 //! GameController packet, the mates, the camera ports, the message, the command) and
 //! `SelfLocalization::update_body`, from what the body measured ([`BodyFrame`]) and what arrived
-//! over UDP: the GameController's control messages and the teammates' signed team messages.
+//! over UDP: the GameController's control messages and the teammates' signed team messages. It
+//! sends the team message and, every `status_period_ms`, a status message to the GameController.
 //!
 //! Time is the body's tick: a simulated body's ticks are the server's (all robots share them);
 //! a real one's are the wall-clock driver's. Team messages carry `tick × base period` in ms.
@@ -14,10 +15,11 @@
 use std::net::SocketAddr;
 
 use nbh_app::teams::ports::{
-    MESSAGE_TICKS, MateTable, Schedule, command, due, field_info, fill_camera, game_info, millis, role_of, team_message,
+    MESSAGE_TICKS, MateTable, Schedule, command, due, field_info, fill_camera, game_info, millis, role_of,
+    status_message, team_message,
 };
 use nbh_app::teams::{BodyState, SelfLocalization};
-use nbh_net::gamecontroller::Packet;
+use nbh_net::gamecontroller::{GAMECONTROLLER_RETURN_PORT, Packet};
 use nbh_net::team::{MAX_PLAYER, TeamKey, initial_sequence};
 use nbh_net::udp::Endpoint;
 use nbh_runtime::Pose2;
@@ -55,6 +57,18 @@ pub struct Heard {
     pub gc_malformed: u64,
     pub messages_sent: u64,
     pub send_errors: u64,
+    /// Status messages sent to the GameController, and sends that failed.
+    pub status_sent: u64,
+    pub status_errors: u64,
+}
+
+/// Where and how often the status messages go.
+#[derive(Clone, Copy, Debug)]
+struct StatusPlan {
+    /// `None`: to the sender of the newest control message, on port 3939.
+    to: Option<SocketAddr>,
+    /// Base ticks between two messages (≥ 1).
+    ticks: u64,
 }
 
 pub struct RobotBrain {
@@ -72,6 +86,11 @@ pub struct RobotBrain {
     dt: f64,
     sequence: u32,
     packet: Option<Packet>,
+    /// Who sent the newest control message.
+    gc_from: Option<SocketAddr>,
+    status: StatusPlan,
+    /// The tick the camera last saw the ball at, and where (robot frame).
+    ball_seen: Option<(u64, nbh_runtime::Vec2)>,
     gc: Endpoint,
     net: Endpoint,
     peers: Vec<SocketAddr>,
@@ -113,6 +132,9 @@ impl RobotBrain {
             // Above every number sent before a restart (the receivers' replay windows).
             sequence: initial_sequence(std::time::SystemTime::now()),
             packet: None,
+            gc_from: None,
+            status: StatusPlan { to: None, ticks: (0.5 / dt).round().max(1.0) as u64 },
+            ball_seen: None,
             gc,
             net,
             peers,
@@ -122,6 +144,14 @@ impl RobotBrain {
             silent: [false; MAX_PLAYER as usize],
             name: format!("robot {team}#{player}"),
         }
+    }
+
+    /// Sends the status messages to `to` (`None`: to the sender of the newest control message,
+    /// on port 3939) every `period_ms` (the config checks its bounds).
+    pub fn with_status(mut self, to: Option<SocketAddr>, period_ms: u64) -> RobotBrain {
+        let ticks = (period_ms as f64 / 1000.0 / self.dt).round().max(1.0) as u64;
+        self.status = StatusPlan { to, ticks };
+        self
     }
 
     pub fn program(&self) -> &RobotProgram {
@@ -166,15 +196,20 @@ impl RobotBrain {
         if self.schedule.tells && tick % MESSAGE_TICKS == u64::from(self.player) % MESSAGE_TICKS {
             self.tell(tick);
         }
+        // Staggered by player, like the team messages, so a team's robots do not send at once.
+        if tick % self.status.ticks == u64::from(self.player) % self.status.ticks {
+            self.send_status(tick, frame);
+        }
         self.report(tick);
         command(&self.outputs)
     }
 
     fn receive(&mut self, tick: u64) {
-        let (packet, heard) = (&mut self.packet, &mut self.heard);
-        self.gc.drain(GC_CAP, |bytes, _| match Packet::decode(bytes) {
+        let (packet, from, heard) = (&mut self.packet, &mut self.gc_from, &mut self.heard);
+        self.gc.drain(GC_CAP, |bytes, sender| match Packet::decode(bytes) {
             Ok(p) => {
                 *packet = Some(p);
+                *from = Some(sender);
                 heard.gc_packets += 1;
             }
             Err(_) => heard.gc_malformed += 1,
@@ -215,6 +250,9 @@ impl RobotBrain {
             }
             if let Some(seen) = &frame.percepts {
                 fill_camera(&s, n, seen, inputs);
+                if seen.ball.conf > 0.0 {
+                    self.ball_seen = Some((frame.tick, seen.ball.pos));
+                }
             }
         }
         if due(s.game, n) {
@@ -242,6 +280,26 @@ impl RobotBrain {
             }
         }
         self.sequence = self.sequence.wrapping_add(1);
+    }
+
+    /// The status message to the GameController: what the program tells its team when it tells
+    /// one (its pose and fallen flag), else the localization's pose and the body's uprightness;
+    /// the ball as the camera last saw it. Sent to the configured address, or to the sender of
+    /// the newest control message on port 3939; before any control message, to nobody.
+    fn send_status(&mut self, tick: u64, frame: &BodyFrame) {
+        let to = self.status.to.or_else(|| self.gc_from.map(|a| SocketAddr::new(a.ip(), GAMECONTROLLER_RETURN_PORT)));
+        let Some(to) = to else { return };
+        let (fallen, pose) = if self.schedule.tells {
+            (self.outputs.tell_fallen, self.outputs.tell_pose)
+        } else {
+            (!frame.upright, self.inputs.localization.pose)
+        };
+        let ball = self.ball_seen.map(|(seen, at)| (at, tick.saturating_sub(seen) as f64 * self.dt));
+        let status = status_message(self.team, self.player, fallen, pose, ball);
+        match self.gc.send_to(&status.encode(), to) {
+            Ok(_) => self.heard.status_sent += 1,
+            Err(_) => self.heard.status_errors += 1,
+        }
     }
 
     /// Says when the role changes and when a teammate is first heard, goes silent, or is heard

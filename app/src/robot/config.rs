@@ -55,6 +55,21 @@ pub struct GameControllerConfig {
     /// Where the GameController's control messages arrive (port 0: any free port).
     #[serde(default = "default_gc_listen")]
     pub listen: SocketAddr,
+    /// Where the robot's status messages go (default: the sender of the newest control message,
+    /// on port 3939, as the GameController expects).
+    #[serde(default)]
+    pub status_to: Option<SocketAddr>,
+    /// Milliseconds between two status messages, 500 to 2000 (the GameController takes 0.5 to
+    /// 2 Hz).
+    #[serde(default = "default_status_period_ms")]
+    pub status_period_ms: u64,
+}
+
+/// The bounds of `gamecontroller.status_period_ms`.
+pub const STATUS_PERIOD_MS: std::ops::RangeInclusive<u64> = 500..=2000;
+
+fn default_status_period_ms() -> u64 {
+    500
 }
 
 fn default_gc_listen() -> SocketAddr {
@@ -63,7 +78,11 @@ fn default_gc_listen() -> SocketAddr {
 
 impl Default for GameControllerConfig {
     fn default() -> Self {
-        GameControllerConfig { listen: default_gc_listen() }
+        GameControllerConfig {
+            listen: default_gc_listen(),
+            status_to: None,
+            status_period_ms: default_status_period_ms(),
+        }
     }
 }
 
@@ -172,6 +191,14 @@ impl RobotConfig {
         }
         if let Err(e) = self.secret() {
             p.push(e);
+        }
+        let status = self.gamecontroller.status_period_ms;
+        if !STATUS_PERIOD_MS.contains(&status) {
+            p.push(format!(
+                "`gamecontroller.status_period_ms` = {status}: must be {} to {}",
+                STATUS_PERIOD_MS.start(),
+                STATUS_PERIOD_MS.end()
+            ));
         }
         if let Some(peers) = &self.team_network.send_to
             && !(1..=MAX_PEERS).contains(&peers.len())
@@ -293,6 +320,7 @@ mod tests {
         assert_eq!(c.team_listen(), "0.0.0.0:10003".parse().unwrap());
         assert_eq!(c.team_send_to(), vec!["255.255.255.255:10003".parse().unwrap()]);
         assert_eq!(c.gamecontroller.listen, "0.0.0.0:3838".parse().unwrap());
+        assert_eq!((c.gamecontroller.status_to, c.gamecontroller.status_period_ms), (None, 500));
         assert!(matches!(c.camera, CameraConfig::None));
         assert!(c.dynamixel().is_none());
     }
@@ -300,12 +328,14 @@ mod tests {
     #[test]
     fn every_problem_is_named_with_its_key_and_range() {
         let text = "team = 3\nplayer = 21\nprogram = \"nimbro\"\nteam_key = \"abc\"\nmonitor = \"10.0.0.1:80\"\n\
+             [gamecontroller]\nstatus_period_ms = 100\n\
              [team_network]\nsend_to = []\n\
              [hardware]\nkind = \"dynamixel\"\nport = \"/dev/null\"\nbaud = 300\nprotocol = 3\nservo_ids = [1, 1, 253]\n";
         let e = RobotConfig::parse(text).unwrap_err();
         for part in [
-            "9 problem(s)",
+            "10 problem(s)",
             "`player` = 21: must be 1 to 20",
+            "`gamecontroller.status_period_ms` = 100: must be 500 to 2000",
             "`team_key` has 3 hex digits: give 32 to 128 hex digits",
             "`team_network.send_to` has 0 addresses: give 1 to 20",
             "`monitor` = \"10.0.0.1:80\": the monitor serves loopback only",

@@ -117,7 +117,8 @@ pub fn run(args: RobotArgs) -> ExitCode {
         }
     };
     let schema = program.schema();
-    let brain = RobotBrain::new(program, config.team, config.player, key, gc, net, config.team_send_to());
+    let brain = RobotBrain::new(program, config.team, config.player, key, gc, net, config.team_send_to())
+        .with_status(config.gamecontroller.status_to, config.gamecontroller.status_period_ms);
     let monitor = match config.monitor.map(|addr| RobotMonitor::start(addr, team, schema)).transpose() {
         Ok(m) => m,
         Err(e) => {
@@ -143,9 +144,12 @@ fn report_heard(name: &str, brain: &RobotBrain) {
     let h = brain.heard();
     let counts = brain.mates().receiver.as_ref().map(|r| r.counts()).unwrap_or_default();
     println!(
-        "{name}: GameController packets {} ({} malformed); team messages sent {} ({} failed), accepted {}, dropped {}",
+        "{name}: GameController packets {} ({} malformed), status messages sent {} ({} failed); team messages sent {} \
+         ({} failed), accepted {}, dropped {}",
         h.gc_packets,
         h.gc_malformed,
+        h.status_sent,
+        h.status_errors,
         h.messages_sent,
         h.send_errors,
         counts.accepted,

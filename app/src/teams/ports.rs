@@ -3,7 +3,7 @@
 //! robot reads it ([`game_info`]), the teammates' messages through `nbh_net`'s [`Receiver`]
 //! ([`MateTable`]), the camera's percepts into the camera ports ([`fill_camera`]), and the
 //! program's outputs as a team message ([`team_message`]) and as the body's command
-//! ([`command`]).
+//! ([`command`]), and the robot's status message to the GameController ([`status_message`]).
 //!
 //! Used by the simulator's adapter (`interface.rs`) and by the robot process (`crate::robot`),
 //! so a program sees the same inputs from the same packets, messages and percepts in both.
@@ -11,6 +11,7 @@
 //! Guarantees: pure functions of their arguments (no clock: times are given); no allocation.
 
 use nbh_hal::body::Side;
+use nbh_net::gamecontroller::StatusMessage;
 use nbh_net::team::{MAX_PLAYER, Receiver, TeamKey, TeamMessage};
 use nbh_runtime::ports::{PortDirection, PortSchema, find};
 use nbh_runtime::robot::{Dive, Game, GameInfo, Inputs, KickLeg, MATES, Mate, Outputs, Percept, Role};
@@ -219,6 +220,26 @@ pub fn team_message(out: &Outputs, team: u8, number: u8, sequence: u32, time_ms:
         // A finite number always (the receiver refuses messages with NaN or ∞).
         utility: if out.tell_utility.is_finite() { out.tell_utility.clamp(-1e6, 1e6) as f32 } else { 0.0 },
         ..TeamMessage::default()
+    }
+}
+
+/// The status message robot `number` of team `team` sends the GameController: its pose
+/// (`pose`, team frame, m and rad: +x toward the goal it attacks, as the GameController counts),
+/// whether it lies, and the ball relative to it as the camera saw it `ball_age` seconds ago
+/// (`None`: never). In mm, as the message carries them.
+pub fn status_message(team: u8, number: u8, fallen: bool, pose: Pose2, ball: Option<(Vec2, f64)>) -> StatusMessage {
+    let mm = |v: f64| (v * 1000.0) as f32;
+    let (ball, ball_age) = match ball {
+        Some((at, age)) => ([mm(at.x), mm(at.y)], age as f32),
+        None => ([0.0, 0.0], -1.0),
+    };
+    StatusMessage {
+        player_num: number,
+        team_num: team,
+        fallen,
+        pose: [mm(pose.x), mm(pose.y), pose.theta as f32],
+        ball_age,
+        ball,
     }
 }
 
