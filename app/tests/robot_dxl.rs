@@ -22,6 +22,10 @@ fn emulator() -> (Proc, String) {
 }
 
 fn config(dir: &Path, pty: &str, ids: &str) -> String {
+    config_of(dir, pty, ids, "nimbro")
+}
+
+fn config_of(dir: &Path, pty: &str, ids: &str, program: &str) -> String {
     // A camera from files: one blank frame of the camera model's size.
     let frames = dir.join("frames");
     std::fs::create_dir_all(&frames).unwrap();
@@ -30,7 +34,7 @@ fn config(dir: &Path, pty: &str, ids: &str) -> String {
     std::fs::write(
         &path,
         format!(
-            "team = 1\nplayer = 1\nprogram = \"nimbro\"\nteam_key = \"{KEY}\"\n\
+            "team = 1\nplayer = 1\nprogram = \"{program}\"\nteam_key = \"{KEY}\"\n\
              [gamecontroller]\nlisten = \"127.0.0.1:0\"\n[team_network]\nlisten = \"127.0.0.1:0\"\nsend_to = [\"127.0.0.1:9\"]\n\
              [hardware]\nkind = \"dynamixel\"\nport = \"{pty}\"\nprotocol = 1\nmodel = \"dx117\"\nservo_ids = [{ids}]\n\
              [camera]\nkind = \"files\"\ndirectory = \"{}\"\nfps = 30\n",
@@ -115,4 +119,37 @@ fn a_config_with_errors_never_touches_the_bus() {
     unsafe { libc::kill(emu.child.id() as libc::pid_t, libc::SIGINT) };
     assert!(emu.wait(WAIT).success(), "{}", emu.text());
     assert!(emu.text().contains("stopped: 0 instructions"), "{}", emu.text());
+}
+
+#[test]
+fn a_program_that_commands_only_walk_gets_the_hals_gait_on_real_servos() {
+    let dir = temp_dir("dxl-walk");
+    let lib = Path::new(env!("CARGO_MANIFEST_DIR")).join("../behaviors/lib/robot.nbh");
+    let walker = dir.join("walker");
+    std::fs::create_dir_all(&walker).unwrap();
+    std::fs::write(
+        walker.join("walker.nbh"),
+        format!(
+            "use \"{}\";\nagent Walker {{ layer soccer period 24 ms {{\n\
+             actuator walk: vec3 = [0.0, 0.0, 0.0] tau 1.0 -> walk;\n\
+             behavior Walk {{ activation = 1; walk <- [0.2, 0.0, 0.3]; }}\n}} }}\n\
+             program Walking {{ root player: Walker; }}\n",
+            lib.display()
+        ),
+    )
+    .unwrap();
+    let (_emu, pty) = emulator();
+    let mut robot = nbh(&["robot", "--config", &config_of(&dir, &pty, IDS, walker.to_str().unwrap())]);
+    robot.line_with("on the Dynamixel bus", WAIT);
+    robot.line_with("the hal's gait engine drives the servos", WAIT);
+    std::thread::sleep(Duration::from_millis(1500));
+    // SAFETY: a signal to our own child, which the guard reaps.
+    unsafe { libc::kill(robot.child.id() as libc::pid_t, libc::SIGTERM) };
+    assert!(robot.wait(WAIT).success(), "{}", robot.text());
+    let text = robot.text();
+    let line = text.lines().find(|l| l.contains("the gait's odometry summed")).expect("odometry report");
+    let metres: f64 = line.split("summed ").nth(1).and_then(|r| r.split(' ').next()).unwrap().parse().unwrap();
+    // 0.2 m/s for over a second, less the gait's start ramp.
+    assert!(metres > 0.05, "{line}");
+    assert!(text.contains("20 servos relaxed (torque off)"), "{text}");
 }

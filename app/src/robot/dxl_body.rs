@@ -3,7 +3,10 @@
 //!
 //! Each tick, at its absolute deadline ([`Pacer`]): one bus cycle sends the goals and compliance
 //! of the tick before and reads every servo back (as the simulator's emulated bus does), then the
-//! program runs on the states read. A cycle that fails keeps the last states (counted). On
+//! program runs on the states read. A program that drives its servos (writes `goal`) sends its
+//! goals; one that commands only `walk` (and `gaze`) gets the hal's gait engine, stepped on those
+//! outputs, as the simulator gives it one ([`WalkGait`]). Either way the gait engine's odometry of
+//! the `walk` command is the localization's odometry. A cycle that fails keeps the last states (counted). On
 //! Ctrl-C/SIGTERM the loop ends at the next tick and every servo is relaxed (torque off: a
 //! WRITE of Torque Enable = 0 to each servo and once to the broadcast id) before the process
 //! exits; at exit the jitter report, the overruns and the failed cycles are printed.
@@ -12,15 +15,63 @@
 //! allocation per tick (the goal and state buffers are made once); the servos are relaxed on
 //! every way out of the loop that the process survives (stop, program or bus failure).
 
+use nbh_hal::body::GaitEngine;
+use nbh_hal::body::odometry::compose;
 use nbh_hal::dxl::{BROADCAST_ID, BusConfig, BusMaster, Client, JointGoal, JointState, Reg, SerialTransport};
+use nbh_runtime::Pose2;
 use nbh_runtime::clock::{Pacer, RtOptions, SystemClock, enable_realtime};
-use nbh_runtime::robot::{SERVOS, ServoState};
+use nbh_runtime::ports::{PortDirection, find};
+use nbh_runtime::robot::{Outputs, SERVOS, ServoState};
 
 use super::brain::{BodyFrame, RobotBrain};
 use super::camera::Camera;
 use super::config::{DynamixelBus, RobotConfig};
 use super::monitor::RobotMonitor;
 use super::{report_heard, signal};
+
+/// The gait engine a real body runs on the program's `walk` and `gaze` outputs: its joints are
+/// the servo goals of a program that does not write `goal` itself (in the interface's servo
+/// order, the hal's canonical joint order without the trunk's roll), and its odometry is what
+/// the localization predicts with.
+struct WalkGait {
+    engine: GaitEngine,
+    /// The odometry summed since the start.
+    odometry: Pose2,
+    /// The program writes `goal`: its goals go to the servos, not the gait's.
+    program_drives: bool,
+    /// The distance walked (m) and the turn (rad) the odometry summed, for the exit report.
+    walked: f64,
+    turned: f64,
+}
+
+impl WalkGait {
+    fn new(program: &nbh_runtime::robot::RobotProgram, dt: f64) -> WalkGait {
+        let program_drives = find(program.ports(), "goal", PortDirection::Out).is_some_and(|p| p.used());
+        WalkGait { engine: GaitEngine::new(dt), odometry: Pose2::default(), program_drives, walked: 0.0, turned: 0.0 }
+    }
+
+    /// One gait step on `out`'s walk command; the servo goals of a program that commands only
+    /// `walk` into `goals`, else `out`'s own (non-finite ones keep the last goal).
+    fn step(&mut self, out: &Outputs, goals: &mut [JointGoal]) {
+        let step = self.engine.step(out.walk, out.gaze, nbh_runtime::Vec2::zeros());
+        self.odometry = compose(self.odometry, step.odometry);
+        self.walked += step.odometry.x.hypot(step.odometry.y);
+        self.turned += step.odometry.theta.abs();
+        let finite = |x: f64, or: f64| if x.is_finite() { x } else { or };
+        if self.program_drives {
+            for (i, goal) in goals.iter_mut().enumerate() {
+                goal.position = finite(out.goal[i], goal.position);
+                goal.compliance = 1.0 - finite(out.stiffness[i], 0.0).clamp(0.0, 1.0);
+            }
+        } else {
+            let joints = step.joints.to_vector();
+            for (goal, angle) in goals.iter_mut().zip(joints.0) {
+                goal.position = finite(angle, goal.position);
+                goal.compliance = 0.0;
+            }
+        }
+    }
+}
 
 pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<RobotMonitor>) -> Result<(), String> {
     let name = format!("robot {}#{}", config.team, config.player);
@@ -38,6 +89,10 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<Robo
         bus_config.baud,
         period_us
     );
+    let mut gait = WalkGait::new(brain.program(), period_us as f64 / 1e6);
+    if !gait.program_drives {
+        println!("{name}: the program commands only `walk`: the hal's gait engine drives the servos");
+    }
     let missing = bus.missing_at_start();
     if !missing.is_empty() {
         println!("{name}: servos {missing:?} did not answer at start; they keep their last states");
@@ -81,18 +136,16 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<Robo
         frame.tick = ticks;
         frame.percepts = camera.percepts(ticks, period_us, brain.defends_negative_x());
         brain.tick(&frame, monitor.as_mut().map(RobotMonitor::recorder));
-        let out = brain.outputs();
-        for (i, goal) in goals.iter_mut().enumerate() {
-            let finite = |x: f64, or: f64| if x.is_finite() { x } else { or };
-            goal.position = finite(out.goal[i], goal.position);
-            goal.compliance = 1.0 - finite(out.stiffness[i], 0.0).clamp(0.0, 1.0);
-        }
+        gait.step(brain.outputs(), &mut goals);
+        // The localization of the next tick predicts with this step's odometry.
+        frame.odometry = gait.odometry;
         ticks += 1;
         pacer.done();
     }
     let relaxed = relax(bus, &bus_config);
     println!("{name}: stopped by {} after {ticks} ticks; {}", signal::name(), relaxed);
     println!("{name}: {}; {failed} bus cycles failed, {} camera frames unusable", pacer.report(), camera.bad_frames);
+    println!("{name}: the gait's odometry summed {:.2} m and {:.2} rad", gait.walked, gait.turned);
     report_heard(&name, &brain);
     if let Some(m) = monitor {
         m.finish();
