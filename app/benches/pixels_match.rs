@@ -4,6 +4,7 @@
 //! and per second of wall time, the ticks per second, and the frames rendered. Asserts nothing.
 //!
 //! Run: `cargo bench -p nbh --bench pixels_match` (`-- --halves MINUTES`, default 1; `--seed S`).
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::time::Instant;
 

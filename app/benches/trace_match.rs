@@ -9,6 +9,7 @@
 //! Run: `cargo bench -p nbh --bench trace_match` (add `-- --quick` for one run of each, or
 //! `-- --runs N`). Wall times depend on the machine's load; the CPU times hardly, and the sizes
 //! not at all (the MCAP is the same bytes every run).
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::path::Path;
 use std::process::{Command, Stdio};

@@ -1,5 +1,6 @@
 //! `nbh`: the nbh application. One binary for everything a behavior engineer runs:
 //! matches and tournaments in the simulator, Dynamixel tools, and the robot program itself.
+#![deny(clippy::unwrap_used)] // code users run: an error names its cause (tests may unwrap, clippy.toml)
 
 use std::process::ExitCode;
 

@@ -4,6 +4,7 @@
 //! robot killed outright (SIGKILL) leaves the torque on, which shows the read-back sees the
 //! difference; a config with errors is refused before the bus is touched (the emulator saw no
 //! instruction). Deadlines are generous; every process is killed by its guard.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 mod support;
 

@@ -4,6 +4,7 @@
 //! the result is printed and no process is left running. A robot killed when the game goes to
 //! set is noticed by the server (disconnected) and by its teammate (its mate goes silent). Deadlines are
 //! generous; every child is killed by the game's own guard or by ours.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 mod support;
 

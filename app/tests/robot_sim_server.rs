@@ -4,6 +4,7 @@
 //! is opened; a robot the server does not have is refused with the reason; a robot that stalls
 //! (SIGSTOP) is treated as standing still and picked up again (SIGCONT). Every process is killed
 //! by its guard if a test fails; ports are ephemeral.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 mod support;
 

@@ -11,6 +11,7 @@
 //! Run: `cargo bench -p nbh-behaviors --bench tick` (`-- --figures` for the figures without
 //! criterion's runs). The figures are printed after criterion's, from medians measured in this
 //! run.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};

@@ -10,6 +10,7 @@
 //! through reals as IEEE 754 says. Results are deterministic on one platform; the transcendental
 //! functions (`sin`, `exp`, ...) are the platform's `libm`, so a cross-compiled robot may differ
 //! from the build machine in their last bit.
+#![deny(clippy::unwrap_used)] // library code: an error names its cause (tests may unwrap, clippy.toml)
 
 use std::f64::consts::{PI, TAU};
 

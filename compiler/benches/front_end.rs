@@ -5,6 +5,7 @@
 //! (linear growth means the ratio of the sizes); for chains also the peak heap during one check
 //! and during code generation (a counting allocator). Run:
 //! `cargo bench -p nbh-compiler --bench front_end`.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -14,6 +14,7 @@
 //!    rendered for terminals or as JSON.
 //!
 //! The library has no CLI dependencies: `behaviors/build.rs` links it directly.
+#![deny(clippy::unwrap_used)] // library code: an error names its cause (tests may unwrap, clippy.toml)
 
 pub mod check;
 pub mod codegen;

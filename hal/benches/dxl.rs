@@ -14,6 +14,7 @@
 //!    between two threads, no emulator). Every cycle is checked against its own bound (the
 //!    count of shorter cycles is printed; `NBH_BENCH_DEBUG=1` prints each one), and
 //!    `NBH_BENCH_RT=1` runs the real-time variants at SCHED_FIFO priority 10.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::hint::black_box;
 use std::time::Duration;

@@ -4,6 +4,7 @@
 //!   [`dxl::Transport`], and a servo-chain emulator with fault injection.
 //! - [`body`]: the robot model, attitude estimation, the kinematic interface, the
 //!   omnidirectional gait engine and the motions (kick, get-up, goalie).
+#![deny(clippy::unwrap_used)] // library code: an error names its cause (tests may unwrap, clippy.toml)
 
 pub mod body;
 pub mod dxl;

@@ -10,6 +10,7 @@
 //! Run: `cargo bench -p nbh-interp --bench interp_tick`. Prints medians measured in this run. Tick
 //! batches are timed by the thread's CPU time, so that other processes on a busy machine do not
 //! count (their cache traffic still does).
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::hint::black_box;
 use std::path::PathBuf;

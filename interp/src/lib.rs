@@ -20,6 +20,7 @@
 //! allocating, without panicking, and gives the generated program's outputs and traces bit for
 //! bit) or is refused with a message that says why the interpreter cannot run it (an unknown
 //! native, an `extern` type that does not match its Rust type).
+#![deny(clippy::unwrap_used)] // library code: an error names its cause (tests may unwrap, clippy.toml)
 
 pub mod code;
 pub mod compile;

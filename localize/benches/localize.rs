@@ -4,6 +4,7 @@
 //! (wall clock and the thread's CPU time); asserts nothing.
 //!
 //! `cargo bench -p nbh-localize --bench localize`
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::hint::black_box;
 use std::time::Instant;

@@ -16,6 +16,7 @@
 //! Guarantees: no dependency on the simulator (the robot process links this crate); no
 //! allocation per update (fixed-capacity buffers inside the [`filter::Localizer`]); pure
 //! arithmetic in a fixed order, so results are deterministic.
+#![deny(clippy::unwrap_used)] // library code: an error names its cause (tests may unwrap, clippy.toml)
 
 pub mod filter;
 pub mod map;

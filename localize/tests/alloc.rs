@@ -1,6 +1,7 @@
 //! An update allocates nothing: a counting global allocator around predict and update with every
 //! landmark of a map seen, some seen twice, and a misread one. Only the test's own thread is
 //! counted (the harness's threads allocate when they like).
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -6,6 +6,7 @@
 //!   call, so a flood cannot stretch a control loop's tick.
 //!
 //! See docs/network.md for the layouts, the ports and the guarantees.
+#![deny(clippy::unwrap_used)] // library code: an error names its cause (tests may unwrap, clippy.toml)
 
 pub mod gamecontroller;
 pub mod team;

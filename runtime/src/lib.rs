@@ -8,6 +8,7 @@
 //! they write goes through [`output::AtomicFile`], so it appears whole or not at all. [`ports`]
 //! describes which hardware ports a program uses and how often; [`robot`] is the robot interface
 //! every soccer program is written against (`behaviors/lib/robot.nbh`).
+#![deny(clippy::unwrap_used)] // library code: an error names its cause (tests may unwrap, clippy.toml)
 
 pub mod aggregate;
 pub mod arbitration;

@@ -1,5 +1,6 @@
 //! Zero heap allocation per tick in everything generated code calls per step, and in the
 //! recorder and the virtual driver, counted by a global allocator.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

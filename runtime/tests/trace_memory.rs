@@ -4,6 +4,7 @@
 //! buffering the whole run, as traces did before, exceeds the bound at a tenth of the length.
 //!
 //! One test in its own binary: the allocator counts every thread of the process.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};

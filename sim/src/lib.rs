@@ -10,6 +10,7 @@
 //! - [`rng`]: the seeded generator every random draw comes from.
 //!
 //! See docs/sim.md for the model, the parameters and the guarantees.
+#![deny(clippy::unwrap_used)] // library code: an error names its cause (tests may unwrap, clippy.toml)
 
 pub mod config;
 mod defaults;

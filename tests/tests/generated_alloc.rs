@@ -1,5 +1,6 @@
 //! Zero heap allocation per tick in generated code, shown by a counting global allocator: the
 //! full KidSize robot (gait engines and attitude filter included) with the trace recorder on.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

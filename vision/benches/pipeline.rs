@@ -4,6 +4,7 @@
 //! classes as boxes) when `python3` has cv2. Prints the figures; asserts nothing.
 //!
 //! `cargo bench -p nbh-vision --bench pipeline`
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::path::PathBuf;
 use std::process::Command;

@@ -6,6 +6,7 @@
 //! the frames per second one core sustains. Asserts nothing.
 //!
 //! `cargo bench -p nbh-vision --bench render`
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::time::Instant;
 

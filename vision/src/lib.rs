@@ -12,6 +12,7 @@
 //! - [`render`]: the fast camera renderer (scene, lighting, noise, motion blur) for the simulator.
 //! - [`synth`]: synthetic frames with known ground truth (tests, benchmarks), the renderer's
 //!   per-pixel reference.
+#![deny(clippy::unwrap_used)] // library code: an error names its cause (tests may unwrap, clippy.toml)
 
 pub mod annotate;
 pub mod bounded;

@@ -1,6 +1,7 @@
 //! The pipeline and the renderer allocate nothing per frame after warm-up: a counting global
 //! allocator around `Pipeline::process` on frames with every kind of object, Gaussian noise and
 //! salt, and around `Renderer::render` of the paper's field with a ball and robots, noise and blur.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

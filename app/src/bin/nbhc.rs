@@ -7,6 +7,7 @@
 //! `nbhc explain CODE` prints the explanation of a diagnostic code (docs/language.md §15.3);
 //! `nbhc test FILE|DIR...` runs the `test` blocks in the interpreter (docs/language.md §19): exit 0
 //! when every test passes, 1 when one fails, 2 when the files do not check or cannot be read.
+#![deny(clippy::unwrap_used)] // code users run: an error names its cause (tests may unwrap, clippy.toml)
 
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;

@@ -4,6 +4,7 @@
 //! Guarantees: [`install`] is idempotent; the handler does nothing but one atomic store; no
 //! `SA_RESTART`, so a blocking read returns early and the loop sees the flag within a tick or a
 //! read timeout.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 

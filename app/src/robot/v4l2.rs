@@ -11,6 +11,7 @@
 //! open; [`Device::next_frame`] never blocks and copies a captured buffer row by row (the
 //! driver's line stride may be wider than the image) into the caller's frame, never reading past
 //! the mapped buffer; buffers are unmapped and streaming stopped on drop.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::ffi::CString;
 use std::os::unix::ffi::OsStrExt;

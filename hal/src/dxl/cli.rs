@@ -3,6 +3,7 @@
 //!
 //! Guarantees: parsers return messages that name the bad input and the accepted forms;
 //! the interrupt handler only stores to an atomic (async-signal-safe).
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;

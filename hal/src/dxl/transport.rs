@@ -10,6 +10,7 @@
 //! within the latest receive timeout is `Full` too); `wait_until` on wall clocks ends within
 //! a few µs of its target (it spins the last stretch, see [`pace_until_ns`]); every error
 //! says which port, what failed and what to check.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::fmt;
 use std::io::{self, Read, Write};

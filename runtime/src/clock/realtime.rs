@@ -3,6 +3,7 @@
 //! Guarantees: never fails. Each step that the OS refuses (usually for lack of privileges:
 //! `CAP_SYS_NICE` / `RLIMIT_RTPRIO`, `CAP_IPC_LOCK` / `RLIMIT_MEMLOCK`) yields exactly one warning
 //! in [`RtStatus::warnings`], saying what to change; the driver prints them once and runs on.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 /// What to ask the OS for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

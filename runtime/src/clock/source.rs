@@ -2,6 +2,7 @@
 //!
 //! Guarantees: `now_ns` never goes backwards; `sleep_until_ns` returns at or after the deadline
 //! (the system clock retries after signals), never before.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::cell::Cell;
 use std::rc::Rc;

@@ -14,6 +14,7 @@
 //! refuses them the chunk is compressed by zstd's own match finder instead. Deterministic: the
 //! sequences depend only on the bytes, compression runs on this thread. No allocation per record
 //! once the sequence buffer has grown to a chunk's size.
+#![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 use std::io;
 
