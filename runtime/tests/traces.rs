@@ -404,6 +404,36 @@ fn streamed_traces_equal_the_whole_run_exported_at_once() {
     assert_same_rows(&whole, &read_mcap(&streamed).unwrap());
 }
 
+/// A sink that counts the tables it was given, where the test can see the count.
+struct CountTables(std::sync::Arc<std::sync::atomic::AtomicUsize>);
+
+impl nbh_runtime::trace::TraceSink for CountTables {
+    fn add_table(&mut self, _: &dyn TraceTable) -> Result<(), nbh_runtime::trace::TraceError> {
+        // Slow, as a sink that takes a lock or writes a file can be: the recorder waits.
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        self.0.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        Ok(())
+    }
+    fn write_rows(&mut self, _: usize, _: &dyn TraceTable) -> Result<(), nbh_runtime::trace::TraceError> {
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<(), nbh_runtime::trace::TraceError> {
+        Ok(())
+    }
+}
+
+#[test]
+fn the_sink_has_a_recorders_table_when_the_recorder_is_made() {
+    let count = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let stream = TraceStream::new(CountTables(std::sync::Arc::clone(&count))).unwrap();
+    let a = stream.recorder(TraceLayout::from_schema(&DEMO_SCHEMA)).unwrap();
+    // No waiting here: `recorder` returned after the writer passed the table on.
+    assert_eq!(count.load(std::sync::atomic::Ordering::SeqCst), 1);
+    let b = stream.recorder(TraceLayout::from_schema(&DEMO_SCHEMA).under("away1")).unwrap();
+    assert_eq!(count.load(std::sync::atomic::Ordering::SeqCst), 2);
+    stream.finish([a, b]).unwrap();
+}
+
 #[test]
 fn several_recorders_share_one_stream_under_their_prefixes() {
     let stream = TraceStream::new(MemorySink::new()).unwrap();

@@ -31,8 +31,9 @@ pub const DEFAULT_SLAB_TICKS: u64 = 256;
 pub const SLABS_PER_RECORDER: usize = 3;
 
 enum Job {
-    /// A recorder joined: its layout and where to return its slabs.
-    Table { layout: Arc<TraceLayout>, back: Sender<Slab> },
+    /// A recorder joined: its layout, where to return its slabs, and who waits until the sink
+    /// has the table.
+    Table { layout: Arc<TraceLayout>, back: Sender<Slab>, added: Sender<()> },
     /// A slab of table `table`, to write and return.
     Rows { table: usize, rows: Slab },
     /// Finish the sink and end the thread.
@@ -137,8 +138,9 @@ impl<S: TraceSink + Send + 'static> TraceStream<S> {
 
 impl TraceTap {
     /// A recorder whose rows go to this stream's sink, as its next table (see the module docs).
-    /// It allocates its [`SLABS_PER_RECORDER`] slabs here. Fails if the layout is malformed or the
-    /// writer has stopped.
+    /// It allocates its [`SLABS_PER_RECORDER`] slabs here, and returns once the writer has passed
+    /// the table to the sink (`add_table`), so a sink that shows its tables (the live monitor)
+    /// shows this one from then on. Fails if the layout is malformed or the writer has stopped.
     pub fn recorder(&self, layout: TraceLayout) -> Result<TraceRecorder, TraceError> {
         layout.validate()?;
         let layout = Arc::new(layout);
@@ -148,12 +150,16 @@ impl TraceTap {
             let _ = back.send(Slab::for_layout(&layout, self.slab_ticks));
         }
         let mut tables = self.tables.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-        self.jobs.send(Job::Table { layout: Arc::clone(&layout), back }).map_err(|_| {
+        let (added, joined) = mpsc::channel();
+        self.jobs.send(Job::Table { layout: Arc::clone(&layout), back, added }).map_err(|_| {
             TraceError::new("", "the trace writer has stopped", "see the error that `TraceStream::finish` returns")
         })?;
         let table = *tables;
         *tables += 1;
         drop(tables);
+        // The sink has the table when this returns (a monitor shows its layers from then on). A
+        // writer that stopped meanwhile answers nothing: its error comes from `finish`.
+        let _ = joined.recv();
         let link = StreamLink {
             table,
             slab_ticks: self.slab_ticks,
@@ -232,12 +238,14 @@ fn write_slabs<S: TraceSink>(mut sink: S, queue: &Receiver<Job>) -> Result<S, Tr
         // Every sender gone (stream and recorders dropped) ends the thread like `Abandon`.
         let Ok(job) = queue.recv() else { return Err(abandoned()) };
         match job {
-            Job::Table { layout, back } => {
+            Job::Table { layout, back, added } => {
                 if error.is_none() {
                     let empty = rings_for(&layout, 0);
                     error = sink.add_table(&RingRows { layout: &layout, rings: &empty }).err();
                 }
                 tables.push((layout, back));
+                // The recorder may be gone already.
+                let _ = added.send(());
             }
             Job::Rows { table, mut rows } => {
                 let Some((layout, back)) = tables.get(table) else { continue };
