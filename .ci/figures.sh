@@ -25,7 +25,7 @@ row() {
         out=$(echo "$out" | tail -n 1)
     fi
     out=$(echo "$out" | sed 's/^ *//' | paste -sd ';' | sed 's/;/; /g; s/  */ /g')
-    echo "| \`nbh $command $extra\` | $out |"
+    echo "| \`$(echo "nbh $command $extra" | sed 's/ *$//')\` | $out |"
 }
 echo "| command | result |"
 echo "|---|---|"
@@ -57,6 +57,8 @@ for challenge in obstacles slalom passing; do
             times+=("${BASH_REMATCH[1]}")
         fi
     done
-    median=$(printf '%s\n' "${times[@]}" | sed '/^$/d' | sort -n | awk '{v[NR] = $1} END {if (NR == 0) print "–"; else if (NR % 2) print v[(NR + 1) / 2]; else printf "%.2f\n", (v[NR / 2] + v[NR / 2 + 1]) / 2}')
-    echo "| \`nbh challenge $challenge --seed 1..$seeds\` | ${#times[@]} of $seeds succeeded; median time of the successes $median s |"
+    median=$(printf '%s\n' "${times[@]}" | sed '/^$/d' | sort -n | awk '{v[NR] = $1} END {if (NR % 2) print v[(NR + 1) / 2]; else if (NR > 0) printf "%.2f\n", (v[NR / 2] + v[NR / 2 + 1]) / 2}')
+    result="${#times[@]} of $seeds succeeded"
+    [[ -n $median ]] && result="$result; median time of the successes $median s"
+    echo "| \`nbh challenge $challenge --seed 1..$seeds\` | $result |"
 done
