@@ -56,7 +56,9 @@ fn a_robot_a_side_plays_a_half_on_the_sim_server_in_lock_step() {
         let packets: u64 = heard.split("packets ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
         assert!(packets >= 70 && heard.contains("(0 malformed)"), "{heard}");
         // A status message every 0.5 s from the first control message on.
-        assert!(heard.contains("status messages sent 7") && heard.contains("(0 failed)"), "{heard}");
+        let sent: u64 =
+            heard.split("status messages sent ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+        assert!((70..=80).contains(&sent) && heard.contains("(0 failed)"), "{heard}");
     }
     // What robot 1 told the GameController: who it is, a pose on the field (mm) and the ball.
     gc.set_nonblocking(true).expect("non-blocking");

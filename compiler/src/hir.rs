@@ -632,6 +632,17 @@ impl TExpr {
         found
     }
 
+    /// Whether an `if` of `branches` and `otherwise` is evaluated eagerly (every condition and
+    /// branch in source order, then the pick): a branch or a later condition changes state (see
+    /// [`TExpr::changes_state`]). The first condition runs in any case.
+    pub fn eager_if(branches: &[(TExpr, TExpr)], otherwise: &TExpr, states: &[StateSlot]) -> bool {
+        otherwise.changes_state(states)
+            || branches
+                .iter()
+                .enumerate()
+                .any(|(i, (c, v))| (i > 0 && c.changes_state(states)) || v.changes_state(states))
+    }
+
     /// Calls `f` on this expression and every expression inside it, parents first.
     pub fn walk<'a>(&'a self, f: &mut impl FnMut(&'a TExpr)) {
         f(self);

@@ -39,6 +39,8 @@ struct WalkGait {
     odometry: Pose2,
     /// The program writes `goal`: its goals go to the servos, not the gait's.
     program_drives: bool,
+    /// The program writes `walk`: without it there is nothing to step (no goals, no odometry).
+    walks: bool,
     /// The distance walked (m) and the turn (rad) the odometry summed, for the exit report.
     walked: f64,
     turned: f64,
@@ -46,24 +48,34 @@ struct WalkGait {
 
 impl WalkGait {
     fn new(program: &nbh_runtime::robot::RobotProgram, dt: f64) -> WalkGait {
-        let program_drives = find(program.ports(), "goal", PortDirection::Out).is_some_and(|p| p.used());
-        WalkGait { engine: GaitEngine::new(dt), odometry: Pose2::default(), program_drives, walked: 0.0, turned: 0.0 }
+        let writes = |port| find(program.ports(), port, PortDirection::Out).is_some_and(|p| p.used());
+        let (program_drives, walks) = (writes("goal"), writes("walk"));
+        WalkGait {
+            engine: GaitEngine::new(dt),
+            odometry: Pose2::default(),
+            program_drives,
+            walks,
+            walked: 0.0,
+            turned: 0.0,
+        }
     }
 
     /// One gait step on `out`'s walk command; the servo goals of a program that commands only
     /// `walk` into `goals`, else `out`'s own (non-finite ones keep the last goal).
     fn step(&mut self, out: &Outputs, goals: &mut [JointGoal]) {
-        let step = self.engine.step(out.walk, out.gaze, nbh_runtime::Vec2::zeros());
-        self.odometry = compose(self.odometry, step.odometry);
-        self.walked += step.odometry.x.hypot(step.odometry.y);
-        self.turned += step.odometry.theta.abs();
         let finite = |x: f64, or: f64| if x.is_finite() { x } else { or };
+        let step = self.walks.then(|| self.engine.step(out.walk, out.gaze, nbh_runtime::Vec2::zeros()));
+        if let Some(step) = &step {
+            self.odometry = compose(self.odometry, step.odometry);
+            self.walked += step.odometry.x.hypot(step.odometry.y);
+            self.turned += step.odometry.theta.abs();
+        }
         if self.program_drives {
             for (i, goal) in goals.iter_mut().enumerate() {
                 goal.position = finite(out.goal[i], goal.position);
                 goal.compliance = 1.0 - finite(out.stiffness[i], 0.0).clamp(0.0, 1.0);
             }
-        } else {
+        } else if let Some(step) = step {
             let joints = step.joints.to_vector();
             for (goal, angle) in goals.iter_mut().zip(joints.0) {
                 goal.position = finite(angle, goal.position);

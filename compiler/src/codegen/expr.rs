@@ -242,10 +242,7 @@ impl ExprGen<'_> {
             TExprKind::If(branches, otherwise) => {
                 // A branch (or a later condition) that changes state is evaluated whatever the
                 // conditions say: every condition and branch in source order, then the pick.
-                let eager = otherwise.changes_state(&self.layer.states)
-                    || branches.iter().enumerate().any(|(i, (c, v))| {
-                        (i > 0 && c.changes_state(&self.layer.states)) || v.changes_state(&self.layer.states)
-                    });
+                let eager = TExpr::eager_if(branches, otherwise, &self.layer.states);
                 let mut lets = Vec::new();
                 let mut out = TokenStream::new();
                 for (i, (c, v)) in branches.iter().enumerate() {

@@ -191,12 +191,7 @@ impl Compiler<'_> {
                     self.into(f, dst + offset)?;
                 }
             }
-            TExprKind::If(branches, otherwise)
-                if otherwise.changes_state(&self.layer.states)
-                    || branches.iter().enumerate().any(|(i, (c, v))| {
-                        (i > 0 && c.changes_state(&self.layer.states)) || v.changes_state(&self.layer.states)
-                    }) =>
-            {
+            TExprKind::If(branches, otherwise) if TExpr::eager_if(branches, otherwise, &self.layer.states) => {
                 // A branch (or a later condition) changes state: every condition and branch in
                 // source order, then the pick (codegen's eager `if`).
                 let mut picks = Vec::new();
