@@ -55,7 +55,8 @@ fn python_mcap_ros2_support_decodes_the_trace() {
     let dir = std::env::temp_dir().join(format!("nbh-runtime-python-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("demo.mcap");
-    let rec = record(700, 1000);
+    // Three chunk spans of 1,024 ticks.
+    let rec = record(2_100, 3_000);
     std::fs::write(&path, mcap_bytes(&rec)).unwrap();
     let script = r#"
 import struct, sys
@@ -72,7 +73,7 @@ reader = make_reader(open(sys.argv[1], "rb"), validate_crcs=True, decoder_factor
 summary = reader.get_summary()
 assert len(summary.chunk_indexes) == len(chunks) >= 3
 assert summary.statistics.chunk_count == len(chunks)
-assert summary.statistics.message_count == sum(summary.statistics.channel_message_counts.values()) == 700
+assert summary.statistics.message_count == sum(summary.statistics.channel_message_counts.values()) == 2100
 bits = lambda x: struct.unpack("<Q", struct.pack("<d", x))[0]
 for schema, channel, message, m in reader.iter_decoded_messages():
     assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"

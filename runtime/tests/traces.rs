@@ -158,14 +158,14 @@ mod ros2 {
 
 #[test]
 fn mcap_is_indexed_zstd_cdr_that_an_independent_decoder_reads() {
-    let rec = record(600, 1000);
+    let rec = record(2_100, 3_000);
     let bytes = mcap_bytes(&rec);
     // The `mcap` crate's reader: summary, chunk indexes, compression, schema and message encodings.
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary section");
-    assert!(summary.chunk_indexes.len() >= 3, "one chunk per 256-tick slab");
+    assert_eq!(summary.chunk_indexes.len(), 3, "one chunk per span of CHUNK_TICKS");
     assert!(summary.chunk_indexes.iter().all(|c| c.compression == "zstd" && c.message_index_length > 0));
     let stats = summary.stats.as_ref().unwrap();
-    assert_eq!(stats.message_count, 600, "one message per tick (the demo's layers step at ticks 0, 1, 2, ...)");
+    assert_eq!(stats.message_count, 2_100, "one message per tick (the demo's layers step at ticks 0, 1, 2, ...)");
     let channel = summary.channels.values().next().unwrap();
     assert_eq!((channel.topic.as_str(), channel.message_encoding.as_str()), ("/behavior/player", "cdr"));
     let schema = channel.schema.as_ref().unwrap();
@@ -212,7 +212,7 @@ fn mcap_is_indexed_zstd_cdr_that_an_independent_decoder_reads() {
         }
         count += 1;
     }
-    assert_eq!((count, rows), (600, [600, 300]));
+    assert_eq!((count, rows), (2_100, [2_100, 1_050]));
 }
 
 /// Without compression, nbh's own MCAP writer gives exactly the bytes of the `mcap` crate's writer
@@ -230,8 +230,8 @@ fn the_mcap_writer_writes_what_the_mcap_crate_writes() {
     let (mut ca, mut cb) = (VirtualClock::new(), VirtualClock::new());
     let (mut da, mut db) = (DemoProgram::new(), DemoProgram::new());
     for _ in 0..3 {
-        ca.run(&mut da, &mut pa, 300, Some(&mut a));
-        cb.run(&mut db, &mut pb, 200, Some(&mut b));
+        ca.run(&mut da, &mut pa, 800, Some(&mut a));
+        cb.run(&mut db, &mut pb, 500, Some(&mut b));
     }
     let ours = stream.finish([a, b]).unwrap().into_inner().into_inner();
 
@@ -268,7 +268,12 @@ fn the_mcap_writer_writes_what_the_mcap_crate_writes() {
     }
     writer.finish().unwrap();
     drop(writer);
-    assert_eq!((chunks, messages), (7, 1_500), "chunks of 256 ticks per table, one message per tick");
+    // A chunk ends where a slab of another span of 1,024 ticks arrives. a and b take turns of 800
+    // and 500 ticks, so their slabs of 256 arrive out of step: {a0-a3, b0}, {a4, a5}, {b1, b2},
+    // {a6, a7}, {a8}, {b3}, {b4}, then at the end {a9}, {b5}. (A match's recorders step together:
+    // one chunk per span.)
+    const CHUNKS: usize = 9;
+    assert_eq!((chunks, messages), (CHUNKS, 3_900), "one message per tick");
     assert_eq!(ours, theirs.into_inner());
 }
 

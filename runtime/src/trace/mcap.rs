@@ -3,20 +3,24 @@
 //! Layout: one channel per table (a recorder: a program, or the world of a match), message
 //! encoding `cdr` with a `ros2msg` schema (see `cdr`: per tick the tick, a `stepped` mask and one
 //! nested message per layer), one message per base tick at which any of its layers stepped, log
-//! and publish time in ns of logical time (tick × base period). One message per tick rather than
-//! per layer step keeps the MCAP message indexes (16 uncompressed bytes per message) small: a
-//! match's 27-layer robots would otherwise need more index than data. Channel metadata (`nbh.*`)
-//! keeps the program, periods, original column names and kinds and dropped counts, so the file
-//! reads back completely. Chunks are compressed with zstd ([`McapOptions`]), one chunk per slab of
-//! [`DEFAULT_SLAB_TICKS`](super::DEFAULT_SLAB_TICKS) base ticks of one table; chunk and message
-//! indexes and the summary are written, so readers seek by time. The records themselves are
-//! written by `mcap_file`; each table's message is kept from tick to tick (`cdr::TickMessage`),
-//! which tells the writer which fields changed, so it need not compare them.
+//! and publish time in ns of logical time (tick × base period), sequence 0 (MCAP's "none": the
+//! message's `tick` is its counter, and a counter that changes in every record would cost about
+//! 1 % of a match's file). One message per tick rather than per layer step keeps the MCAP message
+//! indexes (16 uncompressed bytes per message) small: a match's 27-layer robots would otherwise
+//! need more index than data. Channel metadata (`nbh.*`) keeps the program, periods, original
+//! column names and kinds and dropped counts, so the file reads back completely. Chunks are
+//! compressed with zstd ([`McapOptions`]); a chunk holds the slabs of every table whose first
+//! tick falls in one span of [`CHUNK_TICKS`] base ticks (as they arrive: a slab of an earlier span
+//! arriving late starts a chunk of its own), so a chunk's first message of each table, which
+//! repeats nothing, is rare. Chunk and message indexes and the summary are written, so readers
+//! seek by time. The records themselves are written by `mcap_file`; each table's message is kept
+//! from tick to tick (`cdr::TickMessage`), which tells the writer which fields changed, so it need
+//! not compare them.
 //!
 //! Guarantees: the same rows give byte-identical files (nothing depends on wall time, hash order
 //! or thread timing: compression runs on one thread), whether they are streamed or exported from
 //! a table; memory is bounded by one chunk (its records, compressed and not, and their indexes)
-//! and the compressor's state.
+//! and the compressor's state: a match's chunk of 1,024 ticks is about 12 MB of records.
 
 use std::io::Write;
 
@@ -34,6 +38,11 @@ pub(super) use super::mcap_file::MAGIC;
 
 const HELP_WRITE: &str = "check the disk and the path";
 
+/// Base ticks per chunk span: four slabs of [`DEFAULT_SLAB_TICKS`]. Longer chunks compress
+/// better (each starts a table's messages afresh: 1,024 ticks rather than 256 take 0.7 % off a
+/// match's file) but readers decompress a whole chunk to show any of it.
+pub const CHUNK_TICKS: u64 = 4 * DEFAULT_SLAB_TICKS;
+
 /// How MCAP chunks are compressed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct McapOptions {
@@ -45,7 +54,7 @@ pub struct McapOptions {
 impl Default for McapOptions {
     /// Level 1. The repeats are found the same way at every level, so the level hardly matters:
     /// on a match's chunks levels 1, 3 and 5 give the same size at the same speed, and -1 (raw
-    /// literal bytes) is 1.6 % larger and no faster (docs/traces.md).
+    /// literal bytes) is 1.6 % larger and no faster (docs/runtime.md, section 7).
     fn default() -> Self {
         Self { zstd_level: 1 }
     }
@@ -55,7 +64,6 @@ impl Default for McapOptions {
 struct TableChannel {
     channel: u16,
     codec: cdr::TableCodec,
-    sequence: u32,
     message: cdr::TickMessage,
 }
 
@@ -70,6 +78,8 @@ pub struct McapSink<W: Write> {
     tables: Vec<TableChannel>,
     layers: usize,
     types: cdr::TypeNames,
+    /// The span (first tick / [`CHUNK_TICKS`]) of the open chunk's slabs, if it holds any.
+    open_span: Option<u64>,
 }
 
 fn write_error(e: std::io::Error) -> TraceError {
@@ -97,6 +107,7 @@ impl<W: Write> McapSink<W> {
             tables: Vec::new(),
             layers: 0,
             types: cdr::TypeNames::default(),
+            open_span: None,
         })
     }
 
@@ -140,16 +151,33 @@ impl<W: Write> McapSink<W> {
             // The rows were set in layer order, so the changed fields come out ascending.
             t.message.finish();
             let (fields, changed) = (t.message.fields(), t.message.changed());
-            file.message(t.channel, t.sequence, nanos, nanos, &cdr::ENCAPSULATION, fields, changed);
-            // MCAP sequences are u32; they wrap after 4e9 messages, which only labels them.
-            t.sequence = t.sequence.wrapping_add(1);
+            file.message(t.channel, 0, nanos, nanos, &cdr::ENCAPSULATION, fields, changed);
             Ok(())
         })
     }
 
     /// Ends the current chunk (compressing it and writing its indexes).
     fn end_chunk(&mut self) -> Result<(), TraceError> {
+        self.open_span = None;
         self.file.as_mut().ok_or_else(finished)?.end_chunk().map_err(write_error)
+    }
+
+    /// Writes a slab of `table` (the rows `from[l]..to[l]` of `rows`, ticks from `first_tick`)
+    /// into the open chunk, after ending it if it holds slabs of another span.
+    fn write_slab(
+        &mut self,
+        table: usize,
+        rows: &dyn TraceTable,
+        first_tick: u64,
+        from: Vec<usize>,
+        to: &[usize],
+    ) -> Result<(), TraceError> {
+        let span = first_tick / CHUNK_TICKS;
+        if self.open_span.is_some_and(|open| open != span) {
+            self.end_chunk()?;
+        }
+        self.open_span = Some(span);
+        self.write_merged(table, rows, from, to)
     }
 }
 
@@ -192,7 +220,7 @@ impl<W: Write> TraceSink for McapSink<W> {
         let channel = file.add_channel(schema_id, &codec.topic, "cdr", &metadata);
         self.layers += table.layer_count();
         let message = cdr::TickMessage::new(codec.mask_words, &codec.widths);
-        self.tables.push(TableChannel { channel, sequence: 0, message, codec });
+        self.tables.push(TableChannel { channel, message, codec });
         Ok(())
     }
 
@@ -205,8 +233,11 @@ impl<W: Write> TraceSink for McapSink<W> {
             ));
         }
         let to: Vec<usize> = (0..rows.layer_count()).map(|l| rows.row_count(l)).collect();
-        self.write_merged(table, rows, vec![0; to.len()], &to)?;
-        self.end_chunk()
+        let first = (0..to.len()).filter(|&l| to[l] > 0).map(|l| rows.row_at(l, 0).0).min();
+        match first {
+            Some(tick) => self.write_slab(table, rows, tick, vec![0; to.len()], &to),
+            None => Ok(()),
+        }
     }
 
     fn finish(&mut self) -> Result<(), TraceError> {
@@ -241,8 +272,7 @@ pub fn write_mcap_with<W: Write>(table: &impl TraceTable, out: W, options: McapO
                 at
             })
             .collect();
-        sink.write_merged(0, table, cursor, &to)?;
-        sink.end_chunk()?;
+        sink.write_slab(0, table, tick, cursor, &to)?;
         cursor = to;
     }
     sink.finish()

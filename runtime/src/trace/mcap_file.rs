@@ -39,6 +39,8 @@ const OP_DATA_END: u8 = 0x0F;
 
 /// Bytes of a message record before its data: opcode, length, channel, sequence, two times.
 const MESSAGE_HEAD: usize = 1 + 8 + 2 + 4 + 8 + 8;
+/// Where a message record's publish time starts, right after its log time.
+const PUBLISH_TIME_AT: usize = 1 + 8 + 2 + 4 + 8;
 
 /// How chunks are stored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -243,7 +245,7 @@ impl<W: Write> McapFile<W> {
             if let Some(zstd) = &mut self.zstd {
                 let len = self.chunk.len() - at;
                 let previous = self.chunk_last[slot].filter(|&(_, l)| l == len).map(|(start, _)| start);
-                zstd.add_record(&self.chunk, at, previous, MESSAGE_HEAD + head.len(), changed);
+                zstd.add_record(&self.chunk, at, previous, MESSAGE_HEAD + head.len(), changed, Some(PUBLISH_TIME_AT));
                 self.chunk_last[slot] = Some((at, len));
             }
         }

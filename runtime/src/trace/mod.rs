@@ -26,7 +26,7 @@ mod zstd_chunk;
 
 pub use csv::{CsvSink, read_csv, write_csv};
 pub use error::TraceError;
-pub use mcap::{McapOptions, McapSink, write_mcap, write_mcap_with};
+pub use mcap::{CHUNK_TICKS, McapOptions, McapSink, write_mcap, write_mcap_with};
 pub use mcap_read::read_mcap;
 pub use recorder::TraceRecorder;
 pub use schema::{Column, ColumnKind, LayerSchema, LayoutLayer, TraceLayout, TraceSchema};

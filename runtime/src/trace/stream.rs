@@ -23,8 +23,9 @@ use super::sink::TraceSink;
 use super::slab::{Slab, SlabIndex, SlabRows};
 
 /// Base ticks per slab by default: 256 ticks (3 s at 12 ms) of the full KidSize robot are 0.7 MB
-/// of rows, small enough to stay in the caches while the rows are written and large enough that
-/// one compressed MCAP chunk per slab compresses well.
+/// of rows, small enough to stay in the caches while the rows are written (slabs of 1,024 ticks
+/// cost the robot thread 2 points more) and few enough hand-offs per second; the MCAP sink
+/// gathers four slabs per chunk (`CHUNK_TICKS`), which compresses better.
 pub const DEFAULT_SLAB_TICKS: u64 = 256;
 
 /// Slabs a stream recorder owns: one being filled, the others on their way to the sink or back.

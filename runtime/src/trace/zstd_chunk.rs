@@ -20,8 +20,9 @@ use std::io;
 
 use zstd::zstd_safe::zstd_sys as sys;
 
-/// Shortest repeat of the previous record worth a sequence (shorter ones stay literal bytes).
-const MIN_REPEAT: usize = 4;
+/// Shortest repeat of the previous record worth a sequence (shorter ones stay literal bytes):
+/// zstd's shortest match.
+const MIN_REPEAT: usize = 3;
 /// Slots of the table of the current record's changed words (a power of two).
 const WORD_SLOTS: usize = 1 << 10;
 
@@ -145,7 +146,9 @@ impl ChunkCompressor {
     /// encapsulation header). `changed`, when the caller knows it, lists (ascending) the words
     /// that differ from the previous record, so the others are not even read; a word listed that
     /// did not change costs nothing, a changed word left out would corrupt the chunk (debug
-    /// builds check).
+    /// builds check). `twin`, if given, is the offset (from `start`) of an 8-byte field of the
+    /// head that often holds the same bytes as the 8 before it (MCAP's publish time, which nbh
+    /// sets to the log time): copied from there, its changed bytes need not be literals.
     pub(super) fn add_record(
         &mut self,
         chunk: &[u8],
@@ -153,19 +156,37 @@ impl ChunkCompressor {
         previous: Option<usize>,
         words_from: usize,
         changed: Option<&[u32]>,
+        twin: Option<usize>,
     ) {
         let end = chunk.len();
         let distance = previous.map_or(0, |p| start - p);
         let repeats = |i: usize| distance != 0 && chunk[i] == chunk[i - distance];
         let words_start = (start + words_from).min(end);
         let words_end = words_start + (end - words_start) / 8 * 8;
+        // The twin is copied when it fits in the head, equals the field before it and is not
+        // simply the previous record's (a run of repeats is as cheap).
+        let twin = twin.map(|t| start + t).filter(|&t| {
+            t >= start + 8
+                && t + 8 <= words_start
+                && chunk[t - 8..t] == chunk[t..t + 8]
+                && (distance == 0 || chunk[t..t + 8] != chunk[t - distance..t + 8 - distance])
+        });
         // The run of bytes repeating the previous record since `run`.
         let mut run = start;
-        for i in start..words_start {
+        let mut i = start;
+        while i < words_start {
+            if twin == Some(i) {
+                self.repeat_run(run, i, distance);
+                self.repeat(i, 8, 8);
+                i += 8;
+                run = i;
+                continue;
+            }
             if !repeats(i) {
                 self.repeat_run(run, i, distance);
                 run = i + 1;
             }
+            i += 1;
         }
         let listed = changed.filter(|_| distance != 0);
         let mut next_listed = 0;
@@ -327,7 +348,7 @@ mod tests {
         let (chunk, starts) = records(300, 800);
         let mut z = ChunkCompressor::new(1).unwrap();
         for (i, &s) in starts.iter().enumerate() {
-            z.add_record(&chunk[..s + 3 + 800], s, i.checked_sub(1).map(|p| starts[p]), 3, None);
+            z.add_record(&chunk[..s + 3 + 800], s, i.checked_sub(1).map(|p| starts[p]), 3, None, None);
         }
         assert!(z.sequences_are_valid(chunk.len()));
         // Literal bytes left: the first record, and per later record about its head's first two
@@ -342,7 +363,7 @@ mod tests {
         assert!(out.len() < chunk.len() / 10, "{} bytes", out.len());
         // A second chunk reuses the compressor.
         z.clear();
-        z.add_record(&chunk[..803], 0, None, 3, None);
+        z.add_record(&chunk[..803], 0, None, 3, None, None);
         z.compress(&chunk[..803], &mut out).unwrap();
         assert_eq!(zstd::bulk::decompress(&out, 803).unwrap(), &chunk[..803]);
     }
@@ -354,7 +375,7 @@ mod tests {
         for (i, &s) in starts.iter().enumerate() {
             let record = &chunk[..s + 83];
             let previous = i.checked_sub(1).map(|p| starts[p]);
-            scan.add_record(record, s, previous, 3, None);
+            scan.add_record(record, s, previous, 3, None, None);
             // The words that differ, plus one that does not (listing too much is harmless).
             let mut changed: Vec<u32> = (0..10)
                 .filter(|&w| previous.is_none_or(|p| record[s + 3 + 8 * w..][..8] != chunk[p + 3 + 8 * w..][..8]))
@@ -363,13 +384,46 @@ mod tests {
             if !changed.contains(&9) {
                 changed.push(9);
             }
-            listed.add_record(record, s, previous, 3, Some(&changed));
+            listed.add_record(record, s, previous, 3, Some(&changed), None);
         }
         let triples = |z: &ChunkCompressor| -> Vec<(u32, u32, u32)> {
             z.sequences.iter().map(|s| (s.offset, s.litLength, s.matchLength)).collect()
         };
         assert_eq!(triples(&scan), triples(&listed));
         assert!(scan.sequences.len() > 50);
+    }
+
+    #[test]
+    fn a_head_field_that_repeats_the_one_before_it_is_copied_from_there() {
+        // Records of a 20-byte head (4 fixed bytes, then a time twice, as MCAP's log and publish
+        // times) and 4 unchanging words; the time changes in three bytes per record.
+        let mut chunk = Vec::new();
+        let mut starts = Vec::new();
+        for r in 0..100_u64 {
+            starts.push(chunk.len());
+            chunk.extend_from_slice(&[1, 2, 3, 4]);
+            let time = (r * 12_000_000).to_le_bytes();
+            chunk.extend_from_slice(&time);
+            chunk.extend_from_slice(&time);
+            (0..4_u64).for_each(|w| chunk.extend_from_slice(&w.to_le_bytes()));
+        }
+        let literals = |twin: Option<usize>| {
+            let mut z = ChunkCompressor::new(1).unwrap();
+            for (i, &s) in starts.iter().enumerate() {
+                z.add_record(&chunk[..s + 52], s, i.checked_sub(1).map(|p| starts[p]), 20, None, twin);
+            }
+            assert!(z.sequences_are_valid(chunk.len()));
+            let mut out = Vec::new();
+            z.compress(&chunk, &mut out).unwrap();
+            assert_eq!(zstd::bulk::decompress(&out, chunk.len()).unwrap(), chunk);
+            chunk.len() - z.sequences.iter().map(|s| s.matchLength as usize).sum::<usize>()
+        };
+        // The first record is literal; then without the twin each record's time is literal
+        // twice, with it once (its second copy is a match of 8 bytes at distance 8).
+        let (without, with) = (literals(None), literals(Some(12)));
+        assert!(with + 99 * 2 <= without, "{with} literal bytes with the twin, {without} without");
+        // A twin that does not equal the field before it is not copied: still exact.
+        assert_eq!(literals(Some(8)), without);
     }
 
     #[test]
