@@ -2,14 +2,17 @@
 //! server's GameController over UDP, plays a short half in lock-step (one command per tick,
 //! none missing) and exits when the game ends; a config with errors is refused before anything
 //! is opened; a robot the server does not have is refused with the reason; a robot that stalls
-//! (SIGSTOP) is treated as standing still and picked up again (SIGCONT). Every process is killed
-//! by its guard if a test fails; ports are ephemeral.
+//! (SIGSTOP) is treated as standing still and picked up again (SIGCONT); a robot serves its live
+//! monitor and writes its trace files, also when it is stopped by SIGTERM, and refuses a trace
+//! path it cannot write before it connects. Every process is killed by its guard if a test
+//! fails; ports are ephemeral.
 #![allow(unsafe_code)] // calls C or the kernel: see the `SAFETY` comment at each block
 
 mod support;
 
 use std::time::Duration;
 
+use nbh_runtime::trace::{TraceTable, read_trace};
 use support::processes::{free_udp_port, listening_address, nbh, sim_robot_config, temp_dir};
 
 const LONG: Duration = Duration::from_secs(240);
@@ -165,7 +168,18 @@ fn a_robot_serves_its_live_monitor_while_it_plays() {
         nbh(&["sim-server", "--players", "1", "--half-minutes", "0.05", "--halves", "1", "--join-seconds", "1"]);
     let address = listening_address(&server.line_with("listening on", SHORT));
     let config = sim_robot_config(&dir, 1, 1, free_udp_port(), &[9], &address);
-    let mut robot = nbh(&["robot", "--config", config.to_str().unwrap(), "--monitor", "127.0.0.1:0"]);
+    let (mcap, csv) = (dir.join("robot.mcap"), dir.join("robot.csv"));
+    let mut robot = nbh(&[
+        "robot",
+        "--config",
+        config.to_str().unwrap(),
+        "--monitor",
+        "127.0.0.1:0",
+        "--mcap",
+        mcap.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
     let url = robot.line_with("monitor: http://", SHORT);
     let addr = url.trim_start_matches("monitor: http://").split('/').next().unwrap().to_string();
     let structure: serde_json::Value = serde_json::from_str(&get(&addr, "/structure")).expect("structure");
@@ -189,6 +203,36 @@ fn a_robot_serves_its_live_monitor_while_it_plays() {
     server.line_with("result: ", LONG);
     assert!(robot.wait(SHORT).success(), "{}", robot.text());
     assert!(robot.text().contains("monitor: answered"), "{}", robot.text());
+    // The trace files hold every tick the robot ran, the same rows in both formats.
+    let ticks = ticks_of(robot.text().lines().find(|l| l.contains("the game ended")).expect("the end"));
+    assert!(robot.text().contains(&format!("wrote {}", mcap.display())), "{}", robot.text());
+    let (from_mcap, from_csv) = (read_trace(&mcap).expect("the MCAP"), read_trace(&csv).expect("the CSV"));
+    let skills = from_mcap.layers.iter().position(|l| l.path == "team/player/trunk/skills").expect("a 12 ms layer");
+    assert_eq!(from_mcap.row_count(skills), ticks as usize, "one row per tick of a base-period layer");
+    assert_eq!(from_mcap.row_at(skills, 0).0, 0);
+    assert_eq!(from_mcap.row_at(skills, ticks as usize - 1).0, ticks - 1);
+    for l in 0..from_mcap.layer_count() {
+        let rows = |t: &nbh_runtime::trace::Trace| -> Vec<(u64, Vec<u64>)> {
+            (0..t.row_count(l))
+                .map(|r| t.row_at(l, r))
+                .map(|(k, v)| (k, v.iter().map(|x| x.to_bits()).collect()))
+                .collect()
+        };
+        assert_eq!(rows(&from_mcap), rows(&from_csv), "layer {}", from_mcap.layer_path(l));
+    }
+}
+
+#[test]
+fn a_trace_file_the_robot_cannot_write_is_refused_before_it_connects() {
+    let dir = temp_dir("trace-path");
+    // Nothing listens at this address: a robot that got as far as its body would fail there.
+    let config = sim_robot_config(&dir, 1, 1, free_udp_port(), &[9], "127.0.0.1:9");
+    let bad = dir.join("no-such-directory").join("robot.mcap");
+    let mut robot = nbh(&["robot", "--config", config.to_str().unwrap(), "--mcap", bad.to_str().unwrap()]);
+    let status = robot.wait(SHORT);
+    assert_eq!(status.code(), Some(2), "{}", robot.text());
+    assert!(robot.text().contains("no-such-directory"), "{}", robot.text());
+    assert!(!robot.text().contains("sim server"), "it went on to its body: {}", robot.text());
 }
 
 #[test]
@@ -198,12 +242,16 @@ fn sigterm_ends_a_robot_on_the_sim_server_cleanly() {
         nbh(&["sim-server", "--players", "1", "--half-minutes", "0.05", "--halves", "1", "--join-seconds", "1"]);
     let address = listening_address(&server.line_with("listening on", SHORT));
     let config = sim_robot_config(&dir, 1, 1, free_udp_port(), &[9], &address);
-    let mut robot = nbh(&["robot", "--config", config.to_str().unwrap()]);
+    let mcap = dir.join("stopped.mcap");
+    let mut robot = nbh(&["robot", "--config", config.to_str().unwrap(), "--mcap", mcap.to_str().unwrap()]);
     server.line_with("initial -> ready", LONG);
     // SAFETY: a signal to our own child, which the guard reaps.
     unsafe { libc::kill(robot.child.id() as libc::pid_t, libc::SIGTERM) };
     assert!(robot.wait(SHORT).success(), "{}", robot.text());
     assert!(robot.text().contains("robot 1#1: stopped by SIGTERM;"), "{}", robot.text());
+    // The trace up to the signal is complete (a footer, every row readable).
+    let trace = read_trace(&mcap).expect("the trace of a robot stopped by SIGTERM");
+    assert!(trace.row_count(0) > 0, "rows before the signal");
     server.line_with("home1 disconnected at tick", SHORT);
     // The game goes on without it, and ends.
     server.line_with("result: ", LONG);

@@ -1,7 +1,7 @@
 //! The robot config (`nbh robot --config ROBOT.toml`, reference in docs/robot.md §2): who the
 //! robot is (team, player, program, team key), its network (GameController and team-message
-//! sockets), its hardware (the sim server, or Dynamixel servos on a serial port) and camera, and
-//! the live monitor.
+//! sockets), its hardware (the sim server, or Dynamixel servos on a serial port) and camera, the
+//! live monitor and the trace files.
 //!
 //! Guarantees: [`RobotConfig::load`] reads the whole file, rejects unknown keys (serde,
 //! `deny_unknown_fields`) and checks every value against its documented bounds, reporting every
@@ -47,6 +47,18 @@ pub struct RobotConfig {
     pub camera: CameraConfig,
     /// Serve the live monitor here (a loopback address), if given.
     pub monitor: Option<SocketAddr>,
+    #[serde(default)]
+    pub trace: TraceConfig,
+}
+
+/// The trace files the robot writes of its program (docs/robot.md §7).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TraceConfig {
+    /// The program's trace as MCAP (Foxglove, PlotJuggler), written while the robot runs.
+    pub mcap: Option<PathBuf>,
+    /// The same rows as CSV.
+    pub csv: Option<PathBuf>,
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -151,6 +163,24 @@ fn default_fps() -> u32 {
     30
 }
 
+impl TraceConfig {
+    /// Empty paths, and one file asked for twice.
+    pub fn problems(&self) -> Vec<String> {
+        let mut p = Vec::new();
+        for (key, path) in [("trace.mcap", &self.mcap), ("trace.csv", &self.csv)] {
+            if path.as_ref().is_some_and(|f| f.as_os_str().is_empty()) {
+                p.push(format!("`{key}` is empty: give the file to write, or leave the key out"));
+            }
+        }
+        if let (Some(a), Some(b)) = (&self.mcap, &self.csv)
+            && a == b
+        {
+            p.push(format!("`trace.mcap` and `trace.csv` are both \"{}\": give each its own file", a.display()));
+        }
+        p
+    }
+}
+
 /// The Dynamixel bus a config asks for, checked.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DynamixelBus {
@@ -210,6 +240,7 @@ impl RobotConfig {
         {
             p.push(format!("`monitor` = \"{m}\": the monitor serves loopback only (127.0.0.1 or ::1)"));
         }
+        p.extend(self.trace.problems());
         if let HardwareConfig::Dynamixel { baud, protocol, servo_ids, .. } = &self.hardware {
             if !BAUD_RANGE.contains(baud) {
                 p.push(format!("`hardware.baud` = {baud}: must be {} to {}", BAUD_RANGE.start(), BAUD_RANGE.end()));
@@ -310,6 +341,20 @@ mod tests {
             "team = 3\nplayer = 2\nprogram = \"nimbro\"\nteam_key = \"{KEY}\"\n{extra}\n\
              [hardware]\nkind = \"sim-server\"\naddress = \"127.0.0.1:4000\"\n"
         )
+    }
+
+    #[test]
+    fn trace_files_are_taken_and_checked() {
+        let c = RobotConfig::parse(&sim("[trace]\nmcap = \"r.mcap\"\ncsv = \"r.csv\"")).expect("config");
+        assert_eq!(c.trace.mcap.as_deref(), Some(Path::new("r.mcap")));
+        assert_eq!(c.trace.csv.as_deref(), Some(Path::new("r.csv")));
+        assert!(RobotConfig::parse(&sim("")).expect("config").trace.mcap.is_none());
+        let e = RobotConfig::parse(&sim("[trace]\nmcap = \"same\"\ncsv = \"same\"")).unwrap_err();
+        assert!(e.contains("`trace.mcap` and `trace.csv` are both \"same\""), "{e}");
+        let e = RobotConfig::parse(&sim("[trace]\ncsv = \"\"")).unwrap_err();
+        assert!(e.contains("`trace.csv` is empty"), "{e}");
+        let e = RobotConfig::parse(&sim("[trace]\nplot = \"x.svg\"")).unwrap_err();
+        assert!(e.contains("unknown field `plot`"), "{e}");
     }
 
     #[test]

@@ -26,7 +26,7 @@ use nbh_runtime::robot::{Outputs, SERVOS, ServoState};
 use super::brain::{BodyFrame, RobotBrain};
 use super::camera::Camera;
 use super::config::{DynamixelBus, RobotConfig};
-use super::monitor::RobotMonitor;
+use super::trace::RobotTrace;
 use super::{report_heard, signal};
 
 /// The gait engine a real body runs on the program's `walk` and `gaze` outputs: its joints are
@@ -85,7 +85,7 @@ impl WalkGait {
     }
 }
 
-pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<RobotMonitor>) -> Result<(), String> {
+pub fn run(config: &RobotConfig, mut brain: RobotBrain, trace: &mut Option<RobotTrace>) -> Result<(), String> {
     let name = format!("robot {}#{}", config.team, config.player);
     let bus_config = config.dynamixel().ok_or("not a Dynamixel body")?;
     let mut camera = Camera::open(&config.camera)?;
@@ -147,7 +147,7 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<Robo
         }
         frame.tick = ticks;
         frame.percepts = camera.percepts(ticks, period_us, brain.defends_negative_x());
-        brain.tick(&frame, monitor.as_mut().map(RobotMonitor::recorder));
+        brain.tick(&frame, trace.as_mut().map(RobotTrace::recorder));
         gait.step(brain.outputs(), &mut goals);
         // The localization of the next tick predicts with this step's odometry.
         frame.odometry = gait.odometry;
@@ -159,9 +159,6 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<Robo
     println!("{name}: {}; {failed} bus cycles failed, {} camera frames unusable", pacer.report(), camera.bad_frames);
     println!("{name}: the gait's odometry summed {:.2} m and {:.2} rad", gait.walked, gait.turned);
     report_heard(&name, &brain);
-    if let Some(m) = monitor {
-        m.finish();
-    }
     Ok(())
 }
 

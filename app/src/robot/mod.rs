@@ -9,7 +9,8 @@
 //!   (`dxl_body`), with the camera of the config (`camera`: files, or V4L2 in `v4l2`).
 //!
 //! Either way the GameController's control messages and the team messages arrive over UDP and
-//! the ports are filled by [`brain::RobotBrain`], the robot process's side of the one adapter.
+//! the ports are filled by [`brain::RobotBrain`], the robot process's side of the one adapter; the
+//! program's trace goes to the live monitor and the trace files asked for ([`trace`]).
 //!
 //! Guarantees: exits 0 at the end of the game or on Ctrl-C/SIGTERM (servos relaxed first on a
 //! real bus), 1 when the body fails, 2 for a bad config or program; on exit it prints the ticks
@@ -20,9 +21,9 @@ pub mod brain;
 mod camera;
 pub mod config;
 mod dxl_body;
-mod monitor;
 pub mod signal;
 mod sim_body;
+mod trace;
 #[cfg(feature = "v4l2")]
 mod v4l2;
 
@@ -38,8 +39,8 @@ use nbh_runtime::clock::JitterStats;
 
 use brain::RobotBrain;
 use config::{HardwareConfig, RobotConfig};
-use monitor::RobotMonitor;
 use sim_body::{Next, SimBody};
+use trace::RobotTrace;
 
 #[derive(Args, Debug)]
 pub struct RobotArgs {
@@ -49,6 +50,12 @@ pub struct RobotArgs {
     /// Serve the live monitor here (a loopback address; overrides the config's `monitor`).
     #[arg(long)]
     pub monitor: Option<SocketAddr>,
+    /// Write the program's trace as MCAP here (overrides the config's `trace.mcap`).
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
+    /// Write the program's trace as CSV here (overrides the config's `trace.csv`).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
     /// Check the config and the program, then exit without opening anything.
     #[arg(long)]
     pub check: bool,
@@ -68,6 +75,16 @@ pub fn run(args: RobotArgs) -> ExitCode {
             return ExitCode::from(2);
         }
         config.monitor = Some(m);
+    }
+    if args.mcap.is_some() {
+        config.trace.mcap = args.mcap.clone();
+    }
+    if args.csv.is_some() {
+        config.trace.csv = args.csv.clone();
+    }
+    if let Some(problem) = config.trace.problems().first() {
+        eprintln!("error: {problem}");
+        return ExitCode::from(2);
     }
     let team = match nbh_app::cli::team(&config.program, "program") {
         Ok(t) => t,
@@ -119,16 +136,23 @@ pub fn run(args: RobotArgs) -> ExitCode {
     let schema = program.schema();
     let brain = RobotBrain::new(program, config.team, config.player, key, gc, net, config.team_send_to())
         .with_status(config.gamecontroller.status_to, config.gamecontroller.status_period_ms);
-    let monitor = match config.monitor.map(|addr| RobotMonitor::start(addr, team, schema)).transpose() {
-        Ok(m) => m,
+    // The trace files are created (and the monitor served) before the body is opened.
+    let mut trace = match RobotTrace::start(&config.trace, config.monitor, team, schema) {
+        Ok(t) => t,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
     let result = match &config.hardware {
-        HardwareConfig::SimServer { address } => on_sim_server(&config, *address, brain, monitor),
-        HardwareConfig::Dynamixel { .. } => dxl_body::run(&config, brain, monitor),
+        HardwareConfig::SimServer { address } => on_sim_server(&config, *address, brain, &mut trace),
+        HardwareConfig::Dynamixel { .. } => dxl_body::run(&config, brain, &mut trace),
+    };
+    // Also after a failing body: the rows up to the failure are the ones worth reading.
+    let result = match (result, trace.map(RobotTrace::finish)) {
+        (Err(e), Some(Err(t))) => Err(format!("{e}; {t}")),
+        (Err(e), _) | (Ok(()), Some(Err(e))) => Err(e),
+        (Ok(()), _) => Ok(()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -161,7 +185,7 @@ fn on_sim_server(
     config: &RobotConfig,
     address: SocketAddr,
     mut brain: RobotBrain,
-    mut monitor: Option<RobotMonitor>,
+    trace: &mut Option<RobotTrace>,
 ) -> Result<(), String> {
     let name = format!("robot {}#{}", config.team, config.player);
     let gc_port = brain_gc_port(&brain)?;
@@ -188,7 +212,7 @@ fn on_sim_server(
             Next::Stopped => break format!("stopped by {}", signal::name()),
         };
         let started = Instant::now();
-        let command = brain.tick(&frame, monitor.as_mut().map(RobotMonitor::recorder));
+        let command = brain.tick(&frame, trace.as_mut().map(RobotTrace::recorder));
         steps.record_exec(started.elapsed().as_nanos() as u64);
         body.command(frame.tick, command, brain.outputs(), brain.wants())?;
         ticks += 1;
@@ -199,9 +223,6 @@ fn on_sim_server(
         body.skipped, r.max_exec_us
     );
     report_heard(&name, &brain);
-    if let Some(m) = monitor {
-        m.finish();
-    }
     Ok(())
 }
 
