@@ -505,3 +505,62 @@ fn a_failing_sink_is_reported_by_finish_and_never_blocks_the_recorders() {
     let e = stream.finish([record(10, 10)]).err().unwrap();
     assert!(e.what.contains("does not belong to this stream"), "{e}");
 }
+
+/// Rows of two layers (the second every other tick) over `ticks`, by frames or by rows, into a
+/// streamed recorder of `stream` or into `ring`; every fifth tick records layer 0 twice (a
+/// frame then holds more rows than the layout has layers).
+fn frames_or_rows(rec: &mut TraceRecorder, ticks: u64, frames: bool) {
+    for tick in 0..ticks {
+        let value = tick as f64;
+        let twice = tick % 5 == 0;
+        if frames {
+            let mut frame = rec.frame(tick);
+            frame.row(0).fill(value);
+            if tick % 2 == 0 {
+                frame.row(1).fill(-value);
+            }
+            if twice {
+                frame.row(0).fill(value + 0.5);
+            }
+        } else {
+            rec.row(0, tick).fill(value);
+            if tick % 2 == 0 {
+                rec.row(1, tick).fill(-value);
+            }
+            if twice {
+                rec.row(0, tick).fill(value + 0.5);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_frame_per_tick_records_what_a_row_per_layer_records() {
+    const TICKS: u64 = 1_500; // six slabs of 256, the last one partial
+    let streamed = |frames: bool| {
+        let stream = TraceStream::new(MemorySink::new()).unwrap();
+        let mut rec = stream.recorder(TraceLayout::from_schema(&DEMO_SCHEMA)).unwrap();
+        frames_or_rows(&mut rec, TICKS, frames);
+        stream.finish([rec]).unwrap().into_trace()
+    };
+    let (by_frames, by_rows) = (streamed(true), streamed(false));
+    assert_same_rows(&by_rows, &by_frames);
+    // 1,500 rows of layer 0 plus 300 repeated, 750 of layer 1; values in order.
+    assert_eq!((by_frames.row_count(0), by_frames.row_count(1)), (1_800, 750));
+    let (tick, repeated) = by_frames.row_at(0, 1);
+    assert!(tick == 0 && repeated.iter().all(|&v| v == 0.5), "the repeat of tick 0: {repeated:?}");
+    assert_eq!(by_frames.row_at(1, 749).0, 1_498);
+    assert_eq!(by_frames.row_at(1, 749).1[0], -1_498.0);
+    // A ring recorder takes frames too.
+    let (mut ring_frames, mut ring_rows) =
+        (TraceRecorder::new(&DEMO_SCHEMA, TICKS).unwrap(), TraceRecorder::new(&DEMO_SCHEMA, TICKS).unwrap());
+    frames_or_rows(&mut ring_frames, 300, true);
+    frames_or_rows(&mut ring_rows, 300, false);
+    assert_same_rows(&ring_rows, &ring_frames);
+    assert_same_rows(&ring_rows, &{
+        let stream = TraceStream::new(MemorySink::new()).unwrap();
+        let mut rec = stream.recorder(TraceLayout::from_schema(&DEMO_SCHEMA)).unwrap();
+        frames_or_rows(&mut rec, 300, true);
+        stream.finish([rec]).unwrap().into_trace()
+    });
+}

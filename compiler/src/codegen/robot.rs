@@ -3,8 +3,8 @@
 //!
 //! Guarantees: `Robot::step` runs the static schedule of the IR literally: for every layer due
 //! at tick n, physical inputs then `sense` then pushes into the parents' aggregates, bottom-up;
-//! then mirror and master copies then `act`, top-down; then physical outputs; then one trace
-//! row per due layer when tracing. Straight-line code, no allocation, no dynamic dispatch.
+//! then mirror and master copies then `act`, top-down; then physical outputs; then, when
+//! tracing, one trace frame for the tick and a row of it per due layer. Straight-line code, no allocation, no dynamic dispatch.
 //! `PORTS` lists every hardware port with the period of the layer that uses it (`None`: unused).
 //! With `extern hardware`, `Inputs` and `Outputs` are the named Rust structs, and the module
 //! holds a function that makes rustc check each port's field and type.
@@ -164,7 +164,7 @@ pub fn generate(hir: &Hir, ir: &Ir) -> Result<TokenStream, String> {
         let lid = LayerInstId(i as u32);
         let f = field(lid);
         let i = Literal::usize_unsuffixed(i);
-        due(lid, vec![quote!(self.#f.record(trace.row(#i, n));)])
+        due(lid, vec![quote!(self.#f.record(frame.row(#i));)])
     });
     let faults = (0..ir.layers.len()).map(|i| {
         let f = field(LayerInstId(i as u32));
@@ -227,6 +227,7 @@ pub fn generate(hir: &Hir, ir: &Ir) -> Result<TokenStream, String> {
                     // Physical actuators.
                     #(#outputs)*
                     if let Some(trace) = trace {
+                        let mut frame = trace.frame(n);
                         #(#records)*
                     }
                     self.tick = n + 1;

@@ -28,7 +28,7 @@ pub use csv::{CsvSink, read_csv, write_csv};
 pub use error::TraceError;
 pub use mcap::{CHUNK_TICKS, McapOptions, McapSink, write_mcap, write_mcap_with};
 pub use mcap_read::read_mcap;
-pub use recorder::TraceRecorder;
+pub use recorder::{TraceFrame, TraceRecorder};
 pub use schema::{Column, ColumnKind, LayerSchema, LayoutLayer, TraceLayout, TraceSchema};
 pub use sink::{MemorySink, TraceSink};
 pub use stream::{DEFAULT_SLAB_TICKS, SLABS_PER_RECORDER, TraceStream, TraceTap};

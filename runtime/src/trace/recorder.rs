@@ -1,15 +1,19 @@
 //! The trace buffer that generated code writes one row per layer step into.
 //!
-//! Guarantees: all memory is allocated when the recorder is made; [`TraceRecorder::row`] never
-//! allocates, never makes a system call and is O(columns). A recorder works in one of two modes:
+//! Guarantees: all memory is allocated when the recorder is made; [`TraceRecorder::row`] and
+//! [`TraceFrame::row`] never allocate, never make a system call and are O(columns). Generated code
+//! starts one [`TraceFrame`] per tick ([`TraceRecorder::frame`]) and takes each stepped layer's
+//! row from it: the frame checks the slab's room once for the whole tick, where `row` checks it
+//! for each row. A recorder works in one of two modes:
 //!
 //! - **ring** ([`TraceRecorder::new`]): each layer keeps a ring of `ceil(capacity_ticks /
 //!   period_ticks)` rows (at least one); when it is full the oldest row is overwritten and counted
 //!   in [`TraceRecorder::dropped`], so a long run keeps its newest `capacity_ticks` ticks;
 //! - **stream** ([`TraceStream::recorder`](super::TraceStream::recorder)): one [`Slab`] holds the
 //!   rows of `slab_ticks` base ticks (`[k·slab, (k+1)·slab)`), every layer's rows appended to one
-//!   log in the order they are recorded; the first row of a later slab (or a row that finds the
-//!   slab full) hands the whole slab to the stream's writer thread and takes an empty one back
+//!   log in the order they are recorded, in frames of one tick; the first frame of a later slab
+//!   (or one that finds the slab full) hands the whole slab to the stream's writer thread and
+//!   takes an empty one back
 //!   from a fixed pool, so memory stays bounded whatever the run's length and nothing is dropped
 //!   (when the writer lags, the hand-off waits for a free slab). Reading a stream recorder's rows
 //!   as a [`TraceTable`] scans its slab (O(rows)); the writer indexes each slab once instead.
@@ -149,7 +153,13 @@ enum Store {
 struct StreamRows {
     /// Columns of each layer.
     widths: Box<[usize]>,
+    /// Columns of all layers: a frame's room.
+    frame_width: usize,
     slab: Slab,
+    /// The tick of the current frame (`u64::MAX`: none yet).
+    frame_tick: u64,
+    /// Rows the current frame still has room for.
+    frame_left: usize,
     /// First base tick of the next slab.
     slab_end: u64,
     /// `None` once the recorder has ended its stream: later rows are dropped.
@@ -159,13 +169,41 @@ struct StreamRows {
 }
 
 impl StreamRows {
+    /// Starts a frame at `tick`, in the next slab if it belongs there or does not fit.
+    #[inline(always)]
+    fn start_frame(&mut self, tick: u64) {
+        if tick >= self.slab_end || !self.slab.fits_frame(self.widths.len(), self.frame_width) {
+            self.next_slab(tick);
+        }
+        self.slab.start_frame(tick);
+        self.frame_tick = tick;
+        self.frame_left = self.widths.len();
+    }
+
+    /// A row of the current frame (a new frame if it is full: a layer recorded twice).
+    #[inline(always)]
+    fn frame_row(&mut self, layer: usize) -> &mut [f64] {
+        let width = self.widths[layer];
+        if self.frame_left == 0 {
+            self.start_frame(self.frame_tick);
+        }
+        self.frame_left -= 1;
+        let cols = self.slab.push(layer, width);
+        // See `row`.
+        if cfg!(debug_assertions) {
+            cols.fill(f64::NAN);
+        }
+        cols
+    }
+
     #[inline(always)]
     fn row(&mut self, layer: usize, tick: u64) -> &mut [f64] {
         let width = self.widths[layer];
-        if tick >= self.slab_end || !self.slab.has_room(width) {
-            self.next_slab(tick);
+        if tick != self.frame_tick || self.frame_left == 0 {
+            self.start_frame(tick);
         }
-        let cols = self.slab.push(layer, tick, width);
+        self.frame_left -= 1;
+        let cols = self.slab.push(layer, width);
         // Resetting costs more than the rest of the row (measured: +60 % on the demo tick instead
         // of +5 %), and generated code writes every column; debug builds reset so tests see a
         // forgotten column as NaN.
@@ -182,6 +220,7 @@ impl StreamRows {
     #[inline(never)]
     fn next_slab(&mut self, tick: u64) {
         self.hand_off();
+        self.frame_left = 0;
         let slab = self.link.as_ref().map_or(u64::MAX, StreamLink::slab_ticks);
         self.slab_end = (tick / slab).saturating_add(1).saturating_mul(slab);
     }
@@ -225,9 +264,19 @@ impl TraceRecorder {
 
     /// A stream recorder: `slab` holds the rows until `link` takes them away.
     pub(super) fn streaming(layout: Arc<TraceLayout>, slab: Slab, link: StreamLink) -> Self {
-        let widths = layout.layers.iter().map(|l| l.columns.len()).collect();
+        let widths: Box<[usize]> = layout.layers.iter().map(|l| l.columns.len()).collect();
+        let frame_width = widths.iter().sum();
         let dropped = vec![0; layout.layers.len()];
-        let rows = StreamRows { widths, slab, slab_end: 0, link: Some(link), dropped };
+        let rows = StreamRows {
+            widths,
+            frame_width,
+            slab,
+            frame_tick: u64::MAX,
+            frame_left: 0,
+            slab_end: 0,
+            link: Some(link),
+            dropped,
+        };
         Self { layout, store: Store::Stream(rows) }
     }
 
@@ -251,6 +300,19 @@ impl TraceRecorder {
         }
     }
 
+    /// Starts the rows of base tick `tick`: each layer that steps at it takes its row with
+    /// [`TraceFrame::row`]. The same rows as [`TraceRecorder::row`] with this tick, for less.
+    #[inline(always)]
+    pub fn frame(&mut self, tick: u64) -> TraceFrame<'_> {
+        match &mut self.store {
+            Store::Ring(rings) => TraceFrame { tick, store: FrameStore::Ring(rings) },
+            Store::Stream(stream) => {
+                stream.start_frame(tick);
+                TraceFrame { tick, store: FrameStore::Stream(stream) }
+            }
+        }
+    }
+
     /// Hands the rows not yet handed off to the stream (see
     /// [`TraceStream::finish`](super::TraceStream::finish)); the recorder is detached afterwards
     /// (its later rows are dropped).
@@ -258,6 +320,7 @@ impl TraceRecorder {
         let Store::Stream(stream) = &mut self.store else { return None };
         stream.hand_off();
         stream.slab_end = u64::MAX;
+        stream.frame_left = 0;
         stream.link.take()
     }
 
@@ -267,6 +330,7 @@ impl TraceRecorder {
             Store::Ring(rings) => rings.iter_mut().for_each(LayerRing::clear),
             Store::Stream(stream) => {
                 stream.slab.clear();
+                stream.frame_left = 0;
                 stream.dropped.fill(0);
             }
         }
@@ -295,6 +359,33 @@ impl TraceRecorder {
         match &self.store {
             Store::Ring(rings) => rings[layer].dropped,
             Store::Stream(stream) => stream.dropped[layer],
+        }
+    }
+}
+
+/// The rows of one base tick being recorded ([`TraceRecorder::frame`]).
+pub struct TraceFrame<'a> {
+    tick: u64,
+    store: FrameStore<'a>,
+}
+
+enum FrameStore<'a> {
+    Ring(&'a mut [LayerRing]),
+    Stream(&'a mut StreamRows),
+}
+
+impl TraceFrame<'_> {
+    /// Starts the row of layer `layer` at the frame's tick and returns its columns in schema
+    /// order; the caller writes every one (see the module docs).
+    ///
+    /// # Panics
+    /// If `layer` is out of range: codegen passes only constant, valid indices.
+    // Always inlined, as `TraceRecorder::row`.
+    #[inline(always)]
+    pub fn row(&mut self, layer: usize) -> &mut [f64] {
+        match &mut self.store {
+            FrameStore::Ring(rings) => ring_row(&mut rings[layer], self.tick),
+            FrameStore::Stream(stream) => stream.frame_row(layer),
         }
     }
 }
