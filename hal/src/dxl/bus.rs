@@ -7,7 +7,8 @@
 //! cycle; a servo that stops answering is marked lost and only retried every
 //! `retry_lost_every` cycles, so the others go on. Guarantees: every wait has a deadline; a
 //! cycle never panics whatever arrives; the joint mapping (pairs, reversal, offsets) is
-//! applied in both directions.
+//! applied in both directions. A bus with an attitude sensor board ([`BusConfig::imu_id`]) reads
+//! it in every cycle too, before the servos ([`super::imu_read`]).
 
 use std::fmt;
 use std::time::Duration;
@@ -16,6 +17,8 @@ use super::client::{Client, ClientError};
 use super::config::BusConfig;
 use super::control_table::Model;
 use super::health::{HardwareFlags, ServoHealth};
+use super::imu::IMU_MODEL_NUMBER;
+use super::imu_read::ImuSlot;
 use super::layout::{Layout, RawState, encode_goal};
 use super::packet::{BROADCAST_ID, Instruction, PacketError};
 use super::transport::{Transport, TransportError, wire_nanos};
@@ -65,6 +68,11 @@ pub struct CycleReport {
     pub read_failures: usize,
     /// Servos not read because the period was used up (they are read first next cycle).
     pub deferred: usize,
+    /// The sensor board was read this cycle (false without a board, while it is lost and not
+    /// due for a retry, or when the period had no room left).
+    pub imu_read: bool,
+    /// …and gave no good reply.
+    pub imu_failed: bool,
 }
 
 /// Why the bus master could not start or run.
@@ -82,6 +90,11 @@ pub enum BusError {
     WrongModel {
         id: u8,
         configured: Model,
+        found: u16,
+    },
+    /// The device at the sensor board's ID is not the board.
+    NotImuBoard {
+        id: u8,
         found: u16,
     },
     /// `cycle` was given the wrong number of goals.
@@ -104,6 +117,14 @@ impl fmt::Display for BusError {
                     f,
                     "servo {id} is {found_name} (model number {found}) but the configuration says {configured}: fix the \
                      configuration or the servo's ID"
+                )
+            }
+            BusError::NotImuBoard { id, found } => {
+                let found_name = Model::from_model_number(*found).map(|m| m.name()).unwrap_or("an unknown device");
+                write!(
+                    f,
+                    "the device at ID {id} is {found_name} (model number {found}), not the attitude sensor board \
+                     (model number {IMU_MODEL_NUMBER}): fix `imu_id` in the configuration or the board's ID"
                 )
             }
             BusError::Goals { expected, got } => {
@@ -158,6 +179,9 @@ pub struct BusMaster<T: Transport> {
     pub(crate) client: Client<T>,
     pub(crate) config: BusConfig,
     pub(crate) slots: Vec<Slot>,
+    /// The sensor board, if configured; in `ok`/`attempted`/`outcomes` it is index
+    /// `slots.len()` (see [`BusMaster::imu_index`]).
+    pub(crate) imu: Option<ImuSlot>,
     /// Slot indices per distinct write layout, in configuration order.
     pub(crate) write_groups: Vec<(Layout, Vec<usize>)>,
     pub(crate) cycle: u64,
@@ -180,6 +204,8 @@ pub struct BusMaster<T: Transport> {
     pub(crate) replies: u64,
     pub(crate) missing_at_start: Vec<u8>,
     pub(crate) startup_problems: Vec<(u8, String)>,
+    /// Why the sensor board did not get through start-up (it starts as lost).
+    pub(crate) imu_startup_problem: Option<String>,
 }
 
 impl<T: Transport> BusMaster<T> {
@@ -218,18 +244,21 @@ impl<T: Transport> BusMaster<T> {
             }
         }
         let n = slots.len();
+        let imu = config.imu_id.map(ImuSlot::new);
+        let devices = n + usize::from(imu.is_some());
         Ok(BusMaster {
             client,
             config,
             slots,
+            imu,
             write_groups,
             cycle: 0,
             rotate_next: 0,
             params: Vec::with_capacity(512),
             plan: Vec::with_capacity(n),
             outcomes: Vec::with_capacity(n),
-            ok: vec![false; n],
-            attempted: vec![false; n],
+            ok: vec![false; devices],
+            attempted: vec![false; devices],
             resume_at: 0,
             budget_end: Duration::ZERO,
             silent_streak: 0,
@@ -238,6 +267,7 @@ impl<T: Transport> BusMaster<T> {
             replies: 0,
             missing_at_start: Vec::new(),
             startup_problems: Vec::new(),
+            imu_startup_problem: None,
         })
     }
 
@@ -272,6 +302,11 @@ impl<T: Transport> BusMaster<T> {
         &self.startup_problems
     }
 
+    /// Why the sensor board failed its start-up, if it did (it starts as lost, as a servo).
+    pub fn imu_startup_problem(&self) -> Option<&str> {
+        self.imu_startup_problem.as_deref()
+    }
+
     /// Health of every servo, in configuration order.
     pub fn health(&self) -> impl Iterator<Item = (u8, &ServoHealth)> {
         self.slots.iter().map(|s| (s.id, &s.health))
@@ -301,7 +336,11 @@ impl<T: Transport> BusMaster<T> {
         self.ok.iter_mut().for_each(|ok| *ok = false);
         self.attempted.iter_mut().for_each(|a| *a = false);
         self.flushed_this_cycle = false;
+        // The board first: its reading matters every cycle, and servos that do not fit the
+        // period are deferred to the next one, the board is not.
+        self.read_imu()?;
         self.read_states()?;
+        let (imu_read, imu_failed) = self.end_imu_cycle();
         let (mut failures, mut read, mut deferred) = (0, 0, None);
         for k in 0..self.plan.len() {
             let i = self.plan[k];
@@ -335,6 +374,8 @@ impl<T: Transport> BusMaster<T> {
             servos_read: read,
             read_failures: failures,
             deferred: deferred_count,
+            imu_read,
+            imu_failed,
         })
     }
 

@@ -10,6 +10,7 @@ use std::time::Duration;
 
 use super::client::{Client, ClientError, PingInfo};
 use super::control_table::Model;
+use super::imu::IMU_MODEL_NUMBER;
 use super::packet::Protocol;
 use super::transport::Transport;
 
@@ -74,7 +75,11 @@ pub fn format_value(data: &[u8]) -> String {
 
 /// One line of `nbh dxl scan` output.
 pub fn describe(info: &PingInfo) -> String {
-    let name = Model::from_model_number(info.model_number).map(|m| m.name()).unwrap_or("unknown model");
+    let name = match Model::from_model_number(info.model_number) {
+        Some(m) => m.name(),
+        None if info.model_number == IMU_MODEL_NUMBER => "attitude sensor board",
+        None => "unknown model",
+    };
     format!("id {}: {} (model number {}), firmware {}", info.id, name, info.model_number, info.firmware)
 }
 
@@ -121,7 +126,7 @@ pub fn interrupt_flag() -> &'static AtomicBool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dxl::emulator::{ChainConfig, EmulatedLink, FaultConfig};
+    use crate::dxl::emulator::{ChainConfig, EmulatedLink, FaultConfig, ImuBoardConfig};
 
     #[test]
     fn id_lists() {
@@ -150,5 +155,19 @@ mod tests {
             .expect("scan");
         assert_eq!(found.iter().map(|i| i.id).collect::<Vec<_>>(), vec![1, 3, 4]);
         assert_eq!(lines[0], "id 1: RX-64 (model number 64), firmware 24");
+    }
+
+    #[test]
+    fn scan_names_the_sensor_board_on_either_protocol() {
+        for (protocol, model) in [(Protocol::V1, Model::Rx64), (Protocol::V2, Model::Xm430)] {
+            let config = ChainConfig {
+                imu: Some(ImuBoardConfig::default()),
+                ..ChainConfig::uniform(protocol, model, 2, 1_000_000)
+            };
+            let mut client = Client::new(EmulatedLink::new(&config).expect("chain"), protocol);
+            let mut lines = Vec::new();
+            scan(&mut client, &[1, 200], Duration::from_millis(2), |i| lines.push(describe(i))).expect("scan");
+            assert_eq!(lines[1], "id 200: attitude sensor board (model number 20300), firmware 1", "{protocol}");
+        }
     }
 }

@@ -1,6 +1,7 @@
 //! Bus configuration (serde): the wire (protocol, baud, return delay, status return level),
 //! the cycle (period, read policy, deadlines, retries, health thresholds) and the logical
-//! joints with their servos (IDs, master–slave pairs, reversed mounting, offsets).
+//! joints with their servos (IDs, master–slave pairs, reversed mounting, offsets), and the
+//! attitude sensor board if the bus has one ([`super::imu`]).
 //!
 //! Guarantees: [`BusConfig::validate`] accepts only configurations the bus master can run,
 //! and [`BusConfig::from_toml`] reports the file, the problem and the fix.
@@ -10,6 +11,7 @@ use std::collections::BTreeSet;
 use serde::{Deserialize, Serialize};
 
 use super::control_table::Model;
+use super::imu::{IMU_DEFAULT_ID, IMU_MAX_ID};
 use super::layout::Layout;
 use super::packet::Protocol;
 use super::units::ComplianceMapping;
@@ -72,6 +74,9 @@ fn default_true() -> bool {
 fn default_policy() -> ReadPolicy {
     ReadPolicy::All
 }
+fn default_imu_stale_after() -> u32 {
+    5
+}
 
 /// Everything the bus master needs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -116,6 +121,14 @@ pub struct BusConfig {
     #[serde(default)]
     pub compliance: ComplianceMapping,
     pub joints: Vec<JointConfig>,
+    /// ID of the attitude sensor board on this bus (0–252, not a servo's); `None` = no board.
+    #[serde(default)]
+    pub imu_id: Option<u8>,
+    /// Cycles the board's sample counter may stay unchanged (while the board answers) before
+    /// its samples count as stale, a fault: at least one cycle more than the board's sample
+    /// period spans (2 ms on ours, so 1 would do at 12 ms; 5 leaves room for a slower board).
+    #[serde(default = "default_imu_stale_after")]
+    pub imu_stale_after: u32,
 }
 
 impl BusConfig {
@@ -143,6 +156,8 @@ impl BusConfig {
                     servos: vec![ServoMount { id, model, reversed: false, offset: 0.0 }],
                 })
                 .collect(),
+            imu_id: None,
+            imu_stale_after: default_imu_stale_after(),
         }
     }
 
@@ -213,6 +228,23 @@ impl BusConfig {
                 }
             }
         }
+        if let Some(imu) = self.imu_id {
+            if imu > IMU_MAX_ID {
+                return Err(format!(
+                    "imu_id = {imu}: the attitude sensor board's ID is 0 to {IMU_MAX_ID} (253 and up are reserved)"
+                ));
+            }
+            if let Some(joint) = self.joints.iter().find(|j| j.servos.iter().any(|s| s.id == imu)) {
+                return Err(format!(
+                    "imu_id = {imu} is also a servo of joint `{}`: every device on the bus needs its own ID; give \
+                     the sensor board a free one (e.g. {IMU_DEFAULT_ID})",
+                    joint.name
+                ));
+            }
+            if self.imu_stale_after == 0 {
+                return Err("imu_stale_after must be at least 1 cycle".into());
+            }
+        }
         if self.protocol == Protocol::V1 {
             // One SYNC_WRITE per register layout must fit Protocol 1.0's LEN byte.
             let mut per_layout = std::collections::BTreeMap::new();
@@ -266,5 +298,22 @@ mod tests {
         assert!(BusConfig::uniform(Protocol::V1, 1_000_000, Model::Rx64, 1..=33).validate().is_ok());
         let err = BusConfig::from_toml("protocol = 3", "x.toml").expect_err("bad");
         assert!(err.starts_with("x.toml"));
+    }
+
+    #[test]
+    fn the_sensor_board_needs_an_id_of_its_own_within_bounds() {
+        let mut config = BusConfig::uniform(Protocol::V1, 1_000_000, Model::Rx64, [1, 2]);
+        assert_eq!(config.imu_id, None);
+        config.imu_id = Some(2);
+        assert!(config.validate().is_err_and(|e| e.contains("imu_id = 2 is also a servo of joint `j2`")));
+        config.imu_id = Some(253);
+        assert!(config.validate().is_err_and(|e| e.contains("0 to 252")));
+        config.imu_id = Some(200);
+        assert!(config.validate().is_ok());
+        config.imu_stale_after = 0;
+        assert!(config.validate().is_err_and(|e| e.contains("imu_stale_after")));
+        let text = "protocol = \"2\"\nbaud = 1000000\nimu_id = 200\n[[joints]]\nname = \"a\"\nservos = [ { id = 1, model = \"xm430\" } ]\n";
+        let parsed = BusConfig::from_toml(text, "bus.toml").expect("valid");
+        assert_eq!((parsed.imu_id, parsed.imu_stale_after), (Some(200), 5));
     }
 }

@@ -461,7 +461,14 @@ pub mod hardware_error {
 
 /// Baud rate in bit/s for a Baud Rate register value of `model`, if the value is defined.
 pub fn baud_of_register(model: Model, value: u8) -> Option<u32> {
-    match model.protocol() {
+    protocol_baud_of_register(model.protocol(), value)
+}
+
+/// Baud rate in bit/s for a Baud Rate register value in the encoding of the devices of
+/// `protocol` (Protocol 1.0: 2 000 000 / (value + 1); Protocol 2.0: the X-series codes 0–7).
+/// The attitude sensor board ([`super::imu`]) uses its bus's encoding.
+pub fn protocol_baud_of_register(protocol: Protocol, value: u8) -> Option<u32> {
+    match protocol {
         Protocol::V1 => Some(2_000_000 / (u32::from(value) + 1)),
         Protocol::V2 => match value {
             0 => Some(9_600),
@@ -479,8 +486,13 @@ pub fn baud_of_register(model: Model, value: u8) -> Option<u32> {
 
 /// The Baud Rate register value that gives `baud` on `model` (within 3 %), if any.
 pub fn register_of_baud(model: Model, baud: u32) -> Option<u8> {
+    protocol_register_of_baud(model.protocol(), baud)
+}
+
+/// The Baud Rate register value that gives `baud` (within 3 %) in `protocol`'s encoding, if any.
+pub fn protocol_register_of_baud(protocol: Protocol, baud: u32) -> Option<u8> {
     (0..=254u8)
-        .filter_map(|v| baud_of_register(model, v).map(|b| (b.abs_diff(baud), v)))
+        .filter_map(|v| protocol_baud_of_register(protocol, v).map(|b| (b.abs_diff(baud), v)))
         .filter(|&(diff, _)| u64::from(diff) * 100 <= u64::from(baud) * 3)
         .min()
         .map(|(_, v)| v)

@@ -4,12 +4,13 @@
 //!
 //! Layers, bottom up:
 //! - [`crc`], [`stuffing`], [`packet`], [`protocol1`], [`protocol2`], [`decoder`]: bytes ↔ packets.
-//! - [`control_table`], [`units`]: what the registers of each model mean.
+//! - [`control_table`], [`units`]: what the registers of each model mean; [`imu`]: the attitude
+//!   sensor board's table and units.
 //! - [`transport`], [`memory_port`]: the byte pipe (serial port, in-memory pair, emulated link).
 //! - [`client`]: single transactions with deadlines (CLI, start-up).
 //! - [`config`], [`health`], [`layout`], [`bus`], [`readback`], [`startup`]: the 12 ms cycle
-//!   for logical joints.
-//! - [`emulator`]: servos that behave like real ones.
+//!   for logical joints; [`imu_read`]: the sensor board in that cycle.
+//! - [`emulator`]: servos (and a sensor board) that behave like real ones.
 //! - [`cli`]: helpers for `nbh dxl` (scan, single-register access, fault specs).
 
 pub mod bus;
@@ -21,6 +22,8 @@ pub mod crc;
 pub mod decoder;
 pub mod emulator;
 pub mod health;
+pub mod imu;
+pub mod imu_read;
 pub mod layout;
 pub mod memory_port;
 pub mod packet;
@@ -38,5 +41,7 @@ pub use config::{BusConfig, JointConfig, ReadPolicy, ServoMount};
 pub use control_table::{Model, Reg, RegisterSpec};
 pub use decoder::{DecodeEvent, Decoder, DecoderStats};
 pub use health::{HardwareFlags, ServoHealth};
+pub use imu::{ImuReading, ImuSample, Saturation};
+pub use imu_read::{ImuHealth, ImuState};
 pub use packet::{BROADCAST_ID, Frame, Instruction, PacketError, Protocol, Status, StatusError};
 pub use transport::{SerialTransport, Transport, TransportError, memory_pair};

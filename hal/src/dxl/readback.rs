@@ -1,6 +1,7 @@
 //! State read-back of the cycle: which servos to read, group reads (BULK_READ / SYNC_READ)
 //! with single-READ fallback and retries inside the period, the reply loop with its
-//! deadlines, X-series hardware status, and the phantom-frame flush.
+//! deadlines (shared with the sensor board's read, [`super::imu_read`]), X-series hardware
+//! status, and the phantom-frame flush.
 //! Bytes read before a request has left the wire are dropped as stale: no servo can have
 //! sent them in reply to it.
 //!
@@ -9,14 +10,25 @@
 //! of quiet wire; replies are matched by ID, so strays and noise never land in another
 //! servo's state.
 
-use super::bus::{BusError, BusMaster, Outcome, Slot};
+use super::bus::{BusError, BusMaster, Outcome};
 use super::client::FLUSH_LEN;
 use super::config::ReadPolicy;
 use super::decoder::DecodeEvent;
-use super::health::HardwareFlags;
+use super::health::{HardwareFlags, ServoHealth};
 use super::layout::{Layout, decode_state};
 use super::packet::{BROADCAST_ID, BulkReadEntry, Instruction, Protocol, Status, StatusError, push_bulk_read};
 use super::transport::{Transport, wire_time};
+
+/// What the data of a good reply is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Store {
+    /// A servo's state block ([`decode_state`]).
+    State,
+    /// An X-series servo's Hardware Error Status byte.
+    HardwareStatus,
+    /// The sensor board's live block.
+    Imu,
+}
 
 impl<T: Transport> BusMaster<T> {
     /// Chooses this cycle's servos: the policy's share of the present ones plus lost servos
@@ -59,7 +71,7 @@ impl<T: Transport> BusMaster<T> {
 
     /// True if a transaction of `tx_len` bytes expecting `replies` replies of `data_len`
     /// bytes still fits in this cycle's period, at its deadline.
-    fn fits(&self, tx_len: usize, replies: usize, data_len: usize) -> bool {
+    pub(crate) fn fits(&self, tx_len: usize, replies: usize, data_len: usize) -> bool {
         let reply_bytes = replies * self.config.protocol.status_len(data_len);
         let worst = wire_time(tx_len + reply_bytes, self.client.transport.baud())
             + self.client.return_delay * replies as u32
@@ -194,29 +206,59 @@ impl<T: Transport> BusMaster<T> {
         Instruction::Read { addr: 70, len: 1 }.encode(self.config.protocol, id, &mut self.client.tx)?;
         let was_ok = self.ok[i];
         // Reuse the exchange machinery with a one-byte data block; it must not clobber the
-        // state just read, so it is decoded separately here.
-        self.send_and_collect(&[i], 1, |slot, data| {
-            slot.health.note_flags(HardwareFlags::from_hardware_error_status(data[0]));
-        })?;
+        // state just read, so it is decoded separately.
+        self.send_and_collect(&[i], 1, Store::HardwareStatus)?;
         self.ok[i] = was_ok;
         Ok(())
     }
 
     /// Sends `client.tx` and collects state replies of `data_len` bytes from `expected`.
     fn exchange(&mut self, expected: &[usize], data_len: usize) -> Result<(), BusError> {
-        self.send_and_collect(expected, data_len, |slot, data| {
-            slot.raw = decode_state(slot.model, data);
-            slot.health.reads_ok += 1;
-        })
+        self.send_and_collect(expected, data_len, Store::State)
     }
 
-    /// The reply loop shared by state and status reads: deadline from the expected bytes,
-    /// replies matched by ID, noise and strays skipped, outcomes in `self.outcomes`.
-    fn send_and_collect(
+    /// The ID of device `i`: a servo's slot, or the sensor board at [`BusMaster::imu_index`].
+    fn device_id(&self, i: usize) -> u8 {
+        match self.slots.get(i) {
+            Some(slot) => slot.id,
+            None => self.imu.as_ref().map_or(BROADCAST_ID, |b| b.id),
+        }
+    }
+
+    /// The bus health of device `i` (see [`BusMaster::device_id`]).
+    fn device_health(&mut self, i: usize) -> Option<&mut ServoHealth> {
+        match self.slots.get_mut(i) {
+            Some(slot) => Some(&mut slot.health),
+            None => self.imu.as_mut().map(|b| &mut b.health.bus),
+        }
+    }
+
+    /// Keeps the data of a good reply of device `i`.
+    fn store(&mut self, store: Store, i: usize, data: &[u8]) {
+        match (store, self.slots.get_mut(i)) {
+            (Store::State, Some(slot)) => {
+                slot.raw = decode_state(slot.model, data);
+                slot.health.reads_ok += 1;
+            }
+            (Store::HardwareStatus, Some(slot)) => {
+                if let Some(&bits) = data.first() {
+                    slot.health.note_flags(HardwareFlags::from_hardware_error_status(bits));
+                }
+            }
+            (Store::Imu, None) => self.store_imu(data),
+            // A store of the wrong kind for the device cannot be asked for; keep nothing.
+            _ => {}
+        }
+    }
+
+    /// The reply loop shared by state, status and sensor-board reads: deadline from the expected
+    /// bytes, replies matched by ID, noise and strays skipped, outcomes in `self.outcomes`.
+    /// `expected` holds device indices (servo slots, or [`BusMaster::imu_index`]).
+    pub(crate) fn send_and_collect(
         &mut self,
         expected: &[usize],
         data_len: usize,
-        mut store: impl FnMut(&mut Slot, &[u8]),
+        store: Store,
     ) -> Result<(), BusError> {
         let protocol = self.config.protocol;
         self.outcomes.clear();
@@ -259,7 +301,7 @@ impl<T: Transport> BusMaster<T> {
                 let k = expected
                     .iter()
                     .zip(&self.outcomes)
-                    .position(|(&i, o)| *o == Outcome::Waiting && self.slots[i].id == id)
+                    .position(|(&i, o)| *o == Outcome::Waiting && self.device_id(i) == id)
                     .or_else(|| {
                         status.is_none().then(|| self.outcomes.iter().position(|o| *o == Outcome::Waiting)).flatten()
                     });
@@ -270,25 +312,31 @@ impl<T: Transport> BusMaster<T> {
                 remaining -= 1;
                 self.replies += 1;
                 let i = expected[k];
-                let slot = &mut self.slots[i];
-                let Some((error, len)) = status else {
-                    slot.health.checksum_errors += 1;
+                let Some(health) = self.device_health(i) else {
                     self.outcomes[k] = Outcome::Failed;
                     continue;
                 };
-                slot.health.note_status(error);
-                if let StatusError::V2(e) = error {
+                let Some((error, len)) = status else {
+                    health.checksum_errors += 1;
+                    self.outcomes[k] = Outcome::Failed;
+                    continue;
+                };
+                health.note_status(error);
+                let refused = error.rejected_instruction() || len != data_len;
+                if refused {
+                    health.bad_replies += 1;
+                }
+                if let (StatusError::V2(e), Some(slot)) = (error, self.slots.get_mut(i)) {
                     slot.alert = e.alert();
                     if !e.alert() {
                         slot.health.flags = HardwareFlags::default();
                     }
                 }
-                if error.rejected_instruction() || len != data_len {
-                    slot.health.bad_replies += 1;
+                if refused {
                     self.outcomes[k] = Outcome::Failed;
                     continue;
                 }
-                store(slot, &data[..len]);
+                self.store(store, i, &data[..len]);
                 self.ok[i] = true;
                 self.outcomes[k] = Outcome::Ok;
             }

@@ -2,9 +2,14 @@
 //! the bus for the cycle: Status Return Level, Return Delay Time, X-series indirect addresses,
 //! torque.
 //!
-//! Guarantees: a servo of the wrong model stops start-up with a message naming both models;
-//! a servo that does not answer is either an error (`require_all`) or starts as lost; every
-//! register written is read back and compared, so a silently refused write is caught.
+//! The attitude sensor board, if configured, is found the same way (PING, its model number
+//! checked) and given the bus's Return Delay Time; it answers no WRITE (like a servo at Status
+//! Return Level 1), so its write is checked by reading it back only.
+//!
+//! Guarantees: a servo of the wrong model stops start-up with a message naming both models (a
+//! device at the board's ID that is not the board, likewise); a servo or board that does not
+//! answer is either an error (`require_all`) or starts as lost; every register written is read
+//! back and compared, so a silently refused write is caught.
 
 use std::time::Duration;
 
@@ -12,6 +17,7 @@ use super::bus::{BusError, BusMaster};
 use super::client::ClientError;
 use super::config::BusConfig;
 use super::control_table::{Model, Reg, XM_INDIRECT_ADDRESS_1};
+use super::imu::{IMU_MODEL_NUMBER, ImuReg};
 use super::layout::XM_INDIRECT_TARGETS;
 use super::packet::Protocol;
 use super::transport::Transport;
@@ -60,7 +66,42 @@ impl<T: Transport> BusMaster<T> {
                 Err(e) => return Err(e),
             }
         }
-        Ok(())
+        self.configure_imu_board()
+    }
+
+    /// Finds and configures the sensor board, if any, with the servos' rules for a silent one.
+    fn configure_imu_board(&mut self) -> Result<(), BusError> {
+        let Some(id) = self.imu.as_ref().map(|b| b.id) else {
+            return Ok(());
+        };
+        let mut result = self.configure_imu(id);
+        if let Err(BusError::Startup { .. }) = result {
+            let t = self.client.transport.now() + Duration::from_micros(u64::from(self.config.resync_idle_us));
+            self.client.transport.wait_until(t);
+            result = self.configure_imu(id);
+        }
+        match result {
+            Ok(()) => Ok(()),
+            Err(e @ BusError::Startup { .. }) if !self.config.require_all => {
+                self.imu_startup_problem = Some(e.to_string());
+                if let Some(board) = &mut self.imu {
+                    board.health.bus.lost = true;
+                    board.health.bus.lost_events += 1;
+                    board.health.bus.timeouts += 1;
+                }
+                Ok(())
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    fn configure_imu(&mut self, id: u8) -> Result<(), BusError> {
+        let info = self.retry(id, |b| b.client.ping(id))?;
+        if info.model_number != IMU_MODEL_NUMBER {
+            return Err(BusError::NotImuBoard { id, found: info.model_number });
+        }
+        let rdt = ImuReg::ReturnDelayTime.spec().addr;
+        self.write_checked(id, rdt, &[self.config.return_delay], false)
     }
 
     /// Retries a client operation a few times (start-up must survive a corrupted byte).

@@ -1,4 +1,5 @@
-//! The emulated bus segment: N servos on one wire, as a pure state machine at logical time.
+//! The emulated bus segment: N servos (and optionally the attitude sensor board,
+//! [`super::imu_board`]) on one wire, as a pure state machine at logical time.
 //!
 //! Bytes go in with [`Chain::receive`] together with the time their last byte arrived; the
 //! chain answers with [`Reply`]s that say when each reply starts on the wire (after the
@@ -8,8 +9,9 @@
 //! without panicking; the outcome depends only on the configuration, the seed and the
 //! traffic.
 
-use crate::dxl::control_table::{Model, Reg, register_of_baud};
+use crate::dxl::control_table::{Model, Reg, protocol_register_of_baud, register_of_baud};
 use crate::dxl::decoder::{DecodeEvent, Decoder};
+use crate::dxl::imu::{IMU_MODEL_NUMBER, ImuReg};
 use crate::dxl::packet::{
     BROADCAST_ID, Instruction, P1Error, P2ErrorCode, Protocol, bulk_read_entries, bulk_write_entries,
     sync_write_entries,
@@ -18,6 +20,7 @@ use crate::dxl::transport::{LatencyHistogram, wire_nanos};
 use crate::dxl::{protocol1, protocol2};
 
 use super::faults::{FaultConfig, Rng, corrupt};
+use super::imu_board::{ImuBoard, ImuBoardConfig};
 use super::servo::{Physics, Servo};
 
 /// One servo of the chain.
@@ -42,6 +45,9 @@ pub struct ChainConfig {
     #[serde(default = "default_packet_timeout_us")]
     pub packet_timeout_us: u64,
     pub faults: FaultConfig,
+    /// The attitude sensor board on the chain, if any.
+    #[serde(default)]
+    pub imu: Option<ImuBoardConfig>,
 }
 
 impl ChainConfig {
@@ -54,6 +60,7 @@ impl ChainConfig {
             return_delay: None,
             packet_timeout_us: default_packet_timeout_us(),
             faults: FaultConfig::default(),
+            imu: None,
         }
     }
 
@@ -78,6 +85,22 @@ impl ChainConfig {
             }
             if register_of_baud(s.model, self.baud).is_none() {
                 return Err(format!("{} cannot run at {} baud: use e.g. 57600 or 1000000", s.model, self.baud));
+            }
+        }
+        if let Some(board) = &self.imu {
+            board.validate()?;
+            if seen.contains(&board.id) {
+                return Err(format!(
+                    "the sensor board's ID {} is also a servo's: give it a free one (e.g. {})",
+                    board.id,
+                    crate::dxl::imu::IMU_DEFAULT_ID
+                ));
+            }
+            if protocol_register_of_baud(self.protocol, self.baud).is_none() {
+                return Err(format!(
+                    "the sensor board cannot run at {} baud on Protocol {}: use e.g. 57600 or 1000000",
+                    self.baud, self.protocol
+                ));
             }
         }
         Ok(())
@@ -123,6 +146,9 @@ pub struct Chain {
     protocol: Protocol,
     baud: u32,
     servos: Vec<Servo>,
+    imu: Option<ImuBoard>,
+    /// The Baud Rate register value that gives the chain's baud on the board.
+    imu_baud_register: Option<u8>,
     decoder: Decoder,
     faults: FaultConfig,
     rng: Rng,
@@ -162,10 +188,23 @@ impl Chain {
                 servo
             })
             .collect();
+        let imu_baud_register = protocol_register_of_baud(config.protocol, config.baud);
+        let imu = config.imu.as_ref().map(|c| {
+            let mut board = ImuBoard::new(c, config.protocol, imu_baud_register.unwrap_or(1));
+            if let Some(rdt) = config.return_delay {
+                board.set(ImuReg::ReturnDelayTime, u32::from(rdt));
+            }
+            if config.faults.stale.contains(&c.id) {
+                board.set_frozen(true, 0);
+            }
+            board
+        });
         Ok(Chain {
             protocol: config.protocol,
             baud: config.baud,
             servos,
+            imu,
+            imu_baud_register,
             // Every servo hears every byte: the smallest receive buffer decides what is noise.
             decoder: Decoder::new(config.protocol)
                 .firmware_mode()
@@ -208,6 +247,25 @@ impl Chain {
     /// The servos in chain order.
     pub fn servos(&self) -> &[Servo] {
         &self.servos
+    }
+
+    /// The sensor board, if the chain has one.
+    pub fn imu_board(&self) -> Option<&ImuBoard> {
+        self.imu.as_ref()
+    }
+
+    /// The sensor board, for changing its state in a test.
+    pub fn imu_board_mut(&mut self) -> Option<&mut ImuBoard> {
+        self.imu.as_mut()
+    }
+
+    /// Stops the board's sampling at the current logical time (its counter and values stand
+    /// still, it still answers), or resumes it.
+    pub fn set_imu_frozen(&mut self, frozen: bool) {
+        let t = self.time_ns;
+        if let Some(board) = &mut self.imu {
+            board.set_frozen(frozen, t);
+        }
     }
 
     /// The servo with `id`, for inspection or for changing its state in a test.
@@ -299,12 +357,14 @@ impl Chain {
                 }
                 Err(_) => {
                     self.stats.bad_packets += 1;
+                    let error = match self.protocol {
+                        Protocol::V1 => P1Error::INSTRUCTION,
+                        Protocol::V2 => P2ErrorCode::Instruction as u8,
+                    };
                     if let Some(index) = self.index_of(id) {
-                        let error = match self.protocol {
-                            Protocol::V1 => P1Error::INSTRUCTION,
-                            Protocol::V2 => P2ErrorCode::Instruction as u8,
-                        };
                         self.reply(index, error, None, &mut wire_free, &mut replies);
+                    } else if self.imu_listens(id) {
+                        self.imu_reply(error, None, &mut wire_free, &mut replies);
                     }
                 }
             }
@@ -314,6 +374,11 @@ impl Chain {
 
     fn index_of(&self, id: u8) -> Option<usize> {
         self.servos.iter().position(|s| s.id() == id && self.listens(s))
+    }
+
+    /// True if the sensor board has ID `id` and hears the bus (its baud register matches).
+    fn imu_listens(&self, id: u8) -> bool {
+        self.imu.as_ref().is_some_and(|b| b.id() == id && self.imu_baud_register == Some(b.get(ImuReg::BaudRate) as u8))
     }
 
     /// A servo whose baud register no longer matches the bus cannot hear it.
@@ -351,6 +416,43 @@ impl Chain {
         }
         let error = servo.status_error(error);
         let rdt_ns = u64::from(servo.get(Reg::ReturnDelayTime)) * 2_000;
+        self.put_on_wire(id, error, rdt_ns, wire_free, replies)
+    }
+
+    /// Queues a reply from the sensor board (see [`Chain::reply`]); its live registers are
+    /// refreshed to the chain's time first.
+    fn imu_reply(
+        &mut self,
+        instruction_error: u8,
+        data: Option<(u16, u16)>,
+        wire_free: &mut u64,
+        replies: &mut Vec<Reply>,
+    ) -> bool {
+        let (protocol, t) = (self.protocol, self.time_ns);
+        let Some(board) = &mut self.imu else {
+            return false;
+        };
+        let id = board.id();
+        if self.faults.silent.contains(&id) {
+            return false;
+        }
+        board.refresh(t);
+        self.scratch.clear();
+        let mut error = instruction_error;
+        if let Some((addr, len)) = data
+            && let Err(e) = board.read(addr, len, &mut self.scratch)
+        {
+            self.scratch.clear();
+            error |= e.status_byte(protocol);
+        }
+        let rdt_ns = u64::from(board.get(ImuReg::ReturnDelayTime)) * 2_000;
+        self.put_on_wire(id, error, rdt_ns, wire_free, replies)
+    }
+
+    /// Encodes a status of `id` with `self.scratch` as data and queues it after `rdt_ns`,
+    /// unless the fault injection drops it (bytes corrupted at its rate). Returns whether a
+    /// reply went out.
+    fn put_on_wire(&mut self, id: u8, error: u8, rdt_ns: u64, wire_free: &mut u64, replies: &mut Vec<Reply>) -> bool {
         let mut bytes = Vec::with_capacity(self.protocol.status_len(self.scratch.len()));
         let encoded = match self.protocol {
             Protocol::V1 => protocol1::encode_status(id, error, &self.scratch, &mut bytes),
@@ -470,6 +572,75 @@ impl Chain {
                 }
             }
         }
+        self.execute_imu(id, instruction, wire_free, replies);
+    }
+
+    /// The sensor board's part of an instruction addressed to `id` (after the servos', so a
+    /// broadcast PING is answered by the board last). It answers PING and READ (alone or in a
+    /// group read, see [`Chain::group_read`]) and never a WRITE, like a servo at Status Return
+    /// Level 1; it takes WRITE, SYNC_WRITE and BULK_WRITE entries for its ID, and FACTORY_RESET.
+    fn execute_imu(&mut self, id: u8, instruction: &Instruction<'_>, wire_free: &mut u64, replies: &mut Vec<Reply>) {
+        let Some(board_id) = self.imu.as_ref().map(ImuBoard::id) else {
+            return;
+        };
+        if !self.imu_listens(board_id) {
+            return;
+        }
+        let broadcast = id == BROADCAST_ID;
+        let addressed = broadcast || id == board_id;
+        match *instruction {
+            Instruction::Ping if addressed => match self.protocol {
+                Protocol::V2 => self.imu_ping_reply_v2(wire_free, replies),
+                Protocol::V1 if !broadcast => {
+                    self.imu_reply(0, None, wire_free, replies);
+                }
+                Protocol::V1 => {}
+            },
+            Instruction::Read { addr, len } if addressed && !broadcast => {
+                self.imu_reply(0, Some((addr, len)), wire_free, replies);
+            }
+            Instruction::Write { addr, data } if addressed => self.imu_write(addr, data),
+            Instruction::FactoryReset { mode } if addressed => {
+                if let Some(board) = &mut self.imu {
+                    board.factory_reset(mode);
+                }
+            }
+            Instruction::SyncWrite { addr, len, data } => {
+                for (_, bytes) in sync_write_entries(len, data).filter(|(sid, _)| *sid == board_id) {
+                    self.imu_write(addr, bytes);
+                }
+            }
+            Instruction::BulkWrite { params } => {
+                for (_, addr, bytes) in bulk_write_entries(params).filter(|(sid, _, _)| *sid == board_id) {
+                    self.imu_write(addr, bytes);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// A write to the board: unanswered, and a refused one changes nothing.
+    fn imu_write(&mut self, addr: u16, data: &[u8]) {
+        if let Some(board) = &mut self.imu {
+            let _ = board.write(addr, data);
+        }
+    }
+
+    /// The board's Protocol 2.0 PING reply: model number and firmware version.
+    fn imu_ping_reply_v2(&mut self, wire_free: &mut u64, replies: &mut Vec<Reply>) {
+        let Some(board) = &self.imu else {
+            return;
+        };
+        let id = board.id();
+        if self.faults.silent.contains(&id) {
+            return;
+        }
+        let [m0, m1] = IMU_MODEL_NUMBER.to_le_bytes();
+        let firmware = board.get(ImuReg::FirmwareVersion) as u8;
+        let rdt_ns = u64::from(board.get(ImuReg::ReturnDelayTime)) * 2_000;
+        self.scratch.clear();
+        self.scratch.extend_from_slice(&[m0, m1, firmware]);
+        self.put_on_wire(id, 0, rdt_ns, wire_free, replies);
     }
 
     /// Group reads: each listed servo answers after the previous one's reply; a missing reply
@@ -481,6 +652,13 @@ impl Chain {
         replies: &mut Vec<Reply>,
     ) {
         for (sid, addr, len) in entries {
+            // The sensor board's firmware answers group reads too.
+            if self.imu_listens(sid) {
+                if !self.imu_reply(0, Some((addr, len)), wire_free, replies) {
+                    return;
+                }
+                continue;
+            }
             let Some(i) = self.index_of(sid) else { return };
             // RX/DX-generation firmware has no BULK_READ (reference §1): it stays silent,
             // and so do the servos listed after it.
@@ -506,18 +684,8 @@ impl Chain {
         let error = servo.status_error(0);
         let rdt_ns = u64::from(servo.get(Reg::ReturnDelayTime)) * 2_000;
         let [m0, m1] = model.to_le_bytes();
-        let mut bytes = Vec::with_capacity(14);
-        if protocol2::encode_status(id, error, &[m0, m1, firmware], &mut bytes).is_err() {
-            return;
-        }
-        if self.rng.chance(self.faults.drop_reply_rate) {
-            self.stats.dropped_replies += 1;
-            return;
-        }
-        self.corrupt_outgoing(&mut bytes);
-        let start_ns = *wire_free + rdt_ns;
-        *wire_free = start_ns + wire_nanos(bytes.len(), self.baud);
-        self.stats.replies += 1;
-        replies.push(Reply { start_ns, bytes });
+        self.scratch.clear();
+        self.scratch.extend_from_slice(&[m0, m1, firmware]);
+        self.put_on_wire(id, error, rdt_ns, wire_free, replies);
     }
 }

@@ -1,5 +1,6 @@
 //! Fault injection for the emulator: dropped replies, corrupted bytes on the wire at a given
-//! rate, servos that go silent, hardware error bits raised; plus the seeded generator that
+//! rate, servos (or the sensor board) that go silent, hardware error bits raised, a sensor board
+//! whose samples stop; plus the seeded generator that
 //! makes every faulty run reproducible.
 //!
 //! Guarantees: the same seed and the same traffic give the same faults; [`FaultConfig::parse`]
@@ -21,6 +22,9 @@ pub struct FaultConfig {
     /// Error bits (P1 ERR layout: 0x01 voltage, 0x04 overheating, 0x20 overload) raised
     /// permanently on a servo; X-series servos report them via Hardware Error Status.
     pub error_bits: BTreeMap<u8, u8>,
+    /// Sensor boards whose sampling has stopped: they answer, with the same sample each time.
+    #[serde(default)]
+    pub stale: Vec<u8>,
     /// Seed of the fault generator.
     pub seed: u64,
 }
@@ -32,11 +36,13 @@ impl FaultConfig {
             && self.corrupt_byte_rate == 0.0
             && self.silent.is_empty()
             && self.error_bits.is_empty()
+            && self.stale.is_empty()
     }
 
     /// Parses the CLI form: comma-separated items
     /// `drop=RATE`, `corrupt=RATE`, `silent=ID[+ID…]`, `error=ID:KIND[+KIND…]` (KIND is
-    /// `voltage`, `overheating`, `overload`, `angle`), `seed=N`. Rates are in [0, 1] or a
+    /// `voltage`, `overheating`, `overload`, `angle`), `stale=ID` (a sensor board whose samples
+    /// stop), `seed=N`. Rates are in [0, 1] or a
     /// percentage (`1%`).
     pub fn parse(spec: &str) -> Result<FaultConfig, String> {
         let mut config = FaultConfig { seed: 1, ..FaultConfig::default() };
@@ -50,6 +56,11 @@ impl FaultConfig {
                 "silent" => {
                     for id in value.split('+') {
                         config.silent.push(parse_id(item, id)?);
+                    }
+                }
+                "stale" => {
+                    for id in value.split('+') {
+                        config.stale.push(parse_id(item, id)?);
                     }
                 }
                 "error" => {
@@ -79,7 +90,7 @@ impl FaultConfig {
                 }
                 other => {
                     return Err(format!(
-                        "unknown fault `{other}` in `{item}`: use drop=RATE, corrupt=RATE, silent=ID, error=ID:KIND or seed=N"
+                        "unknown fault `{other}` in `{item}`: use drop=RATE, corrupt=RATE, silent=ID, error=ID:KIND, stale=ID or seed=N"
                     ));
                 }
             }
@@ -160,13 +171,14 @@ mod tests {
 
     #[test]
     fn parses_the_cli_form() {
-        let f =
-            FaultConfig::parse("corrupt=1%,silent=3+4,error=5:overheating+overload,drop=0.1,seed=9").expect("parse");
+        let f = FaultConfig::parse("corrupt=1%,silent=3+4,error=5:overheating+overload,drop=0.1,stale=200,seed=9")
+            .expect("parse");
         assert_eq!(f.corrupt_byte_rate, 0.01);
         assert_eq!(f.drop_reply_rate, 0.1);
         assert_eq!(f.silent, vec![3, 4]);
         assert_eq!(f.error_bits.get(&5), Some(&(P1Error::OVERHEATING | P1Error::OVERLOAD)));
         assert_eq!(f.seed, 9);
+        assert_eq!(f.stale, vec![200]);
     }
 
     #[test]
