@@ -1,7 +1,7 @@
 //! `nbh dxl ...`: Dynamixel tools for humans (issue 4), like a small Dynamixel Wizard.
 //!
-//! - `emulate`: serve an emulated servo chain on a pty (first line `pty: <path>`) until
-//!   interrupted.
+//! - `emulate`: serve an emulated servo chain (optionally with the attitude sensor board,
+//!   `--imu-id`) on a pty (first line `pty: <path>`) until interrupted.
 //! - `scan`: list the servos on a port with model and firmware.
 //! - `ping`, `read`, `write`: single servos and registers.
 //!
@@ -22,7 +22,8 @@ use std::time::Duration;
 use clap::{Args, Subcommand};
 use nbh_hal::dxl::cli::{describe, format_value, interrupt_flag, parse_ids, parse_value, scan, value_bytes};
 use nbh_hal::dxl::control_table::reg_name;
-use nbh_hal::dxl::emulator::{ChainConfig, FaultConfig, PtyEmulator, ServoSpec};
+use nbh_hal::dxl::emulator::{ChainConfig, FaultConfig, ImuBoardConfig, PtyEmulator, ServoSpec};
+use nbh_hal::dxl::imu::IMU_MAX_ID;
 use nbh_hal::dxl::{BROADCAST_ID, Client, ClientError, Model, Protocol, SerialTransport};
 
 /// Baud rates accepted (bit/s): from the slowest rate the models support to the fastest.
@@ -71,9 +72,35 @@ struct EmulateArgs {
     /// Initial Return Delay Time (2 µs units); default is the factory 250.
     #[arg(long)]
     return_delay: Option<u8>,
-    /// Faults: `drop=RATE,corrupt=RATE,silent=ID+ID,error=ID:overheating+overload,seed=N`.
+    /// Faults: `drop=RATE,corrupt=RATE,silent=ID+ID,error=ID:overheating+overload,stale=ID,seed=N`.
     #[arg(long, value_parser = FaultConfig::parse)]
     faults: Option<FaultConfig>,
+    /// Put the attitude sensor board (the trunk's IMU) on the chain at this ID: 0 to 252, not a
+    /// servo's.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(0..=i64::from(IMU_MAX_ID)))]
+    imu_id: Option<u8>,
+    /// The board's constant tilt in degrees, `PITCH,ROLL` (each -90 to 90; positive pitch leans
+    /// forward, positive roll right); default upright.
+    #[arg(long, value_parser = parse_tilt, requires = "imu_id", allow_hyphen_values = true)]
+    imu_tilt: Option<Tilt>,
+    /// Seed of the board's noise (default 1).
+    #[arg(long, requires = "imu_id")]
+    imu_seed: Option<u64>,
+}
+
+/// A constant tilt of the trunk, degrees.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Tilt {
+    pitch: f64,
+    roll: f64,
+}
+
+/// Parses `PITCH,ROLL` in degrees, each -90 to 90.
+fn parse_tilt(text: &str) -> Result<Tilt, String> {
+    let bad = || format!("`{text}` is not a tilt: write `PITCH,ROLL` in degrees, each -90 to 90 (e.g. `10,-5`)");
+    let (pitch, roll) = text.split_once(',').ok_or_else(bad)?;
+    let angle = |v: &str| v.trim().parse::<f64>().ok().filter(|a| (-90.0..=90.0).contains(a)).ok_or_else(bad);
+    Ok(Tilt { pitch: angle(pitch)?, roll: angle(roll)? })
 }
 
 #[derive(Args)]
@@ -243,15 +270,30 @@ fn emulate(a: EmulateArgs, out: &mut dyn Write) -> Result<(), Failure> {
         servos: ids.iter().map(|&id| ServoSpec { id, model }).collect(),
         return_delay: a.return_delay,
         faults: a.faults.unwrap_or_default(),
+        imu: a.imu_id.map(|id| {
+            let tilt = a.imu_tilt.unwrap_or(Tilt { pitch: 0.0, roll: 0.0 });
+            ImuBoardConfig {
+                id,
+                pitch_deg: tilt.pitch,
+                roll_deg: tilt.roll,
+                seed: a.imu_seed.unwrap_or(1),
+                ..ImuBoardConfig::default()
+            }
+        }),
         ..ChainConfig::uniform(a.protocol, model, 1, a.baud)
     };
+    // Refused before anything is opened (e.g. a board at a servo's ID).
+    config.validate().map_err(Failure::Usage)?;
+    let board = config.imu.as_ref().map_or(String::new(), |b| {
+        format!(" and the attitude sensor board (ID {}, pitch {}°, roll {}°)", b.id, b.pitch_deg, b.roll_deg)
+    });
     let interrupted = interrupt_flag();
     let emulator = PtyEmulator::spawn(&config).map_err(Failure::Usage)?;
     // A client may close our stdout after reading the first line: never panic on that.
     let _ = writeln!(out, "pty: {}", emulator.path());
     let _ = writeln!(
         out,
-        "serving {} × {} (IDs {}) on Protocol {} at {} baud; Ctrl-C stops",
+        "serving {} × {} (IDs {}){board} on Protocol {} at {} baud; Ctrl-C stops",
         config.servos.len(),
         model,
         summarize_ids(&ids),
@@ -593,6 +635,24 @@ mod tests {
         assert!(message.contains("RX-64 speaks Protocol 1.0, not Protocol 2.0"), "{message}");
         let message = usage_message(output_of(&["emulate", "--protocol", "2", "--model", "rx64"]));
         assert!(message.contains("RX-64 speaks Protocol 1.0, not Protocol 2.0"), "{message}");
+    }
+
+    #[test]
+    fn the_sensor_board_options_are_bounded_and_checked_up_front() {
+        let parsed = parse(&["emulate", "--protocol", "1", "--imu-id", "200", "--imu-tilt", "-10,5.5"]).expect("parse");
+        let DxlCommand::Emulate(a) = parsed.command else { panic!("emulate") };
+        assert_eq!((a.imu_id, a.imu_tilt), (Some(200), Some(Tilt { pitch: -10.0, roll: 5.5 })));
+        assert!(
+            parse(&["emulate", "--protocol", "1", "--imu-id", "253"]).is_err_and(|e| e.to_string().contains("0..=252"))
+        );
+        for bad in ["91,0", "0", "x,1", "0,-90.5"] {
+            let e = parse(&["emulate", "--protocol", "1", "--imu-id", "200", "--imu-tilt", bad]).err().expect(bad);
+            assert!(e.to_string().contains("PITCH,ROLL"), "{bad}: {e}");
+        }
+        assert!(parse(&["emulate", "--protocol", "1", "--imu-tilt", "1,1"]).is_err(), "a tilt needs a board");
+        // A board at a servo's ID is refused before the pty is made.
+        let message = usage_message(output_of(&["emulate", "--protocol", "1", "--servos", "20", "--imu-id", "7"]));
+        assert!(message.contains("ID 7 is also a servo's"), "{message}");
     }
 
     #[test]

@@ -12,6 +12,7 @@ use std::collections::BTreeSet;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 
+use nbh_hal::dxl::imu::IMU_DEFAULT_ID;
 use nbh_hal::dxl::{Model, Protocol};
 use nbh_net::team::{MAX_PLAYER, MIN_SECRET, team_port};
 use nbh_runtime::robot::SERVOS;
@@ -116,6 +117,11 @@ pub enum HardwareConfig {
         model: Model,
         /// The ids of the interface's 20 servos in its order, each 0 to 252, all different.
         servo_ids: Vec<u8>,
+        /// The id of the attitude sensor board on the bus (the trunk's IMU), 0 to 252 and not a
+        /// servo's; absent: no board (the `imu` port stays zero). Read as a wider integer so
+        /// that a value beyond a byte gets the bounds message, not serde's.
+        #[serde(default)]
+        imu_id: Option<u16>,
     },
 }
 
@@ -159,6 +165,8 @@ pub struct DynamixelBus {
     pub protocol: Protocol,
     pub model: Model,
     pub ids: Vec<u8>,
+    /// The attitude sensor board's id, if the robot has one.
+    pub imu_id: Option<u8>,
 }
 
 impl RobotConfig {
@@ -210,7 +218,7 @@ impl RobotConfig {
         {
             p.push(format!("`monitor` = \"{m}\": the monitor serves loopback only (127.0.0.1 or ::1)"));
         }
-        if let HardwareConfig::Dynamixel { baud, protocol, servo_ids, .. } = &self.hardware {
+        if let HardwareConfig::Dynamixel { baud, protocol, servo_ids, imu_id, .. } = &self.hardware {
             if !BAUD_RANGE.contains(baud) {
                 p.push(format!("`hardware.baud` = {baud}: must be {} to {}", BAUD_RANGE.start(), BAUD_RANGE.end()));
             }
@@ -229,6 +237,18 @@ impl RobotConfig {
             let unique: BTreeSet<u8> = servo_ids.iter().copied().collect();
             if unique.len() != servo_ids.len() {
                 p.push("`hardware.servo_ids` lists an id twice: each servo has its own id".into());
+            }
+            if let Some(imu) = *imu_id {
+                if imu > u16::from(MAX_SERVO_ID) {
+                    p.push(format!("`hardware.imu_id` = {imu}: ids are 0 to {MAX_SERVO_ID}"));
+                }
+                if let Some(k) = servo_ids.iter().position(|&id| u16::from(id) == imu) {
+                    p.push(format!(
+                        "`hardware.imu_id` = {imu} is also in `hardware.servo_ids` (servo {k} of the interface): the \
+                         sensor board needs an id of its own on the bus; give it a free one (e.g. {IMU_DEFAULT_ID}), or \
+                         remove `imu_id` if the robot has no board"
+                    ));
+                }
             }
         }
         if matches!(self.hardware, HardwareConfig::SimServer { .. }) && !matches!(self.camera, CameraConfig::None) {
@@ -287,12 +307,14 @@ impl RobotConfig {
     /// The Dynamixel bus, if the hardware is one.
     pub fn dynamixel(&self) -> Option<DynamixelBus> {
         match &self.hardware {
-            HardwareConfig::Dynamixel { port, baud, protocol, model, servo_ids } => Some(DynamixelBus {
+            HardwareConfig::Dynamixel { port, baud, protocol, model, servo_ids, imu_id } => Some(DynamixelBus {
                 port: port.clone(),
                 baud: *baud,
                 protocol: if *protocol == 2 { Protocol::V2 } else { Protocol::V1 },
                 model: *model,
                 ids: servo_ids.clone(),
+                // Checked by `problems`: 0 to 252.
+                imu_id: imu_id.and_then(|id| u8::try_from(id).ok()),
             }),
             HardwareConfig::SimServer { .. } => None,
         }
@@ -347,6 +369,33 @@ mod tests {
             assert!(e.contains(part), "missing `{part}` in:\n{e}");
         }
         assert!(e.contains("`hardware.servo_ids` lists an id twice"), "{e}");
+    }
+
+    fn dynamixel(extra: &str) -> String {
+        let ids = (1..=20).map(|i| i.to_string()).collect::<Vec<_>>().join(", ");
+        format!(
+            "team = 3\nplayer = 2\nprogram = \"nimbro\"\nteam_key = \"{KEY}\"\n\
+             [hardware]\nkind = \"dynamixel\"\nport = \"/dev/null\"\nservo_ids = [{ids}]\n{extra}"
+        )
+    }
+
+    #[test]
+    fn the_sensor_board_is_optional_and_needs_an_id_of_its_own() {
+        let bus = RobotConfig::parse(&dynamixel("")).expect("config").dynamixel().expect("dynamixel");
+        assert_eq!(bus.imu_id, None);
+        let bus = RobotConfig::parse(&dynamixel("imu_id = 200\n")).expect("config").dynamixel().expect("dynamixel");
+        assert_eq!(bus.imu_id, Some(200));
+        let e = RobotConfig::parse(&dynamixel("imu_id = 7\n")).unwrap_err();
+        assert!(e.contains("1 problem(s)"), "{e}");
+        assert!(
+            e.contains("`hardware.imu_id` = 7 is also in `hardware.servo_ids` (servo 6 of the interface)")
+                && e.contains("give it a free one (e.g. 200)"),
+            "{e}"
+        );
+        let e = RobotConfig::parse(&dynamixel("imu_id = 253\n")).unwrap_err();
+        assert!(e.contains("`hardware.imu_id` = 253: ids are 0 to 252"), "{e}");
+        let e = RobotConfig::parse(&dynamixel("imu_id = 300\n")).unwrap_err();
+        assert!(e.contains("`hardware.imu_id` = 300: ids are 0 to 252"), "{e}");
     }
 
     #[test]

@@ -6,10 +6,14 @@
 //! program runs on the states read. A program that drives its servos (writes `goal`) sends its
 //! goals; one that commands only `walk` (and `gaze`) gets the hal's gait engine, stepped on those
 //! outputs, as the simulator gives it one ([`WalkGait`]). Either way the gait engine's odometry of
-//! the `walk` command is the localization's odometry. A cycle that fails keeps the last states (counted). On
+//! the `walk` command is the localization's odometry. A robot with the attitude sensor board on its
+//! bus (`hardware.imu_id`) reads it in the same cycle, and the program's `imu` port gets its newest
+//! sample in the interface's units (accelerations in g, rates in rad/s, the hal's trunk axes, as
+//! the simulator fills it). A cycle that fails keeps the last states (counted). On
 //! Ctrl-C/SIGTERM the loop ends at the next tick and every servo is relaxed (torque off: a
 //! WRITE of Torque Enable = 0 to each servo and once to the broadcast id) before the process
-//! exits; at exit the jitter report, the overruns and the failed cycles are printed.
+//! exits; at exit the jitter report, the overruns, the failed cycles and the sensor board's reads
+//! and failures are printed.
 //!
 //! Guarantees: the bus is opened only after the config and the program were checked; no
 //! allocation per tick (the goal and state buffers are made once); the servos are relaxed on
@@ -17,11 +21,11 @@
 
 use nbh_hal::body::GaitEngine;
 use nbh_hal::body::odometry::compose;
-use nbh_hal::dxl::{BROADCAST_ID, BusConfig, BusMaster, Client, JointGoal, JointState, Reg, SerialTransport};
+use nbh_hal::dxl::{BROADCAST_ID, BusConfig, BusMaster, Client, ImuState, JointGoal, JointState, Reg, SerialTransport};
 use nbh_runtime::Pose2;
 use nbh_runtime::clock::{Pacer, RtOptions, SystemClock, enable_realtime};
 use nbh_runtime::ports::{PortDirection, find};
-use nbh_runtime::robot::{Outputs, SERVOS, ServoState};
+use nbh_runtime::robot::{Imu, Outputs, SERVOS, ServoState};
 
 use super::brain::{BodyFrame, RobotBrain};
 use super::camera::Camera;
@@ -109,6 +113,15 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<Robo
     if !missing.is_empty() {
         println!("{name}: servos {missing:?} did not answer at start; they keep their last states");
     }
+    if let Some(id) = bus_config.imu_id {
+        match bus.imu_startup_problem() {
+            Some(problem) => println!(
+                "{name}: the attitude sensor board (id {id}) did not answer at start ({problem}); the `imu` port \
+                 stays zero until it does"
+            ),
+            None => println!("{name}: the attitude sensor board (id {id}) answers; the `imu` port reads it"),
+        }
+    }
     // SCHED_FIFO and mlockall when permitted; a refusal is printed, not fatal.
     for warning in enable_realtime(&RtOptions::default()).warnings {
         eprintln!("{warning}");
@@ -141,6 +154,14 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<Robo
                         };
                     }
                 }
+                // The newest sample (a board that failed this cycle keeps its last one).
+                if let Some(reading) = bus.imu().and_then(|imu| imu.reading) {
+                    let (accel, gyro) = (reading.accel_g(), reading.gyro);
+                    frame.imu = Some(Imu {
+                        accel: nbh_runtime::Vec2::new(accel[0], accel[1]),
+                        gyro: nbh_runtime::Vec2::new(gyro[0], gyro[1]),
+                    });
+                }
             }
             // The program sees the last states age; counted for the report.
             Err(_) => failed += 1,
@@ -154,10 +175,14 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<Robo
         ticks += 1;
         pacer.done();
     }
+    let imu = bus.imu().map(|imu| imu_report(&imu, bus.cycles()));
     let relaxed = relax(bus, &bus_config);
     println!("{name}: stopped by {} after {ticks} ticks; {}", signal::name(), relaxed);
     println!("{name}: {}; {failed} bus cycles failed, {} camera frames unusable", pacer.report(), camera.bad_frames);
     println!("{name}: the gait's odometry summed {:.2} m and {:.2} rad", gait.walked, gait.turned);
+    if let Some(imu) = imu {
+        println!("{name}: {imu}");
+    }
     report_heard(&name, &brain);
     if let Some(m) = monitor {
         m.finish();
@@ -165,12 +190,37 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, mut monitor: Option<Robo
     Ok(())
 }
 
-/// Opens the port and starts the bus master (finds, checks and configures every servo; torque
-/// on).
+/// The exit summary of the sensor board after `cycles` bus cycles.
+fn imu_report(imu: &ImuState, cycles: u64) -> String {
+    let (h, b) = (imu.health, imu.health.bus);
+    let age = match imu.age_cycles {
+        u32::MAX => "no sample ever".to_string(),
+        n => format!("the newest sample {n} cycles old"),
+    };
+    format!(
+        "attitude sensor board {}: {} good reads in {cycles} cycles ({} new samples), {} failed ({} timeouts, {} \
+         checksum errors, {} bad replies), lost {} times, {} sensor faults, {} saturated samples, stale {} times; {age}",
+        imu.id,
+        b.reads_ok,
+        h.new_samples,
+        b.timeouts + b.checksum_errors + b.bad_replies,
+        b.timeouts,
+        b.checksum_errors,
+        b.bad_replies,
+        b.lost_events,
+        h.sensor_faults,
+        h.saturated_samples,
+        h.stale_events,
+    )
+}
+
+/// Opens the port and starts the bus master (finds, checks and configures every servo and the
+/// sensor board; torque on).
 fn open(bus: &DynamixelBus, period_us: u64) -> Result<BusMaster<SerialTransport>, String> {
     let port = bus.port.to_str().ok_or_else(|| format!("the port `{}` is not UTF-8", bus.port.display()))?;
     let transport = SerialTransport::open(port, bus.baud).map_err(|e| format!("`hardware.port` = \"{port}\": {e}"))?;
     let mut config = BusConfig::uniform(bus.protocol, bus.baud, bus.model, bus.ids.iter().copied());
+    config.imu_id = bus.imu_id;
     config.period_us = u32::try_from(period_us).map_err(|_| format!("a base period of {period_us} µs"))?;
     BusMaster::start(transport, config).map_err(|e| format!("the servo bus on {port}: {e}"))
 }
