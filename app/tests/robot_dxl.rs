@@ -192,7 +192,7 @@ fn a_program_that_reads_imu_sees_the_tilt_the_sensor_board_reports() {
     let config = config_with(&dir, &pty, IDS, leaner.to_str().unwrap(), "imu_id = 200\n");
     let mut robot = nbh(&["robot", "--config", &config]);
     robot.line_with("the attitude sensor board (id 200) answers", WAIT);
-    std::thread::sleep(Duration::from_millis(1000));
+    std::thread::sleep(Duration::from_millis(1500));
     // SAFETY: a signal to our own child, which the guard reaps.
     unsafe { libc::kill(robot.child.id() as libc::pid_t, libc::SIGTERM) };
     assert!(robot.wait(WAIT).success(), "{}", robot.text());

@@ -125,8 +125,8 @@ pub struct BusConfig {
     #[serde(default)]
     pub imu_id: Option<u8>,
     /// Cycles the board's sample counter may stay unchanged (while the board answers) before
-    /// its samples count as stale, a fault: at least one cycle more than the board's sample
-    /// period spans (2 ms on ours, so 1 would do at 12 ms; 5 leaves room for a slower board).
+    /// its samples count as stale, a fault. It must span more than the board's sample period:
+    /// ours samples every 2 ms, so at 12 ms cycles 1 would do; 5 leaves room for a slower board.
     #[serde(default = "default_imu_stale_after")]
     pub imu_stale_after: u32,
 }
