@@ -50,7 +50,8 @@ impl Slab {
         Self {
             // Not zeroed: a zeroed allocation would be mapped lazily and take its page faults
             // while the first slab is written instead of here.
-            frames: vec![FrameHead { tick: u64::MAX, first_row: u32::MAX }; ticks.max(1) as usize + 1].into_boxed_slice(),
+            frames: vec![FrameHead { tick: u64::MAX, first_row: u32::MAX }; ticks.max(1) as usize + 1]
+                .into_boxed_slice(),
             frame_count: 0,
             layers: vec![u32::MAX; rows.max(1)].into_boxed_slice(),
             rows: 0,
@@ -109,15 +110,18 @@ impl Slab {
     fn each_row<'a>(&'a self, widths: impl Fn(usize) -> usize + 'a) -> impl Iterator<Item = (u64, usize, usize)> + 'a {
         let mut offset = 0;
         let frames = &self.frames[..self.frame_count];
-        frames.iter().enumerate().flat_map(move |(f, head)| {
-            let end = frames.get(f + 1).map_or(self.rows, |next| next.first_row as usize);
-            (head.first_row as usize..end).map(move |r| (head.tick, self.layers[r] as usize))
-        })
-        .map(move |(tick, layer)| {
-            let at = offset;
-            offset += widths(layer);
-            (tick, layer, at)
-        })
+        frames
+            .iter()
+            .enumerate()
+            .flat_map(move |(f, head)| {
+                let end = frames.get(f + 1).map_or(self.rows, |next| next.first_row as usize);
+                (head.first_row as usize..end).map(move |r| (head.tick, self.layers[r] as usize))
+            })
+            .map(move |(tick, layer)| {
+                let at = offset;
+                offset += widths(layer);
+                (tick, layer, at)
+            })
     }
 
     /// Row `row` (0 = oldest) of layer `layer` among the rows held, by a scan (O(rows)).
