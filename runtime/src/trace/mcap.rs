@@ -54,7 +54,7 @@ pub struct McapOptions {
 impl Default for McapOptions {
     /// Level 1. The repeats are found the same way at every level, so the level hardly matters:
     /// on a match's chunks levels 1, 3 and 5 give the same size at the same speed, and -1 (raw
-    /// literal bytes) is 1.6 % larger and no faster (docs/runtime.md, section 7).
+    /// literal bytes) is 1.6 % larger and no faster (docs/runtime.md, section 8).
     fn default() -> Self {
         Self { zstd_level: 1 }
     }
