@@ -112,10 +112,11 @@ pub enum Reg {
     IndirectData(u8),
 }
 
-/// One register of a model's table.
+/// One register of a model's table (a servo's, `R` = [`Reg`]; the sensor board's,
+/// [`ImuReg`](super::imu::ImuReg)).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct RegisterSpec {
-    pub reg: Reg,
+pub struct RegisterSpec<R = Reg> {
+    pub reg: R,
     pub addr: u16,
     /// 1, 2 or 4 bytes, little-endian.
     pub size: u8,

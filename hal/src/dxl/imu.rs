@@ -20,7 +20,7 @@
 //! raw value at or beyond a sensor's range converts to the range's end and is flagged saturated,
 //! never silently wrong; encoding clamps to the range and flags it (NaN gives 0, flagged).
 
-use super::control_table::{Access, Area};
+use super::control_table::{Access, Area, RegisterSpec};
 
 /// Model Number of the board (ours: no ROBOTIS model uses it).
 pub const IMU_MODEL_NUMBER: u16 = 20300;
@@ -62,21 +62,9 @@ pub enum ImuReg {
     SensorStatus,
 }
 
-/// One register of the board's table.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ImuRegister {
-    pub reg: ImuReg,
-    pub addr: u16,
-    /// 1 or 2 bytes, little-endian.
-    pub size: u8,
-    pub access: Access,
-    pub area: Area,
-    pub default: u32,
-    /// Valid range of a written value (raw register value; the signed readings are
-    /// read-only).
-    pub min: u32,
-    pub max: u32,
-}
+/// One register of the board's table: the servos' register type with the board's names (the
+/// signed readings are read-only, so their `min`/`max` bound only raw register values).
+pub type ImuRegister = RegisterSpec<ImuReg>;
 
 const fn r(reg: ImuReg, addr: u16, size: u8, access: Access, area: Area, default: u32, max: u32) -> ImuRegister {
     ImuRegister { reg, addr, size, access, area, default, min: 0, max }
