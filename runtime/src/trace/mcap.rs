@@ -20,7 +20,7 @@
 //! Guarantees: the same rows give byte-identical files (nothing depends on wall time, hash order
 //! or thread timing: compression runs on one thread), whether they are streamed or exported from
 //! a table; memory is bounded by one chunk (its records, compressed and not, and their indexes)
-//! and the compressor's state: a match's chunk of 1,024 ticks is about 12 MB of records.
+//! and the compressor's state: a match's chunk of 1,024 ticks is about 10.5 MB of records.
 
 use std::io::Write;
 

@@ -189,21 +189,6 @@ impl StreamRows {
         }
         self.frame_left -= 1;
         let cols = self.slab.push(layer, width);
-        // See `row`.
-        if cfg!(debug_assertions) {
-            cols.fill(f64::NAN);
-        }
-        cols
-    }
-
-    #[inline(always)]
-    fn row(&mut self, layer: usize, tick: u64) -> &mut [f64] {
-        let width = self.widths[layer];
-        if tick != self.frame_tick || self.frame_left == 0 {
-            self.start_frame(tick);
-        }
-        self.frame_left -= 1;
-        let cols = self.slab.push(layer, width);
         // Resetting costs more than the rest of the row (measured: +60 % on the demo tick instead
         // of +5 %), and generated code writes every column; debug builds reset so tests see a
         // forgotten column as NaN.
@@ -211,6 +196,15 @@ impl StreamRows {
             cols.fill(f64::NAN);
         }
         cols
+    }
+
+    /// A row at `tick`: of the current frame if it is that tick's, else of a new frame.
+    #[inline(always)]
+    fn row(&mut self, layer: usize, tick: u64) -> &mut [f64] {
+        if tick != self.frame_tick {
+            self.start_frame(tick);
+        }
+        self.frame_row(layer)
     }
 
     /// Hands the current slab to the stream (or, detached, drops its rows) and starts the one
@@ -403,7 +397,7 @@ fn ring_row(ring: &mut LayerRing, tick: u64) -> &mut [f64] {
     }
     ring.ticks[slot] = tick;
     let cols = &mut ring.values[slot * ring.width..(slot + 1) * ring.width];
-    // See `StreamRows::row`.
+    // See `StreamRows::frame_row`.
     if cfg!(debug_assertions) {
         cols.fill(f64::NAN);
     }
