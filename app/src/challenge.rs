@@ -3,8 +3,10 @@
 //! time, played by a team's program through the robot interface (default `nimbro`).
 //!
 //! - **obstacles**: six poles in a zig-zag over 3 m (x −1.5 to +1.5, y ±0.12, so that a straight
-//!   walk touches them); the robot starts at x −2.6 facing +x, with the ball as its target at
-//!   x +2.6. Success: its centre crosses x +2.0 without touching a pole.
+//!   walk touches them) in a lane: between the first and the last pole (±0.3 m) the robot's centre
+//!   must stay within [`LANE_HALF_WIDTH`] of the centre line, so it walks through the poles, not
+//!   around them. The robot starts at x −2.6 facing +x, with the ball as its target at x +2.6.
+//!   Success: its centre crosses x +2.0 without touching a pole or leaving the lane.
 //! - **slalom**: three poles on the centre line at x −1, 0, +1; the ball at x −2.0 in front of
 //!   the robot. Success: the ball passes the poles on alternating sides (its y at each pole's x
 //!   when it last crossed it going +x) and reaches x +2.0, the robot touching no pole.
@@ -24,6 +26,7 @@ use std::process::ExitCode;
 use clap::{Args, ValueEnum};
 use nbh_app::game::{BusMode, Robots};
 use nbh_app::teams::TeamName;
+use nbh_runtime::robot::Task;
 use nbh_runtime::{Pose2, Vec2};
 use nbh_sim::{Event, GameState, RobotCommand, SimConfig, World};
 
@@ -59,6 +62,10 @@ pub enum Verdict {
     Failed(String),
 }
 
+/// How far from the centre line the robot's centre may be in the obstacle course, m: passing a
+/// pole at y = ±0.12 on its outer side would need 0.29 m (pole 0.05 m, robot 0.12 m).
+pub const LANE_HALF_WIDTH: f64 = 0.25;
+
 /// The x of the finish line of the obstacle walk and the slalom.
 const FINISH_X: f64 = 2.0;
 /// The ball must roll this far between the kick and the other player's touch to be a pass, m.
@@ -70,6 +77,15 @@ impl Challenge {
             Challenge::Obstacles => "obstacles",
             Challenge::Slalom => "slalom",
             Challenge::Passing => "passing",
+        }
+    }
+
+    /// What the team's program is told on its `config` port.
+    fn task(self) -> Task {
+        match self {
+            Challenge::Obstacles => Task::Obstacles,
+            Challenge::Slalom => Task::Slalom,
+            Challenge::Passing => Task::Passing,
         }
     }
 
@@ -147,7 +163,16 @@ impl Judge {
                 if self.pole_touches > 0 {
                     return Some(Verdict::Failed(format!("the robot touched a pole after {time:.2} s")));
                 }
-                let x = world.robot(0).map_or(f64::NEG_INFINITY, |r| r.pose.x);
+                let at = world.robot(0).map_or(Vec2::new(f64::NEG_INFINITY, 0.0), |r| r.pose.position());
+                let poles = challenge.poles();
+                let (first, last) = (poles[0][0] - 0.3, poles[poles.len() - 1][0] + 0.3);
+                if at.x > first && at.x < last && at.y.abs() > LANE_HALF_WIDTH {
+                    return Some(Verdict::Failed(format!(
+                        "the robot left the lane (|y| = {:.2} m > {LANE_HALF_WIDTH} m) after {time:.2} s",
+                        at.y.abs()
+                    )));
+                }
+                let x = at.x;
                 (x > FINISH_X).then_some(Verdict::Success(time))
             }
             Challenge::Slalom => {
@@ -200,6 +225,7 @@ fn lost(events: &[Event]) -> Option<&'static str> {
 pub fn attempt(challenge: Challenge, team: TeamName, seed: u64) -> Result<(Verdict, u32), String> {
     let (config, mut world) = challenge.world(seed)?;
     let n = world.robot_count();
+    let team = team.with_task(challenge.task());
     let mut robots = Robots::new(&config, &vec![team; n], seed, BusMode::Direct, n)?;
     let mut commands = vec![RobotCommand::default(); n];
     let mut judge = Judge::default();

@@ -18,7 +18,7 @@ use nbh_hal::body::{
     Posture, Side, TrunkJoints,
 };
 use nbh_runtime::robot::{
-    Dive, FieldInfo, Game, GameInfo, Imu, Inputs, KickLeg, Lineup, Localization, Mate, Outputs, Percept, Role,
+    Dive, FieldInfo, Game, GameInfo, Imu, Inputs, KickLeg, Lineup, Localization, Mate, Outputs, Percept, Role, Task,
     ServoState, TeamConfig,
 };
 use nbh_runtime::{Pose2, Vec2, Vec3};
@@ -280,6 +280,7 @@ reflect_enum! {
     Dive = "nbh_runtime::robot::Dive" { None, Left, Right, Bend }
     Role = "nbh_runtime::robot::Role" { Striker, Defender, Goalie }
     Lineup = "nbh_runtime::robot::Lineup" { Goalie, Field }
+    Task = "nbh_runtime::robot::Task" { Game, Obstacles, Slalom, Passing }
     Side = "nbh_hal::body::Side" { Left, Right }
     Posture = "nbh_hal::body::Posture" { Upright, Falling, Prone, Supine, Side }
     GoalieMotion = "nbh_hal::body::GoalieMotion" { Idle, DiveLeft, DiveRight, BendForward }
@@ -296,7 +297,7 @@ reflect_struct! {
         pose: Pose2, age: f64, claim: bool, utility: f64,
     }
     FieldInfo = "nbh_runtime::robot::FieldInfo" { half_length: f64, half_width: f64, goal_half_width: f64 }
-    TeamConfig = "nbh_runtime::robot::TeamConfig" { solo: bool, lineup: Lineup }
+    TeamConfig = "nbh_runtime::robot::TeamConfig" { solo: bool, lineup: Lineup, task: Task }
     Inputs = "nbh_runtime::robot::Inputs" {
         servo: [ServoState; 20], imu: Imu, ball: Percept, ball_velocity: Vec2, own_goal: Percept,
         opponent_goal: Percept, posts: [Percept; 4], obstacle: Percept, localization: Localization, game: GameInfo,
@@ -368,6 +369,7 @@ const KNOWN: &[KnownType] = known![
     GameInfo,
     Mate,
     Lineup,
+    Task,
     FieldInfo,
     TeamConfig,
     Inputs,

@@ -79,6 +79,20 @@ pub enum Lineup {
     Field,
 }
 
+/// What the robot is asked to do: play a game, or one of the technical challenges (the team
+/// level's special behaviors for them; `nbh challenge`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Task {
+    #[default]
+    Game,
+    /// Walk through a course of poles without touching one.
+    Obstacles,
+    /// Dribble the ball in slalom around poles.
+    Slalom,
+    /// Pass the ball between two field players.
+    Passing,
+}
+
 /// The field's size (the simulator's configuration, or the venue's on a real robot).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FieldInfo {
@@ -96,6 +110,8 @@ pub struct TeamConfig {
     /// The team level is off: every player attacks alone.
     pub solo: bool,
     pub lineup: Lineup,
+    /// A game, or a technical challenge.
+    pub task: Task,
 }
 
 /// One servo's state as the bus reads it.

@@ -137,14 +137,16 @@ impl World {
             out.landmark_poles[k] = self.sense(robot, &view, p, landmark);
         }
 
-        // The nearest obstacle: other robots on the field and obstacle poles.
+        // The nearest obstacle the cameras can see (in range, in a camera's field of view, not
+        // hidden by a robot): other robots on the field and obstacle poles. (An obstacle beside
+        // or behind the robot no longer hides a farther one ahead.)
         let mut nearest: Option<(f64, Vec2)> = None;
         let candidates = self.robots.iter().enumerate().filter(|&(j, o)| j != robot && o.state.activity.on_field());
-        let robots = candidates.map(|(_, o)| o.state.pose.position());
+        let robots: Vec<Vec2> = candidates.map(|(_, o)| o.state.pose.position()).collect();
         let poles = self.field.obstacle_poles().iter().map(|p| p.pos);
-        for p in robots.chain(poles) {
+        for p in robots.into_iter().chain(poles) {
             let d = (p - view.pos).norm();
-            if nearest.is_none_or(|(best, _)| d < best) {
+            if nearest.is_none_or(|(best, _)| d < best) && self.in_view(robot, &view, p, obstacle_range) {
                 nearest = Some((d, p));
             }
         }
@@ -192,24 +194,35 @@ impl World {
         let miss = self.sensor_rng.uniform();
         let range_noise = self.sensor_rng.gauss_deferred(1.0);
         let bearing_noise = self.sensor_rng.gauss_deferred(cam.bearing_noise);
-        let visible_by_range =
-            range <= max_range && range >= view.min_range && miss >= cam.miss_base + cam.miss_per_m * range;
-        if !visible_by_range {
+        if miss < cam.miss_base + cam.miss_per_m * range || !self.in_view(robot, view, p, max_range) {
             return Percept::default();
         }
         let bearing = rel.y.atan2(rel.x);
-        let half = 0.5 * cam.horizontal_fov;
-        let in_fov =
-            cam.yaws.iter().any(|yaw| nbh_hal::body::gait::wrap_angle(bearing - view.gaze - yaw).abs() <= half);
-        if !in_fov || self.occluded(robot, view.pos, p) {
-            return Percept::default();
-        }
         // Ground projection: an elevation error δ moves the point by δ · (d² + h²) / h.
         let h = cam.height;
         let sigma = cam.noise_base + cam.noise_per_m * range + cam.elevation_noise * (range * range + h * h) / h;
         let r = (range + sigma * range_noise.value()).max(0.0);
         let b = bearing + bearing_noise.value();
         Percept { pos: Vec2::new(r * b.cos(), r * b.sin()), conf: 1.0 - 0.5 * range / max_range }
+    }
+
+    /// Whether field position `p` lies where robot `robot`'s cameras can see it from `view`: within
+    /// `max_range` (and beyond the cameras' nearest range), in a camera's field of view, and not
+    /// hidden by another robot. Draws no random numbers (a percept's miss is [`Self::sense`]'s).
+    fn in_view(&self, robot: usize, view: &View, p: Vec2, max_range: f64) -> bool {
+        let cam = &self.config.camera;
+        let d = p - view.pos;
+        let (s, c) = view.sin_cos;
+        let rel = Vec2::new(c * d.x + s * d.y, -s * d.x + c * d.y);
+        let range = rel.norm();
+        if range > max_range || range < view.min_range {
+            return false;
+        }
+        let bearing = rel.y.atan2(rel.x);
+        let half = 0.5 * cam.horizontal_fov;
+        let in_fov =
+            cam.yaws.iter().any(|yaw| nbh_hal::body::gait::wrap_angle(bearing - view.gaze - yaw).abs() <= half);
+        in_fov && !self.occluded(robot, view.pos, p)
     }
 
     /// True if another robot stands between `from` and `to`.

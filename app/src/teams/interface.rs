@@ -372,12 +372,12 @@ mod tests {
         let mut bench = Bench::new();
         let talker = Talker::default();
         let seen = Arc::clone(&talker.1);
-        let mut talker = bench.brain(Box::new(talker)).configured(TeamConfig { solo: true, lineup: Lineup::Field });
+        let mut talker = bench.brain(Box::new(talker)).configured(TeamConfig { solo: true, lineup: Lineup::Field, ..TeamConfig::default() });
         bench.run(&mut talker, 16);
         // The field's size from the world, the variant from the team's name.
         let (field, config) = *seen.lock().expect("seen");
         assert_eq!((field.half_length, field.half_width, field.goal_half_width), (3.0, 2.0, 0.75));
-        assert_eq!(config, TeamConfig { solo: true, lineup: Lineup::Field });
+        assert_eq!(config, TeamConfig { solo: true, lineup: Lineup::Field, ..TeamConfig::default() });
         // Robot 0 sends on ticks 0 and 8 to its one teammate.
         assert_eq!(bench.network.stats().queued, 2);
         let mut mates = MateTable::default();

@@ -12,7 +12,7 @@ pub mod pixels;
 pub mod ports;
 mod servos;
 
-use nbh_runtime::robot::{Lineup, Localization, RobotProgram, TeamConfig};
+use nbh_runtime::robot::{Lineup, Localization, RobotProgram, Task, TeamConfig};
 use nbh_runtime::trace::{TraceRecorder, TraceSchema};
 use nbh_sim::{Packet, Percepts, RobotCommand, SimNetwork, World};
 
@@ -121,6 +121,12 @@ impl TeamName {
     /// The variant the team's program reads on its `config` port.
     pub fn config(self) -> TeamConfig {
         self.1.config
+    }
+
+    /// The same team asked to do `task` (its program reads it on the `config` port); the name
+    /// stays the team's.
+    pub fn with_task(self, task: Task) -> TeamName {
+        TeamName(self.0, Variant { config: TeamConfig { task, ..self.1.config }, label: self.1.label })
     }
 
     /// A team from `.nbh` files: checked (errors are the compiler's diagnostics), its program
