@@ -254,7 +254,9 @@ pub fn run(args: ChallengeArgs) -> ExitCode {
     let c = args.challenge;
     println!("challenge: {}, team {}, seed {}", c.name(), team.name(), args.seed);
     let course = match c {
-        Challenge::Obstacles => "six poles in a zig-zag over 3 m (x -1.5 to +1.5), from x -2.6 to the finish at x +2.0",
+        Challenge::Obstacles => {
+            "six poles in a zig-zag over 3 m (x -1.5 to +1.5) in a lane |y| <= 0.25, from x -2.6 to the finish at x +2.0"
+        }
         Challenge::Slalom => {
             "three poles at x -1, 0, +1 on the centre line, the ball from x -2.0 to the finish at x +2.0"
         }
@@ -318,25 +320,51 @@ mod tests {
         assert_eq!(touches, 1);
     }
 
-    #[test]
-    fn the_obstacle_walk_succeeds_beside_the_poles() {
+    /// A scripted walker (no program, the true pose): ahead at `speed`, steering sideways to
+    /// `lane(x)`.
+    fn walk_along(start_y: f64, speed: f64, lane: impl Fn(f64) -> f64) -> Option<Verdict> {
         let (config, mut w) = Challenge::Obstacles.world(1).unwrap();
-        // Clear of every pole: 0.3 m to the side of the course.
-        w.place_robot(0, Pose2::new(-2.6, 0.35, 0.0));
+        w.place_robot(0, Pose2::new(-2.6, start_y, 0.0));
         let mut judge = Judge::default();
-        let walk = RobotCommand { walk: nbh_runtime::Vec3::new(0.3, 0.0, 0.0), ..Default::default() };
-        let mut verdict = None;
-        for _ in 0..(60.0 / config.dt) as usize {
+        for _ in 0..(90.0 / config.dt) as usize {
+            let pose = w.robot(0).unwrap().pose;
+            let sideways = (2.0 * (lane(pose.x) - pose.y)).clamp(-0.15, 0.15);
+            let walk = RobotCommand { walk: nbh_runtime::Vec3::new(speed, sideways, -pose.theta), ..Default::default() };
             let before = w.ball().pos;
             let events: Vec<Event> = w.step(&[walk]).iter().copied().collect();
-            verdict = judge.tick(Challenge::Obstacles, &w, &events, before);
-            if verdict.is_some() {
-                break;
+            if let Some(v) = judge.tick(Challenge::Obstacles, &w, &events, before) {
+                return Some(v);
             }
         }
-        // 4.6 m at up to 0.3 m/s (after the gait's ramp): about 16 s.
-        match verdict {
-            Some(Verdict::Success(t)) => assert!(t > 15.0 && t < 25.0, "{t}"),
+        None
+    }
+
+    #[test]
+    fn walking_around_the_poles_leaves_the_lane_and_fails() {
+        // Clear of every pole, 0.35 m to the side of the course: not through it.
+        let verdict = walk_along(0.35, 0.3, |_| 0.35);
+        assert!(matches!(verdict, Some(Verdict::Failed(ref why)) if why.contains("left the lane")), "{verdict:?}");
+    }
+
+    #[test]
+    fn weaving_through_the_poles_succeeds() {
+        // Past each pole 0.24 m to its far side from the centre line (y ∓0.12 for a pole at
+        // ±0.12), straight between those points.
+        let poles = Challenge::Obstacles.poles();
+        let lane = move |x: f64| {
+            let points: Vec<(f64, f64)> = poles.iter().map(|p| (p[0], -p[1])).collect();
+            match points.iter().position(|&(px, _)| px > x) {
+                Some(0) => points[0].1,
+                None => points[points.len() - 1].1,
+                Some(k) => {
+                    let ((x0, y0), (x1, y1)) = (points[k - 1], points[k]);
+                    y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+                }
+            }
+        };
+        // 4.6 m at 0.12 m/s, slow enough for the sideways steps: about 40 s.
+        match walk_along(0.0, 0.12, lane) {
+            Some(Verdict::Success(t)) => assert!(t > 30.0 && t < 60.0, "{t}"),
             other => panic!("{other:?}"),
         }
     }

@@ -1,5 +1,5 @@
 //! `nbh challenge`: each technical challenge runs to a verdict with its time, the same for a
-//! seed, and a bad argument is a usage error.
+//! seed; `nimbro`'s challenge behaviors complete each one; a bad argument is a usage error.
 
 use std::process::Command;
 
@@ -21,6 +21,17 @@ fn every_challenge_ends_with_a_verdict_and_is_deterministic() {
         assert!(result.starts_with("result: success in ") || result.starts_with("result: failed: "), "{out}");
         assert!(result.ends_with(" pole touches)"), "{out}");
         assert_eq!(nbh(&["challenge", challenge, "--seed", "3"]).1, out, "same seed, same attempt");
+        // `nimbro`'s team level plays each challenge with its own behavior (`config.task`):
+        // on this seed each one succeeds, in about 29 s, 51 s and 8 s (the paper's robot walked
+        // the obstacles in 16.46 s). Its soccer behaviors alone failed the slalom on every seed.
+        let seconds: f64 = result
+            .strip_prefix("result: success in ")
+            .and_then(|rest| rest.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("{challenge}: {result}"));
+        let limit = if challenge == "passing" { 20.0 } else { 90.0 };
+        assert!(seconds > 3.0 && seconds < limit, "{challenge}: {result}");
+        assert!(result.ends_with("(0 pole touches)"), "{result}");
     }
 }
 
