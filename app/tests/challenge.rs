@@ -22,7 +22,7 @@ fn every_challenge_ends_with_a_verdict_and_is_deterministic() {
         assert!(result.ends_with(" pole touches)"), "{out}");
         assert_eq!(nbh(&["challenge", challenge, "--seed", "3"]).1, out, "same seed, same attempt");
         // `nimbro`'s team level plays each challenge with its own behavior (`config.task`):
-        // on this seed each one succeeds, in about 29 s, 51 s and 8 s (the paper's robot walked
+        // on this seed each one succeeds, in about 41 s, 51 s and 8 s (the paper's robot walked
         // the obstacles in 16.46 s). Its soccer behaviors alone failed the slalom on every seed.
         let seconds: f64 = result
             .strip_prefix("result: success in ")
