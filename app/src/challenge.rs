@@ -329,7 +329,8 @@ mod tests {
         for _ in 0..(90.0 / config.dt) as usize {
             let pose = w.robot(0).unwrap().pose;
             let sideways = (2.0 * (lane(pose.x) - pose.y)).clamp(-0.15, 0.15);
-            let walk = RobotCommand { walk: nbh_runtime::Vec3::new(speed, sideways, -pose.theta), ..Default::default() };
+            let walk =
+                RobotCommand { walk: nbh_runtime::Vec3::new(speed, sideways, -pose.theta), ..Default::default() };
             let before = w.ball().pos;
             let events: Vec<Event> = w.step(&[walk]).iter().copied().collect();
             if let Some(v) = judge.tick(Challenge::Obstacles, &w, &events, before) {

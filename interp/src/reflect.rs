@@ -18,8 +18,8 @@ use nbh_hal::body::{
     Posture, Side, TrunkJoints,
 };
 use nbh_runtime::robot::{
-    Dive, FieldInfo, Game, GameInfo, Imu, Inputs, KickLeg, Lineup, Localization, Mate, Outputs, Percept, Role, Task,
-    ServoState, TeamConfig,
+    Dive, FieldInfo, Game, GameInfo, Imu, Inputs, KickLeg, Lineup, Localization, Mate, Outputs, Percept, Role,
+    ServoState, Task, TeamConfig,
 };
 use nbh_runtime::{Pose2, Vec2, Vec3};
 

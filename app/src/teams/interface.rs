@@ -372,7 +372,11 @@ mod tests {
         let mut bench = Bench::new();
         let talker = Talker::default();
         let seen = Arc::clone(&talker.1);
-        let mut talker = bench.brain(Box::new(talker)).configured(TeamConfig { solo: true, lineup: Lineup::Field, ..TeamConfig::default() });
+        let mut talker = bench.brain(Box::new(talker)).configured(TeamConfig {
+            solo: true,
+            lineup: Lineup::Field,
+            ..TeamConfig::default()
+        });
         bench.run(&mut talker, 16);
         // The field's size from the world, the variant from the team's name.
         let (field, config) = *seen.lock().expect("seen");
