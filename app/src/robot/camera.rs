@@ -1,8 +1,9 @@
 //! The camera of a robot process (docs/robot.md §2 `[camera]`): none, frames from files, or a
 //! V4L2 device (`v4l2.rs`, cargo feature `v4l2`). Each new frame goes through the vision pipeline
 //! (`nbh_vision`: colour table of the default calibration, segmentation, detectors) with the
-//! front camera's mount of the NimbRo lens model, level (the IMU's tilt is not used yet), and is
-//! mapped to the interface's percepts with the simulator's mapping
+//! front camera's mount of the NimbRo lens model, tilted as the trunk is (the attitude the body
+//! estimates from its IMU) and turned by the trunk's twist (the gaze), and is mapped to the
+//! interface's percepts with the simulator's mapping
 //! (`nbh_app::teams::pixels::camera_percepts`: goals own/opponent by the side the GameController
 //! gives, posts, poles, the nearest obstacle; the ball as seen, no velocity).
 //!
@@ -44,7 +45,7 @@ enum Source {
 pub struct Camera {
     source: Source,
     /// Built when the camera has frames.
-    vision: Option<(Pipeline, CameraModel)>,
+    vision: Option<Pipeline>,
     field: Field,
     /// Frames that could not be used (a device's short or bad buffers).
     pub bad_frames: u64,
@@ -98,17 +99,23 @@ impl Camera {
                 ));
             }
         };
-        let vision = (!matches!(source, Source::None)).then(|| {
-            let model = CameraModel::new(Lens::nimbro(), MOUNTS[0], Attitude { roll: 0.0, pitch: 0.0 }, 0.0);
-            (Pipeline::new(&Calibration::default(), WIDTH, HEIGHT), model)
-        });
+        let vision = (!matches!(source, Source::None)).then(|| Pipeline::new(&Calibration::default(), WIDTH, HEIGHT));
         let field = Field::new(&nbh_sim::SimConfig::kid_size().field);
         Ok(Camera { source, vision, field, bad_frames: 0 })
     }
 
     /// The percepts of the frame that arrived by tick `tick` (ticks of `period_us`) of a robot
-    /// whose team defends the −x goal when `defends_negative_x`; `None` when no new frame came.
-    pub fn percepts(&mut self, tick: u64, period_us: u64, defends_negative_x: bool) -> Option<Percepts> {
+    /// whose team defends the −x goal when `defends_negative_x`, its trunk at `tilt` and twisted
+    /// by `gaze` rad; `None` when no new frame came. The tilt matters: a camera pitched 0.1 rad
+    /// forward and taken as level puts a ball 1.5 m away at about 2.2 m.
+    pub fn percepts(
+        &mut self,
+        tick: u64,
+        period_us: u64,
+        defends_negative_x: bool,
+        tilt: Attitude,
+        gaze: f64,
+    ) -> Option<Percepts> {
         let frame: &Frame = match &mut self.source {
             Source::None => return None,
             Source::Files { frames, fps, shown } => {
@@ -130,8 +137,9 @@ impl Camera {
                 }
             },
         };
-        let (pipeline, model) = self.vision.as_mut()?;
-        let detections = pipeline.process(frame, model);
+        let pipeline = self.vision.as_mut()?;
+        let model = CameraModel::new(Lens::nimbro(), MOUNTS[0], tilt, gaze);
+        let detections = pipeline.process(frame, &model);
         let fused = fuse_cameras(&[detections]);
         let own = End::defended(defends_negative_x);
         Some(camera_percepts(&self.field, own, &fused, None))
@@ -142,13 +150,51 @@ impl Camera {
 mod tests {
     use super::*;
 
+    const LEVEL: Attitude = Attitude { roll: 0.0, pitch: 0.0 };
+
     /// A rendered frame of the paper's field with the ball 1.5 m ahead of the front camera of a
-    /// robot on the centre mark.
-    fn ball_frame() -> Frame {
+    /// robot on the centre mark, its trunk at `tilt`.
+    fn ball_frame_at(tilt: Attitude) -> Frame {
         use nbh_vision::synth::{Noise, Pose, Scene, render};
         let scene = Scene::kid_size(Some(nbalgebra(1.5, 0.1)));
-        let model = CameraModel::new(Lens::nimbro(), MOUNTS[0], Attitude { roll: 0.0, pitch: 0.0 }, 0.0);
+        let model = CameraModel::new(Lens::nimbro(), MOUNTS[0], tilt, 0.0);
         render(&scene, Pose { x: 0.0, y: 0.0, theta: 0.0 }, &model, &Noise { sigma: 0.0, salt: 0.0, seed: 1 })
+    }
+
+    fn ball_frame() -> Frame {
+        ball_frame_at(LEVEL)
+    }
+
+    /// A camera with one frame file, `frame`.
+    fn one_frame_camera(name: &str, frame: &Frame) -> (Camera, PathBuf) {
+        let dir = std::env::temp_dir().join(format!("nbh-camera-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("a.yuv"), frame.data()).unwrap();
+        let camera = Camera::open(&CameraConfig::Files { directory: dir.clone(), fps: 10 }).expect("camera");
+        (camera, dir)
+    }
+
+    #[test]
+    fn the_trunks_tilt_and_twist_are_the_cameras() {
+        // The trunk leans 0.1 rad forward: taken as level, the ball 1.5 m ahead is seen much
+        // farther (the camera looks down more, so the ball lies higher in the image, nearer the
+        // horizon); with the tilt, where it is.
+        let leaning = Attitude { roll: 0.0, pitch: 0.1 };
+        let (mut camera, dir) = one_frame_camera("tilt", &ball_frame_at(leaning));
+        let level = camera.percepts(0, 12_000, true, LEVEL, 0.0).expect("frame").ball;
+        let (mut camera, _) = one_frame_camera("tilt", &ball_frame_at(leaning));
+        let tilted = camera.percepts(0, 12_000, true, leaning, 0.0).expect("frame").ball;
+        assert!(level.conf > 0.3 && tilted.conf > 0.3, "{level:?} {tilted:?}");
+        assert!((tilted.pos - nbalgebra(1.5, 0.1)).norm() < 0.2, "{:?}", tilted.pos);
+        assert!(level.pos.norm() > 1.9, "level: {:?}", level.pos);
+        // The trunk twisted 0.3 rad left (the cameras with it): the same image shows the ball
+        // 0.3 rad further left of the robot's heading.
+        let (mut camera, _) = one_frame_camera("tilt", &ball_frame_at(leaning));
+        let twisted = camera.percepts(0, 12_000, true, leaning, 0.3).expect("frame").ball;
+        let bearing = |p: nalgebra::Vector2<f64>| p.y.atan2(p.x);
+        assert!((bearing(twisted.pos) - bearing(tilted.pos) - 0.3).abs() < 0.03, "{:?} {:?}", twisted.pos, tilted.pos);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     fn nbalgebra(x: f64, y: f64) -> nalgebra::Vector2<f64> {
@@ -166,13 +212,13 @@ mod tests {
         std::fs::write(dir.join("notes.txt"), "not a frame").unwrap();
         let mut camera = Camera::open(&CameraConfig::Files { directory: dir.clone(), fps: 10 }).expect("camera");
         // 12 ms ticks at 10 fps: a new frame on ticks 0, 9 (108 ms), 17 (204 ms), ...
-        let new: Vec<u64> = (0..30).filter(|&t| camera.percepts(t, 12_000, true).is_some()).collect();
+        let new: Vec<u64> = (0..30).filter(|&t| camera.percepts(t, 12_000, true, LEVEL, 0.0).is_some()).collect();
         assert_eq!(new, [0, 9, 17, 25]);
         // Frame 0 is `a.yuv` (nothing), frame 1 `b.yuv` (the ball), frame 2 `a.yuv` again.
         let mut camera = Camera::open(&CameraConfig::Files { directory: dir.clone(), fps: 10 }).expect("camera");
-        let first = camera.percepts(0, 12_000, true).expect("frame 0");
-        let second = camera.percepts(9, 12_000, true).expect("frame 1");
-        let third = camera.percepts(17, 12_000, true).expect("frame 2");
+        let first = camera.percepts(0, 12_000, true, LEVEL, 0.0).expect("frame 0");
+        let second = camera.percepts(9, 12_000, true, LEVEL, 0.0).expect("frame 1");
+        let third = camera.percepts(17, 12_000, true, LEVEL, 0.0).expect("frame 2");
         assert_eq!(first.ball.conf, 0.0);
         assert!(second.ball.conf > 0.3, "{:?}", second.ball);
         assert!((second.ball.pos - nbalgebra(1.5, 0.1)).norm() < 0.3, "{:?}", second.ball.pos);
@@ -196,6 +242,6 @@ mod tests {
     #[test]
     fn no_camera_gives_no_percepts() {
         let mut camera = Camera::open(&CameraConfig::None).unwrap();
-        assert!(camera.percepts(0, 12_000, true).is_none());
+        assert!(camera.percepts(0, 12_000, true, LEVEL, 0.0).is_none());
     }
 }

@@ -20,6 +20,7 @@
 //! every way out of the loop that the process survives (stop, program or bus failure).
 
 use nbh_hal::body::GaitEngine;
+use nbh_hal::body::attitude::AttitudeEstimator;
 use nbh_hal::body::odometry::compose;
 use nbh_hal::dxl::{BROADCAST_ID, BusConfig, BusMaster, Client, ImuState, JointGoal, JointState, Reg, SerialTransport};
 use nbh_runtime::Pose2;
@@ -32,6 +33,7 @@ use super::camera::Camera;
 use super::config::{DynamixelBus, RobotConfig};
 use super::trace::RobotTrace;
 use super::{report_heard, signal};
+use nbh_vision::camera::Attitude;
 
 /// The gait engine a real body runs on the program's `walk` and `gaze` outputs: its joints are
 /// the servo goals of a program that does not write `goal` itself (in the interface's servo
@@ -136,6 +138,8 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, trace: &mut Option<Robot
         ..BodyFrame::default()
     };
     let (mut ticks, mut failed) = (0u64, 0u64);
+    let mut attitude = AttitudeEstimator::new(period_us as f64 * 1e-6);
+    let mut view = Attitude { roll: 0.0, pitch: 0.0 };
     while !signal::stopping() {
         pacer.wait();
         match bus.cycle(&goals) {
@@ -167,7 +171,13 @@ pub fn run(config: &RobotConfig, mut brain: RobotBrain, trace: &mut Option<Robot
             Err(_) => failed += 1,
         }
         frame.tick = ticks;
-        frame.percepts = camera.percepts(ticks, period_us, brain.defends_negative_x());
+        // The camera's tilt is the trunk's (the estimate from the sensor board, level without
+        // one) and its twist the gaze the program last commanded.
+        if let Some(imu) = frame.imu {
+            let tilt = attitude.step(imu.accel, imu.gyro);
+            view = Attitude { roll: tilt.roll, pitch: tilt.pitch };
+        }
+        frame.percepts = camera.percepts(ticks, period_us, brain.defends_negative_x(), view, brain.outputs().gaze);
         brain.tick(&frame, trace.as_mut().map(RobotTrace::recorder));
         gait.step(brain.outputs(), &mut goals);
         // The localization of the next tick predicts with this step's odometry.
