@@ -297,7 +297,7 @@ reflect_struct! {
         pose: Pose2, age: f64, claim: bool, utility: f64,
     }
     FieldInfo = "nbh_runtime::robot::FieldInfo" { half_length: f64, half_width: f64, goal_half_width: f64 }
-    TeamConfig = "nbh_runtime::robot::TeamConfig" { solo: bool, lineup: Lineup, task: Task }
+    TeamConfig = "nbh_runtime::robot::TeamConfig" { solo: bool, lineup: Lineup, dribble_at_goal: bool, task: Task }
     Inputs = "nbh_runtime::robot::Inputs" {
         servo: [ServoState; 20], imu: Imu, ball: Percept, ball_velocity: Vec2, own_goal: Percept,
         opponent_goal: Percept, posts: [Percept; 4], obstacle: Percept, localization: Localization, game: GameInfo,

@@ -110,6 +110,8 @@ pub struct TeamConfig {
     /// The team level is off: every player attacks alone.
     pub solo: bool,
     pub lineup: Lineup,
+    /// Dribble instead of kicking close to the opponent goal (the paper's default ball handling).
+    pub dribble_at_goal: bool,
     /// A game, or a technical challenge.
     pub task: Task,
 }

@@ -39,9 +39,10 @@ struct Variant {
 }
 
 /// The suffixes of a team name, each a switch of [`TeamConfig`].
-const VARIANTS: [(&str, &str); 2] = [
+const VARIANTS: [(&str, &str); 3] = [
     ("solo", "the team level off: every player attacks alone"),
     ("field", "no goalkeeper: every robot is a field player (the 2007 final's lineup)"),
+    ("dribble", "dribble instead of kicking close to the opponent goal"),
 ];
 
 impl Variant {
@@ -52,6 +53,7 @@ impl Variant {
             match suffix {
                 "solo" => config.solo = true,
                 "field" => config.lineup = Lineup::Field,
+                "dribble" => config.dribble_at_goal = true,
                 other => {
                     let known: Vec<String> = VARIANTS.iter().map(|(v, what)| format!("`+{v}` ({what})")).collect();
                     return Err(format!(
