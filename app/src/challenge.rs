@@ -172,8 +172,7 @@ impl Judge {
                         at.y.abs()
                     )));
                 }
-                let x = at.x;
-                (x > FINISH_X).then_some(Verdict::Success(time))
+                (at.x > FINISH_X).then_some(Verdict::Success(time))
             }
             Challenge::Slalom => {
                 if self.pole_touches > 0 {
@@ -351,16 +350,13 @@ mod tests {
     fn weaving_through_the_poles_succeeds() {
         // Past each pole 0.24 m to its far side from the centre line (y ∓0.12 for a pole at
         // ±0.12), straight between those points.
-        let poles = Challenge::Obstacles.poles();
-        let lane = move |x: f64| {
-            let points: Vec<(f64, f64)> = poles.iter().map(|p| (p[0], -p[1])).collect();
-            match points.iter().position(|&(px, _)| px > x) {
-                Some(0) => points[0].1,
-                None => points[points.len() - 1].1,
-                Some(k) => {
-                    let ((x0, y0), (x1, y1)) = (points[k - 1], points[k]);
-                    y0 + (y1 - y0) * (x - x0) / (x1 - x0)
-                }
+        let points: Vec<(f64, f64)> = Challenge::Obstacles.poles().iter().map(|p| (p[0], -p[1])).collect();
+        let lane = move |x: f64| match points.iter().position(|&(px, _)| px > x) {
+            Some(0) => points[0].1,
+            None => points[points.len() - 1].1,
+            Some(k) => {
+                let ((x0, y0), (x1, y1)) = (points[k - 1], points[k]);
+                y0 + (y1 - y0) * (x - x0) / (x1 - x0)
             }
         };
         // 4.6 m at 0.12 m/s, slow enough for the sideways steps: about 40 s.

@@ -138,13 +138,13 @@ impl World {
         }
 
         // The nearest obstacle the cameras can see (in range, in a camera's field of view, not
-        // hidden by a robot): other robots on the field and obstacle poles. (An obstacle beside
-        // or behind the robot no longer hides a farther one ahead.)
+        // hidden by a robot): other robots on the field and obstacle poles. (One out of view no
+        // longer blanks the percept when a farther one is in view.)
         let mut nearest: Option<(f64, Vec2)> = None;
         let candidates = self.robots.iter().enumerate().filter(|&(j, o)| j != robot && o.state.activity.on_field());
-        let robots: Vec<Vec2> = candidates.map(|(_, o)| o.state.pose.position()).collect();
+        let robots = candidates.map(|(_, o)| o.state.pose.position());
         let poles = self.field.obstacle_poles().iter().map(|p| p.pos);
-        for p in robots.into_iter().chain(poles) {
+        for p in robots.chain(poles) {
             let d = (p - view.pos).norm();
             if nearest.is_none_or(|(best, _)| d < best) && self.in_view(robot, &view, p, obstacle_range) {
                 nearest = Some((d, p));
